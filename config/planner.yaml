@@ -1,0 +1,30 @@
+# Collocation planner settings. Loaded into evtol_wind_planner.config.PlannerConfig.
+# The ROS nodes read their own parameters from config/planner_node.yaml; this file is the core's.
+transcription:
+  scheme: hermite_simpson           # hermite_simpson | radau
+  segments: 24                      # mesh intervals; 24 is within 0.1 % of a 4x finer mesh on the paper's routes
+  radau_degree: 3                   # collocation points per interval when scheme = radau
+limits:
+  min_airspeed_mps: 15.0            # speed=free lower bound
+  max_airspeed_mps: 95.0            # speed=free upper bound; P_max binds first (about 89 m/s in calm air)
+  max_bank_rad: 0.5236              # |phi| <= 30 deg
+  max_turn_rate_radps: 0.2          # |dpsi/dt| bound; keeps IPOPT away from wild iterates
+  max_acceleration_mps2: 1.0        # speed=free: |dV/dt| bound (passenger comfort, about 0.1 g)
+  min_along_track_speed_mps: 1.0    # great_circle mode: ground speed along the track stays positive
+  max_route_length_m: 185200.0      # 100 nm: the paper's missions are < 60 mi; Table 6 as printed is 70 nm
+  min_route_length_m: 100.0         # end points closer than this are "identical"
+ipopt:
+  tol: 1.0e-9
+  acceptable_tol: 1.0e-6
+  max_iter: 200
+  mu_strategy: adaptive
+  print_level: 0
+  linear_solver: mumps
+checks:
+  resim_rtol: 1.0e-10               # solve_ivp tolerances for the independent re-simulation
+  resim_atol: 1.0e-10
+  max_resim_miss_fraction: 1.0e-3   # miss distance / route length above this: the plan is rejected
+  local_optimum_tolerance: 1.0e-6   # wind_optimal worse than the baseline by more than this (relative): retry
+  baseline_samples: 401             # quadrature points along the geodesic for the optimizer-free baseline
+model:
+  include_wind_rate_terms: false    # eqs. 1-2 dW/dt terms; the paper sets them to zero (Section III.B)

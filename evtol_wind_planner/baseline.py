@@ -1,0 +1,174 @@
+"""The optimizer-free great-circle baseline: fly the geodesic, solve the wind triangle, integrate.
+
+Along the great circle from origin to destination (sampled at ``checks.baseline_samples`` points),
+the course chi is the geodesic's tangent, the heading solves the wind triangle
+    V sin(psi - chi) = -W_cross,   V_GS = V cos(psi - chi) + W_along,
+and time and energy follow from  dt/ds = 1 / V_GS,  dE/ds = P / V_GS  (Simpson's rule; an ODE in s
+with ``solve_ivp`` when the wind varies in time). Power is the quasi-steady model of
+:mod:`evtol_wind_planner.power`, including the (tiny) bank needed to follow the geodesic's turn and the
+crab-angle changes.
+
+``speed=fixed`` holds the airspeed; ``speed=free`` picks, at each point, the airspeed in the configured
+bounds that minimises energy per ground distance P(V) / V_GS(V) with P <= P_max (exact for a wind that
+does not vary in time, since nothing then couples one point of the path to another).
+
+Nothing here uses an optimizer over the trajectory: it is the independent truth the collocation's
+``great_circle`` mode is checked against, and the yardstick of the local-optimum guard.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.integrate import cumulative_simpson, solve_ivp
+
+from . import geodesy
+from .atmosphere import density_kgpm3
+from .config import Config
+from .mission import Mission
+from .power import NUMPY, cruise_power_W
+from .result import PlanResult, Summary, Trajectory
+from .wind import WindField
+
+GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+
+
+class BaselineInfeasible(ValueError):
+    """The wind triangle has no solution on the geodesic (crosswind or headwind too strong)."""
+
+
+def geodesic_samples(mission: Mission, n: int):
+    """Fractions, (lat, lon) and the course (rad) of the great-circle tangent at ``n`` points."""
+    f = np.linspace(0.0, 1.0, n)
+    lat, lon = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon,
+                                          mission.destination_lat, mission.destination_lon, f)
+    p1 = geodesy.unit_vector(mission.origin_lat, mission.origin_lon)
+    p2 = geodesy.unit_vector(mission.destination_lat, mission.destination_lon)
+    normal = np.cross(p1, p2)
+    normal /= np.linalg.norm(normal)
+    tangent = np.cross(normal, geodesy.unit_vector(lat, lon))
+    north, east = geodesy.north_east_basis(lat, lon)
+    course = np.arctan2(np.sum(tangent * east, -1), np.sum(tangent * north, -1))
+    return f, lat, lon, course
+
+
+def _triangle(V, wn, we, course):
+    """Heading (rad) and ground speed (m/s) that keep the ground track on ``course``."""
+    w_along = wn * np.cos(course) + we * np.sin(course)
+    w_cross = -wn * np.sin(course) + we * np.cos(course)
+    ratio = w_cross / V
+    if np.any(np.abs(ratio) >= 1.0):
+        i = int(np.argmax(np.abs(ratio)))
+        raise BaselineInfeasible(f"crosswind {w_cross.flat[i]:.2f} m/s exceeds airspeed {np.ravel(V)[i % np.size(V)]:.2f} m/s")
+    crab = -np.arcsin(ratio)
+    vgs = V * np.cos(crab) + w_along
+    if np.any(vgs <= 0.0):
+        i = int(np.argmin(vgs))
+        raise BaselineInfeasible(f"headwind {-w_along.flat[i]:.2f} m/s leaves no ground speed at airspeed "
+                                 f"{np.ravel(V)[i % np.size(V)]:.2f} m/s")
+    return course + crab, vgs
+
+
+def _best_airspeed(wn, we, course, rho, config: Config, iterations: int = 45):
+    """Per point: the airspeed minimising P/V_GS in [V_min, V_max] with P <= P_max (golden section)."""
+    ac, lim = config.aircraft, config.planner.limits
+
+    def cost(V):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            w_cross = -wn * np.sin(course) + we * np.cos(course)
+            w_along = wn * np.cos(course) + we * np.sin(course)
+            vgs = np.sqrt(np.maximum(V ** 2 - w_cross ** 2, 0.0)) + w_along
+            p = cruise_power_W(V, 0.0, rho, ac, NUMPY)[0].total_W
+            c = p / vgs
+        bad = (vgs <= 0) | (np.abs(w_cross) >= V) | (p > ac.max_power_W)
+        return np.where(bad, np.inf, c)
+
+    a = np.full_like(wn, lim.min_airspeed_mps)
+    b = np.full_like(wn, lim.max_airspeed_mps)
+    c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
+    fc, fd = cost(c), cost(d)
+    for _ in range(iterations):
+        left = fc <= fd  # minimum in [a, d]
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        c_new = b - GOLDEN * (b - a)
+        d_new = a + GOLDEN * (b - a)
+        c, d = c_new, d_new
+        fc, fd = cost(c), cost(d)
+    return 0.5 * (a + b)
+
+
+def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: str = "fixed") -> PlanResult:
+    """The baseline plan (mode ``baseline``) of ``mission`` in ``wind``."""
+    t_start = time.perf_counter()
+    ac, checks = config.aircraft, config.planner.checks
+    h = ac.cruise_altitude_m
+    rho = density_kgpm3(h)
+    V0 = mission.airspeed_mps or ac.cruise_airspeed_mps
+    n = checks.baseline_samples
+    f, lat, lon, course = geodesic_samples(mission, n)
+    L = mission.distance_m(h)
+    s = f * L
+    t0 = mission.departure_time_s
+
+    def airspeed_at(wn, we):
+        return _best_airspeed(wn, we, course, rho, config) if speed == "free" else np.full_like(wn, V0)
+
+    try:
+        if wind.varies_in_time:
+            def rhs(si, y):
+                fi = np.clip(si / L, 0, 1)
+                la, lo = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon,
+                                                    mission.destination_lat, mission.destination_lon, fi)
+                chi = np.interp(fi, f, np.unwrap(course))
+                wn, we = wind.wind_mps(la, lo, y[0])
+                Vs = _best_airspeed(np.atleast_1d(wn), np.atleast_1d(we), np.atleast_1d(chi), rho, config) \
+                    if speed == "free" else V0
+                _, vg = _triangle(Vs, wn, we, chi)
+                return [1.0 / float(np.ravel(vg)[0])]
+
+            sol = solve_ivp(rhs, (0.0, L), [t0], t_eval=s, rtol=checks.resim_rtol, atol=1e-6)
+            t = sol.y[0]
+        else:
+            t = None
+        wn, we = wind.wind_mps(lat, lon, t0 if t is None else t)
+        V = airspeed_at(wn, we)
+        heading, vgs = _triangle(V, wn, we, course)
+    except BaselineInfeasible as exc:
+        return PlanResult.failure("WIND_INFEASIBLE", f"great circle not flyable: {exc}", "baseline", speed,
+                                  wind.describe(), mission.request_id)
+    if t is None:
+        t = t0 + np.concatenate([[0.0], cumulative_simpson(1.0 / vgs, x=s)])
+    heading = np.unwrap(heading)
+    turn_rate = np.gradient(heading, t)
+    along = across = 0.0
+    if config.planner.model.include_wind_rate_terms:
+        ev = wind.evaluate(lat, lon, t)
+        R = geodesy.EARTH_RADIUS_M + h
+        lat_dot = vgs * np.cos(course) / R
+        lon_dot = vgs * np.sin(course) / (R * np.cos(lat))
+        dwn = ev[2] * lat_dot + ev[3] * lon_dot + ev[4]
+        dwe = ev[5] * lat_dot + ev[6] * lon_dot + ev[7]
+        along = dwn * np.cos(heading) + dwe * np.sin(heading)
+        across = dwn * np.sin(heading) - dwe * np.cos(heading)
+    terms, trim = cruise_power_W(V, turn_rate, rho, ac, NUMPY, along, across)
+    p = terms.total_W
+    energy = float(np.trapezoid(p, t)) if wind.varies_in_time else float(
+        cumulative_simpson(p / vgs, x=s)[-1])
+    duration = float(t[-1] - t[0])
+    traj = Trajectory(t_s=t, lat_rad=lat, lon_rad=lon, airspeed_mps=V, heading_rad=heading,
+                      course_rad=geodesy.wrap_pi(course), ground_speed_mps=vgs, wind_north_mps=wn,
+                      wind_east_mps=we, thrust_N=trim.thrust_N, pitch_rad=trim.pitch_rad,
+                      roll_rad=trim.roll_rad, power_induced_W=terms.induced_W,
+                      power_parasite_W=terms.parasite_W,
+                      power_profile_W=np.broadcast_to(terms.profile_W, t.shape).copy())
+    summary = Summary(energy_MJ=energy / 1e6, duration_s=duration, distance_nm=L / geodesy.METERS_PER_NM,
+                      max_power_kW=float(np.max(p)) / 1e3, solver_status="OK", iterations=0,
+                      solve_time_ms=(time.perf_counter() - t_start) * 1e3, resim_miss_m=0.0,
+                      resim_energy_rel=0.0)
+    if np.max(p) > ac.max_power_W:
+        return PlanResult("INFEASIBLE", f"great circle needs {np.max(p) / 1e3:.1f} kW > P_max", "baseline", speed,
+                          wind.describe(), summary, traj, mission.request_id, L)
+    return PlanResult("OK", "great circle flown without optimisation", "baseline", speed, wind.describe(),
+                      summary, traj, mission.request_id, L)

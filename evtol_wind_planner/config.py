@@ -1,0 +1,268 @@
+"""Configuration: YAML files in ``config/`` become frozen, validated dataclasses.
+
+This is the one module that reads configuration files. Every key carries its unit in its name (SI
+throughout). A missing key, an unknown key, a wrong type or an out-of-range value raises
+:class:`ConfigError` (a ``ValueError``) naming the file, the key, the value and what is allowed.
+YAML is always loaded with ``yaml.safe_load``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "AircraftConfig",
+    "TranscriptionConfig",
+    "LimitsConfig",
+    "IpoptConfig",
+    "ChecksConfig",
+    "ModelConfig",
+    "PlannerConfig",
+    "Config",
+    "config_dir",
+    "load_aircraft",
+    "load_planner",
+    "load_config",
+]
+
+
+class ConfigError(ValueError):
+    """A configuration file or mapping is malformed; the message names file, key and reason."""
+
+
+def _positive(v: float) -> bool:
+    return v > 0
+
+
+def _nonnegative(v: float) -> bool:
+    return v >= 0
+
+
+def _spec(check=_positive, allowed: str = "> 0", **kw):
+    return field(metadata={"check": check, "allowed": allowed}, **kw)
+
+
+def _from_mapping(cls, data: Any, where: str):
+    """Build dataclass ``cls`` from ``data``, validating every field (type, range, presence)."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{where}: expected a mapping, got {type(data).__name__} {data!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {unknown}; allowed keys are {sorted(fields)}")
+    values = {}
+    for name, f in fields.items():
+        key = f"{where}.{name}" if where else name
+        if name not in data:
+            if f.default is not dataclasses.MISSING:
+                values[name] = f.default
+                continue
+            if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+                values[name] = f.default_factory()  # type: ignore[misc]
+                continue
+            raise ConfigError(f"{key}: missing required key")
+        raw = data[name]
+        kind = f.type if isinstance(f.type, str) else f.type.__name__
+        if kind in ("float", "int"):
+            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+                raise ConfigError(f"{key}: expected a number, got {type(raw).__name__} {raw!r}")
+            if kind == "int" and not float(raw).is_integer():
+                raise ConfigError(f"{key}: expected a whole number, got {raw!r}")
+            value = int(raw) if kind == "int" else float(raw)
+            if not math.isfinite(value):
+                raise ConfigError(f"{key}: expected a finite number, got {raw!r}")
+            check = f.metadata.get("check")
+            if check is not None and not check(value):
+                raise ConfigError(f"{key}: value {raw!r} not allowed; must be {f.metadata['allowed']}")
+        elif kind == "bool":
+            if not isinstance(raw, bool):
+                raise ConfigError(f"{key}: expected true or false, got {raw!r}")
+            value = raw
+        elif kind == "str":
+            if not isinstance(raw, str):
+                raise ConfigError(f"{key}: expected a string, got {type(raw).__name__} {raw!r}")
+            choices = f.metadata.get("choices")
+            if choices and raw not in choices:
+                raise ConfigError(f"{key}: value {raw!r} not allowed; choose one of {list(choices)}")
+            value = raw
+        elif dataclasses.is_dataclass(kind_cls := _NESTED.get(kind)):
+            value = _from_mapping(kind_cls, raw, key)
+        elif kind.startswith("dict"):
+            if not isinstance(raw, Mapping):
+                raise ConfigError(f"{key}: expected a mapping, got {raw!r}")
+            value = dict(raw)
+        else:  # pragma: no cover - a programming error in this module
+            raise TypeError(f"unsupported config field type {kind} for {key}")
+        values[name] = value
+    obj = cls(**values)
+    post = getattr(obj, "validate", None)
+    if post is not None:
+        post(where)
+    return obj
+
+
+@dataclass(frozen=True)
+class AircraftConfig:
+    """The eVTOL of Table 1 (SI units; the unit is in each name)."""
+
+    cruise_airspeed_mps: float = _spec()
+    rotor_radius_m: float = _spec()
+    rotor_disk_area_m2: float = _spec()
+    mass_kg: float = _spec()
+    rotor_count: int = _spec()
+    solidity: float = _spec()
+    mean_blade_drag_coefficient: float = _spec()
+    profile_power_factor: float = _spec()
+    induced_power_factor: float = _spec()
+    rotor_speed_radps: float = _spec()
+    max_power_W: float = _spec()
+    drag_area_m2: float = _spec()
+    cruise_altitude_m: float = _spec(_nonnegative, ">= 0 (above MSL)")
+
+    @property
+    def tip_speed_mps(self) -> float:
+        """Omega R (m/s)."""
+        return self.rotor_speed_radps * self.rotor_radius_m
+
+
+@dataclass(frozen=True)
+class TranscriptionConfig:
+    scheme: str = field(default="hermite_simpson",
+                        metadata={"choices": ("hermite_simpson", "radau")})
+    segments: int = _spec(lambda v: 4 <= v <= 2000, "an integer in [4, 2000]", default=24)
+    radau_degree: int = _spec(lambda v: 1 <= v <= 9, "an integer in [1, 9]", default=3)
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    min_airspeed_mps: float = _spec(default=15.0)
+    max_airspeed_mps: float = _spec(default=95.0)
+    max_bank_rad: float = _spec(lambda v: 0 < v < math.pi / 2, "in (0, pi/2)", default=0.5236)
+    max_turn_rate_radps: float = _spec(default=0.2)
+    max_acceleration_mps2: float = _spec(default=1.0)
+    min_along_track_speed_mps: float = _spec(default=1.0)
+    max_route_length_m: float = _spec(default=185200.0)
+    min_route_length_m: float = _spec(default=100.0)
+
+    def validate(self, where: str) -> None:
+        if self.min_airspeed_mps >= self.max_airspeed_mps:
+            raise ConfigError(f"{where}.min_airspeed_mps: {self.min_airspeed_mps} must be below "
+                              f"max_airspeed_mps {self.max_airspeed_mps}")
+        if self.min_route_length_m >= self.max_route_length_m:
+            raise ConfigError(f"{where}.min_route_length_m: {self.min_route_length_m} must be below "
+                              f"max_route_length_m {self.max_route_length_m}")
+
+
+@dataclass(frozen=True)
+class IpoptConfig:
+    tol: float = _spec(default=1e-9)
+    acceptable_tol: float = _spec(default=1e-6)
+    max_iter: int = _spec(default=200)
+    mu_strategy: str = field(default="adaptive", metadata={"choices": ("adaptive", "monotone")})
+    print_level: int = _spec(lambda v: 0 <= v <= 12, "an integer in [0, 12]", default=0)
+    linear_solver: str = field(default="mumps", metadata={"choices": ("mumps", "ma27", "ma57", "ma86", "ma97")})
+
+
+@dataclass(frozen=True)
+class ChecksConfig:
+    resim_rtol: float = _spec(default=1e-10)
+    resim_atol: float = _spec(default=1e-10)
+    max_resim_miss_fraction: float = _spec(default=1e-3)
+    local_optimum_tolerance: float = _spec(_nonnegative, ">= 0", default=1e-6)
+    baseline_samples: int = _spec(lambda v: v >= 11, "an integer >= 11", default=401)
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    include_wind_rate_terms: bool = False
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
+    ipopt: IpoptConfig = field(default_factory=IpoptConfig)
+    checks: ChecksConfig = field(default_factory=ChecksConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+
+
+_NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig)}
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything the core needs: the aircraft and the planner settings."""
+
+    aircraft: AircraftConfig
+    planner: PlannerConfig
+
+    def with_planner(self, **sections) -> "Config":
+        """A copy with planner sub-sections replaced, e.g. ``with_planner(transcription=...)``."""
+        return dataclasses.replace(self, planner=dataclasses.replace(self.planner, **sections))
+
+
+def config_dir() -> Path:
+    """The installed ``config/`` folder.
+
+    Order: ``$EVTOL_WIND_PLANNER_CONFIG_DIR``; the package data copy next to this module
+    (``evtol_wind_planner/_config``, installed by setup.py); the source tree's ``config/``;
+    ``share/evtol_wind_planner/config`` of a colcon install (via ament_index).
+    """
+    env = os.environ.get("EVTOL_WIND_PLANNER_CONFIG_DIR")
+    candidates = [Path(env)] if env else []
+    here = Path(__file__).resolve().parent
+    candidates += [here / "_config", here.parent / "config"]
+    try:  # a colcon install
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory("evtol_wind_planner")) / "config")
+    except Exception:  # noqa: BLE001 - not a colcon install, or ament_index absent
+        pass
+    for c in candidates:
+        if (c / "aircraft.yaml").is_file():
+            return c
+    raise ConfigError(f"no config folder with aircraft.yaml found; looked in {[str(c) for c in candidates]}")
+
+
+def _read_yaml(path: Path) -> Any:
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+
+
+def load_aircraft(path: str | os.PathLike | None = None) -> AircraftConfig:
+    path = Path(path) if path else config_dir() / "aircraft.yaml"
+    return _from_mapping(AircraftConfig, _read_yaml(path), str(path))
+
+
+def load_planner(path: str | os.PathLike | None = None) -> PlannerConfig:
+    path = Path(path) if path else config_dir() / "planner.yaml"
+    data = _read_yaml(path)
+    return _from_mapping(PlannerConfig, {} if data is None else data, str(path))
+
+
+def aircraft_from_mapping(data: Mapping, where: str = "aircraft") -> AircraftConfig:
+    return _from_mapping(AircraftConfig, data, where)
+
+
+def planner_from_mapping(data: Mapping, where: str = "planner") -> PlannerConfig:
+    return _from_mapping(PlannerConfig, data, where)
+
+
+def load_config(aircraft_path: str | os.PathLike | None = None,
+                planner_path: str | os.PathLike | None = None) -> Config:
+    """Load both files (defaults: the installed ``config/``)."""
+    return Config(aircraft=load_aircraft(aircraft_path), planner=load_planner(planner_path))

@@ -1,0 +1,152 @@
+"""Rotor power of the quadrotor, eqs. 7-16 of the paper, written once.
+
+Every function takes a maths backend (:data:`NUMPY` or :data:`CASADI`): the same formulas give floats /
+arrays for tests and the independent checks, and CasADi expressions for the optimizer.
+
+Conventions
+-----------
+* The rotor angle of attack alpha of eqs. 10 and 14 is the tip-path-plane pitch theta (positive nose
+  down, tilting the thrust forward). In level cruise the free stream is horizontal, so the angle between
+  the air stream and the tip-path plane *is* the plane's pitch.
+* ``thrust_N`` is the net thrust T of all rotors (eq. 6: T = n T_rotor, rotors identical).
+* Induced power (eq. 13) sums over the rotors: kappa * n * T_rotor * v_i = kappa T v_i.
+* Profile power is eq. 15/16 exactly as printed: rho A_rotor (Omega R)^3 sigma C_d F_P / 8, a single
+  rotor disk area and no sum over rotors (6.10 kW for Table 1). The paper sums eq. 13 over the rotors
+  but not eq. 15; we keep the printed form and say so rather than correct it silently.
+
+Induced velocity (eq. 10) is the root of the quartic
+    v_i^4 + 2 V sin(alpha) v_i^3 + V^2 v_i^2 - v_h^4 = 0
+that is real, positive and below v_h. :func:`induced_velocity_exact` finds it with ``numpy.roots``;
+:func:`induced_velocity` is a differentiable form (the closed-form alpha = 0 root refined by a fixed
+number of Newton steps, unrolled so CasADi can differentiate it) that agrees to < 1e-9 m/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import casadi as ca
+import numpy as np
+
+from .atmosphere import STANDARD_GRAVITY_MPS2
+from .config import AircraftConfig
+
+NUMPY = SimpleNamespace(sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, name="numpy")
+CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, name="casadi")
+
+NEWTON_STEPS = 6  # from the alpha = 0 root; 4 already reach 1e-12 m/s on 0-90 m/s, 0-0.5 rad
+
+
+def drag_N(airspeed_mps, rho_kgpm3: float, ac: AircraftConfig):
+    """Parasite drag D = f q, q = rho V^2 / 2 (eqs. 7-8); f = 1.1984 m^2."""
+    return ac.drag_area_m2 * 0.5 * rho_kgpm3 * airspeed_mps ** 2
+
+
+def hover_induced_velocity_mps(thrust_N, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY):
+    """v_h = sqrt(T_rotor / (2 rho A_rotor)) (eq. 9), T_rotor = T / n (eq. 6)."""
+    return be.sqrt(thrust_N / ac.rotor_count / (2.0 * rho_kgpm3 * ac.rotor_disk_area_m2))
+
+
+def induced_velocity(airspeed_mps, alpha_rad, vh_mps, be=NUMPY, steps: int = NEWTON_STEPS):
+    """Forward-flight induced velocity (m/s), differentiable form of eq. 10.
+
+    In units of v_h (w = v_i/v_h, mu = V/v_h) the quartic is w^4 + 2 mu s w^3 + mu^2 w^2 - 1 = 0 with
+    s = sin(alpha). For alpha = 0 its positive root is w0^2 = 2 / (mu^2 + sqrt(mu^4 + 4)) (written without
+    cancellation); Newton steps from w0 converge monotonically to the root of eq. 10 for alpha >= 0.
+    """
+    mu = airspeed_mps / vh_mps
+    s = be.sin(alpha_rad)
+    w = be.sqrt(2.0 / (mu ** 2 + be.sqrt(mu ** 4 + 4.0)))
+    for _ in range(steps):
+        g = w ** 4 + 2 * mu * s * w ** 3 + mu ** 2 * w ** 2 - 1.0
+        dg = 4 * w ** 3 + 6 * mu * s * w ** 2 + 2 * mu ** 2 * w
+        w = w - g / dg
+    return w * vh_mps
+
+
+def induced_velocity_exact(airspeed_mps: float, alpha_rad: float, vh_mps: float) -> float:
+    """The root of the quartic (eq. 10) that is real, positive and not above v_h, via ``numpy.roots``."""
+    V, s = float(airspeed_mps), math.sin(float(alpha_rad))
+    roots = np.roots([1.0, 2 * V * s, V * V, 0.0, -vh_mps ** 4])
+    real = roots[np.abs(roots.imag) <= 1e-9 * max(1.0, vh_mps)].real
+    ok = real[(real > 0) & (real <= vh_mps * (1 + 1e-12))]
+    if ok.size != 1:
+        raise ArithmeticError(f"eq. 10 has {ok.size} real roots in (0, v_h] for V={V}, alpha={alpha_rad}: {roots}")
+    return float(ok[0])
+
+
+def profile_power_W(rho_kgpm3: float, ac: AircraftConfig) -> float:
+    """rho A_rotor (Omega R)^3 sigma C_d_mean F_P / 8 (eq. 15, as printed in eq. 16)."""
+    return (rho_kgpm3 * ac.rotor_disk_area_m2 * ac.tip_speed_mps ** 3 * ac.solidity
+            * ac.mean_blade_drag_coefficient * ac.profile_power_factor / 8.0)
+
+
+@dataclass(frozen=True)
+class PowerTerms:
+    """The three terms of eq. 12 (W) and the induced velocity (m/s)."""
+
+    induced_W: object
+    parasite_W: object
+    profile_W: object
+    induced_velocity_mps: object
+
+    @property
+    def total_W(self):
+        return self.induced_W + self.parasite_W + self.profile_W
+
+
+def power_terms(airspeed_mps, thrust_N, pitch_rad, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY) -> PowerTerms:
+    """Power required (eq. 16) for net thrust T, tip-path-plane pitch theta (= alpha) and airspeed V.
+
+    induced  = kappa T v_i              (eqs. 11, 13)
+    parasite = T V sin(alpha)           (eq. 14)
+    profile  = eq. 15 (a constant at fixed altitude)
+    """
+    vh = hover_induced_velocity_mps(thrust_N, rho_kgpm3, ac, be)
+    vi = induced_velocity(airspeed_mps, pitch_rad, vh, be)
+    induced = ac.induced_power_factor * thrust_N * vi
+    parasite = thrust_N * airspeed_mps * be.sin(pitch_rad)
+    profile = profile_power_W(rho_kgpm3, ac) + 0 * airspeed_mps  # broadcast to the shape of V
+    return PowerTerms(induced, parasite, profile, vi)
+
+
+@dataclass(frozen=True)
+class Trim:
+    """Quasi-steady controls: net thrust (N), tip-path-plane pitch and roll (rad)."""
+
+    thrust_N: object
+    pitch_rad: object
+    roll_rad: object
+
+
+def quasi_steady_trim(airspeed_mps, turn_rate_radps, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY,
+                      wind_rate_along_mps2=0.0, wind_rate_across_mps2=0.0, acceleration_mps2=0.0) -> Trim:
+    """Controls (T, theta, phi) that satisfy eqs. 1, 2 and 18 for a given dV/dt (zero: quasi-steady cruise).
+
+    With F_x = D + m (dV/dt + dW_N/dt cos psi + dW_E/dt sin psi)   (eq. 1; ``wind_rate_along``)
+         F_y = m (V dpsi/dt - dW_N/dt sin psi + dW_E/dt cos psi)   (eq. 2; ``-wind_rate_across`` term)
+         F_z = m g                                         (eq. 18)
+    the thrust components are T cos(phi) sin(theta) = F_x, T sin(phi) = F_y, T cos(phi) cos(theta) = F_z,
+    hence T = |F|, theta = atan2(F_x, F_z), phi = atan2(F_y, sqrt(F_x^2 + F_z^2)). This is the exact
+    elimination of T and theta by the two algebraic constraints, not an approximation.
+
+    ``wind_rate_along_mps2`` is dW_N/dt cos psi + dW_E/dt sin psi and ``wind_rate_across_mps2`` is
+    dW_N/dt sin psi - dW_E/dt cos psi (total derivatives along the flight; zero in the paper).
+    """
+    m = ac.mass_kg
+    fx = drag_N(airspeed_mps, rho_kgpm3, ac) + m * (acceleration_mps2 + wind_rate_along_mps2)
+    fy = m * (airspeed_mps * turn_rate_radps - wind_rate_across_mps2)
+    fz = m * STANDARD_GRAVITY_MPS2
+    horiz = be.sqrt(fx ** 2 + fz ** 2)
+    return Trim(thrust_N=be.sqrt(fx ** 2 + fy ** 2 + fz ** 2), pitch_rad=be.atan2(fx, fz),
+                roll_rad=be.atan2(fy, horiz))
+
+
+def cruise_power_W(airspeed_mps, turn_rate_radps, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY,
+                   wind_rate_along_mps2=0.0, wind_rate_across_mps2=0.0, acceleration_mps2=0.0):
+    """(PowerTerms, Trim) in level flight at airspeed V turning at dpsi/dt (accelerating at dV/dt)."""
+    trim = quasi_steady_trim(airspeed_mps, turn_rate_radps, rho_kgpm3, ac, be,
+                             wind_rate_along_mps2, wind_rate_across_mps2, acceleration_mps2)
+    return power_terms(airspeed_mps, trim.thrust_N, trim.pitch_rad, rho_kgpm3, ac, be), trim

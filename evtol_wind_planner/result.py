@@ -1,0 +1,122 @@
+"""The result of a plan: a status, a time series and a summary. Plain data, no solver objects.
+
+A failed or rejected plan is a result too (``ok`` False, ``status`` one of :data:`STATUS_CODES`), so
+callers report failures instead of catching exceptions from the solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import geodesy
+
+#: Every status a plan can end with, and what it means. The ROS report and the README list the same.
+STATUS_CODES = {
+    "OK": "converged; re-simulation within tolerance",
+    "OK_RETRIED": "converged after the local-optimum guard re-solved from the great-circle solution",
+    "INFEASIBLE": "IPOPT reports the problem locally infeasible (e.g. wind too strong for the airspeed bounds)",
+    "MAX_ITERATIONS": "IPOPT stopped at its iteration limit; the last iterate is not a plan",
+    "TIMEOUT": "the solve hit its wall-time limit; nothing is published",
+    "SOLVER_ERROR": "IPOPT failed for another reason (restoration failure, evaluation error, ...)",
+    "RESIM_MISS": "the independent re-simulation misses the destination by more than the tolerance",
+    "INVALID_MISSION": "the mission is malformed or outside the configured limits",
+    "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
+    "WIND_COVERAGE": "an end point lies outside the wind grid",
+}
+
+SUMMARY_KEYS = ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations",
+                "solve_time_ms", "resim_miss_m")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Time series of a plan, each an array over the same samples (SI, radians)."""
+
+    t_s: np.ndarray                 # absolute time (departure epoch + elapsed)
+    lat_rad: np.ndarray
+    lon_rad: np.ndarray
+    airspeed_mps: np.ndarray
+    heading_rad: np.ndarray         # psi, clockwise from north (continuous, may exceed +-pi)
+    course_rad: np.ndarray          # chi of the ground track, wrapped to (-pi, pi]
+    ground_speed_mps: np.ndarray
+    wind_north_mps: np.ndarray
+    wind_east_mps: np.ndarray
+    thrust_N: np.ndarray
+    pitch_rad: np.ndarray           # tip-path-plane pitch theta (= rotor angle of attack alpha)
+    roll_rad: np.ndarray            # tip-path-plane roll phi
+    power_induced_W: np.ndarray
+    power_parasite_W: np.ndarray
+    power_profile_W: np.ndarray
+
+    @property
+    def power_W(self) -> np.ndarray:
+        return self.power_induced_W + self.power_parasite_W + self.power_profile_W
+
+    @property
+    def elapsed_s(self) -> np.ndarray:
+        return self.t_s - self.t_s[0]
+
+    def energy_J(self) -> float:
+        """Trapezoidal energy of the samples (the solver's own quadrature is in the summary)."""
+        return float(np.trapezoid(self.power_W, self.t_s))
+
+    def as_dict(self) -> dict:
+        d = {k: np.asarray(v).tolist() for k, v in asdict(self).items()}
+        d["power_W"] = self.power_W.tolist()
+        return d
+
+
+@dataclass(frozen=True)
+class Summary:
+    energy_MJ: float
+    duration_s: float
+    distance_nm: float
+    max_power_kW: float
+    solver_status: str
+    iterations: int
+    solve_time_ms: float
+    resim_miss_m: float
+    resim_energy_rel: float = float("nan")
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k) for k in SUMMARY_KEYS}
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    status: str
+    message: str
+    mode: str
+    speed: str
+    wind_source: str
+    summary: Summary | None = None
+    trajectory: Trajectory | None = None
+    request_id: str = ""
+    ground_track_distance_m: float = float("nan")
+    details: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.status not in STATUS_CODES:
+            raise ValueError(f"status {self.status!r} unknown; one of {sorted(STATUS_CODES)}")
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("OK", "OK_RETRIED")
+
+    def summary_dict(self) -> dict:
+        base = self.summary.as_dict() if self.summary else {k: None for k in SUMMARY_KEYS}
+        base["solver_status"] = base["solver_status"] or self.status
+        return {**base, "mode": self.mode, "speed": self.speed}
+
+    @classmethod
+    def failure(cls, status: str, message: str, mode: str, speed: str, wind_source: str,
+                request_id: str = "", **details) -> "PlanResult":
+        return cls(status=status, message=message, mode=mode, speed=speed, wind_source=wind_source,
+                   request_id=request_id, details=details)
+
+
+def track_length_m(lat, lon, altitude_m: float) -> float:
+    """Length (m) of the polyline through the samples on the sphere R_Earth + h."""
+    return float(np.sum(geodesy.distance_m(lat[:-1], lon[:-1], lat[1:], lon[1:], altitude_m)))

@@ -1,0 +1,88 @@
+"""Independent re-simulation of every plan.
+
+The optimised controls T(t), theta(t), phi(t) - reported at the collocation samples - are interpolated
+by a cubic spline in time and the *full* equations of motion, eqs. 1-4 with the airspeed a state (not
+the quasi-steady elimination the NLP uses), are integrated by CVODES (BDF/Adams with adaptive steps,
+tight tolerances) together with the energy int P dt. Nothing of the collocation (its defects, its
+quadrature, its scaling) is reused; only the wind expression and the power model are shared, being the
+model itself. The check reports the miss distance at the destination and the relative energy difference.
+
+The integrator is built once per (sample grid, wind structure) and takes the controls, end time and wind
+as parameters, so a check costs about a millisecond.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import geodesy
+from .atmosphere import density_kgpm3
+from .config import Config
+from .power import CASADI, drag_N, power_terms
+from .wind import WindField
+
+
+@dataclass(frozen=True)
+class ResimResult:
+    miss_m: float
+    energy_J: float
+    energy_rel: float          # (resim - plan) / plan
+    final_airspeed_mps: float
+    final_lat: float
+    final_lon: float
+
+
+class Resimulator:
+    def __init__(self, sample_s: np.ndarray, wind_template: WindField, config: Config):
+        self.config = config
+        ac = config.aircraft
+        self.sample_s = np.asarray(sample_s, float)
+        n = self.sample_s.size
+        rho = density_kgpm3(ac.cruise_altitude_m)
+        R = geodesy.EARTH_RADIUS_M + ac.cruise_altitude_m
+        n_wind = len(wind_template.parameter_vector())
+        y = ca.MX.sym("y", 5)           # lat, lon (rad), V (m/s), psi (rad), E (MJ)
+        s = ca.MX.sym("s")              # normalised time (the integrator's own time variable)
+        p = ca.MX.sym("p", 3 * n + 2 + n_wind)
+        method = "bspline" if n >= 5 else "linear"
+        spline = ca.interpolant("controls", method, [self.sample_s])
+        T = spline(s, p[0:n])
+        theta = spline(s, p[n:2 * n])
+        phi = spline(s, p[2 * n:3 * n])
+        t0, tf = p[3 * n], p[3 * n + 1]
+        pw = p[3 * n + 2:]
+        lat, lon, V, psi = y[0], y[1], y[2], y[3]
+        t = t0 + tf * s
+        wn, we = wind_template.symbolic(lat, lon, t, pw)
+        lat_dot = (V * ca.cos(psi) + wn) / R                    # eq. 3
+        lon_dot = (V * ca.sin(psi) + we) / (R * ca.cos(lat))    # eq. 4
+        dwn = dwe = 0.0
+        if config.planner.model.include_wind_rate_terms:
+            xs = ca.vertcat(lat, lon, t)
+            rates = ca.vertcat(lat_dot, lon_dot, 1.0)
+            dwn = ca.dot(ca.jacobian(wn, xs).T, rates)
+            dwe = ca.dot(ca.jacobian(we, xs).T, rates)
+        m = ac.mass_kg
+        V_dot = (T * ca.cos(phi) * ca.sin(theta) - drag_N(V, rho, ac)) / m \
+            - dwn * ca.cos(psi) - dwe * ca.sin(psi)                              # eq. 1
+        psi_dot = (T * ca.sin(phi) / m + dwn * ca.sin(psi) - dwe * ca.cos(psi)) / V  # eq. 2
+        P = power_terms(V, T, theta, rho, ac, CASADI).total_W                    # eq. 16
+        ode = tf * ca.vertcat(lat_dot, lon_dot, V_dot, psi_dot, P / 1e6)
+        rtol, atol = config.planner.checks.resim_rtol, config.planner.checks.resim_atol
+        dae = {"x": y, "t": s, "p": p, "ode": ode}
+        self.integrator = ca.integrator("resim", "cvodes", dae, 0.0, 1.0,
+                                        {"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
+        self.R = R
+
+    def run(self, thrust_N, pitch_rad, roll_rad, t0_s, duration_s, lat0, lon0, V0, psi0,
+            wind: WindField, dest_lat, dest_lon, energy_plan_J) -> ResimResult:
+        p = np.concatenate([thrust_N, pitch_rad, roll_rad, [t0_s, duration_s], wind.parameter_vector()])
+        out = self.integrator(x0=[lat0, lon0, V0, psi0, 0.0], p=p)
+        yf = np.asarray(out["xf"]).ravel()
+        miss = float(geodesy.distance_m(yf[0], yf[1], dest_lat, dest_lon, self.config.aircraft.cruise_altitude_m))
+        e = yf[4] * 1e6
+        return ResimResult(miss_m=miss, energy_J=float(e), energy_rel=float((e - energy_plan_J) / energy_plan_J),
+                           final_airspeed_mps=float(yf[2]), final_lat=float(yf[0]), final_lon=float(yf[1]))

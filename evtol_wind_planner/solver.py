@@ -1,0 +1,156 @@
+"""Build the NLP once per structure, solve it many times.
+
+A :class:`CollocationSolver` owns one IPOPT instance (CasADi ``nlpsol`` on an expanded SX graph, exact
+sparse first and second derivatives) for one :class:`~evtol_wind_planner.ocp.OcpSpec` and one mesh. Per
+solve only numbers change: the parameter vector (end points, scales, wind coefficients or grid values),
+the bounds and the initial guess (cold from the great circle, or warm from a previous solution with its
+multipliers). :class:`SolverCache` keeps them by key, so a planner process builds each NLP once.
+
+IPOPT's return status is mapped onto the package's status codes (:data:`IPOPT_STATUS`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .config import Config
+from .ocp import CruiseOcp, OcpSpec
+from .transcription import Transcribed, make_scheme
+
+IPOPT_STATUS = {
+    "Solve_Succeeded": "OK",
+    "Solved_To_Acceptable_Level": "OK",
+    "Infeasible_Problem_Detected": "INFEASIBLE",
+    "Maximum_Iterations_Exceeded": "MAX_ITERATIONS",
+    "Maximum_CpuTime_Exceeded": "TIMEOUT",
+    "Maximum_WallTime_Exceeded": "TIMEOUT",
+}
+
+Z_BOUNDS = (0.05, 20.0)  # t_f / t_ref; t_ref is the baseline's duration, so the optimum is near 1
+
+
+@dataclass
+class RawSolution:
+    w: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    objective: float
+    status: str            # one of the package's status codes
+    ipopt_status: str
+    iterations: int
+    solve_time_s: float
+    p: np.ndarray
+
+
+class CollocationSolver:
+    """One NLP (problem x scheme x mesh), built once."""
+
+    def __init__(self, spec: OcpSpec, wind_template, config: Config, max_wall_time_s: float | None = None):
+        tc = config.planner.transcription
+        self.spec = spec
+        self.config = config
+        self.ocp = CruiseOcp(spec, wind_template, config)
+        self.scheme = make_scheme(tc.scheme, tc.segments, tc.radau_degree)
+        t_build = time.perf_counter()
+        self.tr: Transcribed = self.scheme.transcribe(self.ocp)
+        ip = config.planner.ipopt
+        opts = {
+            "expand": True,
+            "print_time": False,
+            "error_on_fail": False,
+            "ipopt": {
+                "tol": ip.tol,
+                "acceptable_tol": ip.acceptable_tol,
+                "max_iter": ip.max_iter,
+                "mu_strategy": ip.mu_strategy,
+                "print_level": ip.print_level,
+                "linear_solver": ip.linear_solver,
+                "sb": "yes",
+            },
+        }
+        if max_wall_time_s is not None:
+            opts["ipopt"]["max_wall_time"] = float(max_wall_time_s)
+        nlp = {"x": self.tr.w, "p": self.tr.p, "f": self.tr.f, "g": self.tr.g}
+        self.nlpsol = ca.nlpsol("evtol_cruise", "ipopt", nlp, opts)
+        warm = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes",
+                                  "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                                  "mu_init": 1e-6}}
+        self.nlpsol_warm = ca.nlpsol("evtol_cruise_warm", "ipopt", nlp, warm)
+        self.build_time_s = time.perf_counter() - t_build
+        self.nw = self.tr.w.shape[0]
+
+    @property
+    def sample_s(self) -> np.ndarray:
+        return self.tr.sample_s
+
+    def bounds(self, xi_dest: tuple[float, float], V_ref: float):
+        """lbx, ubx: initial state at the origin, final at the destination (airspeed pinned to V_ref at
+        both ends when it is a state), controls, airspeed and z bounded."""
+        lbx = np.full(self.nw, -np.inf)
+        ubx = np.full(self.nw, np.inf)
+        lu, uu = self.ocp.control_bounds()
+        lbx[self.tr.u_index] = lu
+        ubx[self.tr.u_index] = uu
+        lx, ux = self.ocp.state_bounds(V_ref)
+        lbx[self.tr.x_index] = lx
+        ubx[self.tr.x_index] = ux
+        lbx[self.tr.first_x[:2]] = ubx[self.tr.first_x[:2]] = 0.0
+        lbx[self.tr.last_x[:2]] = ubx[self.tr.last_x[:2]] = xi_dest
+        if self.ocp.nx == 4:
+            lbx[self.tr.first_x[3]] = ubx[self.tr.first_x[3]] = 1.0
+            lbx[self.tr.last_x[3]] = ubx[self.tr.last_x[3]] = 1.0
+        lbx[self.tr.z_index], ubx[self.tr.z_index] = Z_BOUNDS
+        return lbx, ubx
+
+    def pack(self, X: np.ndarray, U: np.ndarray, z: float) -> np.ndarray:
+        """Decision vector from states (n_samples, nx), controls (n_samples, nu) at the samples and z."""
+        w = np.zeros(self.nw)
+        w[self.tr.x_index] = X
+        # each control variable takes the sample it is reported at (least squares of the sample map)
+        w[self.tr.u_index] = np.linalg.lstsq(self.tr.u_samples, U, rcond=None)[0]
+        w[self.tr.z_index] = z
+        return w
+
+    def unpack(self, w: np.ndarray):
+        """States (n_samples, nx), controls (n_samples, nu) at the samples, and z."""
+        return w[self.tr.x_index], self.tr.u_samples @ w[self.tr.u_index], float(w[self.tr.z_index])
+
+    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None) -> RawSolution:
+        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=self.tr.lbg, ubg=self.tr.ubg)
+        solver = self.nlpsol
+        if lam_x0 is not None and lam_g0 is not None:
+            args.update(lam_x0=lam_x0, lam_g0=lam_g0)
+            solver = self.nlpsol_warm
+        t = time.perf_counter()
+        sol = solver(**args)
+        dt = time.perf_counter() - t
+        st = solver.stats()
+        ipopt_status = st.get("return_status", "unknown")
+        status = IPOPT_STATUS.get(ipopt_status, "SOLVER_ERROR")
+        return RawSolution(w=np.asarray(sol["x"]).ravel(), lam_x=np.asarray(sol["lam_x"]).ravel(),
+                           lam_g=np.asarray(sol["lam_g"]).ravel(), objective=float(sol["f"]),
+                           status=status, ipopt_status=ipopt_status, iterations=int(st.get("iter_count", -1)),
+                           solve_time_s=dt, p=np.asarray(p, float))
+
+
+class SolverCache:
+    """Solvers by (spec, mesh, scheme, wall-time limit); each built on first use."""
+
+    def __init__(self, config: Config):
+        self.config = config
+        self._solvers: dict = {}
+
+    def get(self, spec: OcpSpec, wind_template, max_wall_time_s: float | None = None) -> CollocationSolver:
+        tc = self.config.planner.transcription
+        key = (spec, tc.scheme, tc.segments, tc.radau_degree, max_wall_time_s)
+        s = self._solvers.get(key)
+        if s is None:
+            s = self._solvers[key] = CollocationSolver(spec, wind_template, self.config, max_wall_time_s)
+        return s
+
+    def __len__(self) -> int:
+        return len(self._solvers)

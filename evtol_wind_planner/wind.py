@@ -1,0 +1,379 @@
+"""Wind fields behind one interface: (W_N, W_E) in m/s at (lat, lon[, t]) in radians.
+
+Conventions are those of :mod:`evtol_wind_planner.geodesy`: components point where the air moves *toward*;
+``t_s`` is absolute time in seconds (UNIX epoch for gridded fields with a time axis).
+
+Each field exists once, as a CasADi expression in the field's parameter vector ``p``; the numeric
+evaluation (baseline, re-simulation, tests) calls the very same expression with ``p`` filled in, so the
+optimizer and the independent checks can never see different winds. The NLP is built once per
+``structure_key()`` and receives ``parameter_vector()`` at solve time, so a wind update on the same grid,
+or a new uniform/linear model, does not rebuild the solver.
+
+Kinds
+-----
+* :class:`LinearWind` - W = a + b*lat + c*lon (lat/lon in radians), eqs. 26-29; uniform winds (eqs.
+  24-25) are the special case b = c = 0 and share the NLP.
+* :class:`GridWind` - samples on a regular lat/lon grid (optionally a time axis), interpolated by a cubic
+  B-spline through the samples (CasADi ``interpolant('bspline')`` with the samples as parameters: C2, so
+  IPOPT sees continuous second derivatives; bilinear interpolation has gradient jumps at every cell edge,
+  which stall the line search). Grids with fewer than 5 points on an axis use linear interpolation.
+  Several epochs are blended linearly in time (as FACET does).
+* :func:`fit_linear` - the paper's least-squares plane W = a + b*lat + c*lon with R^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["WindField", "LinearWind", "GridWind", "LinearFit", "fit_linear", "uniform", "calm",
+           "paper_wind", "PAPER_WINDS", "WindError"]
+
+
+class WindError(ValueError):
+    """A wind field is malformed; the message names the field and the value."""
+
+
+class WindField:
+    """Interface of every wind field. Subclasses define ``kind``, ``structure_key``,
+    ``parameter_vector`` and ``symbolic``."""
+
+    kind: str = "abstract"
+    name: str = "wind"
+    varies_in_time: bool = False
+
+    def structure_key(self) -> tuple:
+        raise NotImplementedError
+
+    def parameter_vector(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def symbolic(self, lat, lon, t, p):
+        """(W_N, W_E) as CasADi expressions of lat, lon (rad), t (s) and the parameter vector ``p``."""
+        raise NotImplementedError
+
+    def bounds_rad(self):
+        """(lat_min, lat_max, lon_min, lon_max) in radians where the field is defined, or None (everywhere)."""
+        return None
+
+    def contains(self, lat, lon) -> bool:
+        b = self.bounds_rad()
+        if b is None:
+            return True
+        eps = 1e-12
+        return bool(b[0] - eps <= lat <= b[1] + eps and b[2] - eps <= lon <= b[3] + eps)
+
+    # -- numeric evaluation through the same expression -------------------------------------------------
+    @cached_property
+    def _numeric(self) -> ca.Function:
+        lat, lon, t = ca.SX.sym("lat"), ca.SX.sym("lon"), ca.SX.sym("t")
+        p = ca.SX.sym("p", len(self.parameter_vector()))
+        wn, we = self.symbolic(lat, lon, t, p)
+        x = ca.vertcat(lat, lon, t)
+        jn, je = ca.jacobian(wn, x), ca.jacobian(we, x)
+        f = ca.Function("wind", [lat, lon, t, p], [ca.vertcat(wn, we, jn.T, je.T)])
+        return f
+
+    def evaluate(self, lat, lon, t_s=0.0):
+        """Wind and its partial derivatives at points (arrays broadcast).
+
+        Returns an array of shape (8, n): W_N, W_E (m/s), dW_N/d(lat, lon, t), dW_E/d(lat, lon, t)
+        (m/s per rad, per rad, per s).
+        """
+        lat, lon, t = np.broadcast_arrays(np.atleast_1d(np.asarray(lat, float)),
+                                          np.atleast_1d(np.asarray(lon, float)),
+                                          np.atleast_1d(np.asarray(t_s, float)))
+        out = self._numeric(lat.ravel()[None, :], lon.ravel()[None, :], t.ravel()[None, :],
+                            self.parameter_vector())
+        return np.asarray(out).reshape(8, -1)
+
+    def wind_mps(self, lat, lon, t_s=0.0):
+        """(W_N, W_E) in m/s at (lat, lon) radians and time ``t_s``; arrays in, arrays out."""
+        shape = np.broadcast(np.asarray(lat), np.asarray(lon), np.asarray(t_s)).shape
+        v = self.evaluate(lat, lon, t_s)
+        return v[0].reshape(shape), v[1].reshape(shape)
+
+    def max_speed_mps(self) -> float:
+        """An upper bound of the wind speed where the field is defined (for feasibility checks)."""
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        return self.name
+
+
+@dataclass(frozen=True, eq=False)
+class LinearWind(WindField):
+    """W_N = a_N + b_N*lat + c_N*lon and W_E = a_E + b_E*lat + c_E*lon; lat, lon in radians; W in m/s."""
+
+    a_N: float
+    b_N: float
+    c_N: float
+    a_E: float
+    b_E: float
+    c_E: float
+    name: str = "linear"
+    region_rad: tuple | None = None  # (lat_min, lat_max, lon_min, lon_max) where a fit is valid, or None
+
+    kind = "linear"
+
+    def __post_init__(self):
+        for k in ("a_N", "b_N", "c_N", "a_E", "b_E", "c_E"):
+            v = getattr(self, k)
+            if not np.isfinite(v):
+                raise WindError(f"{self.name}: coefficient {k}={v!r} is not finite")
+
+    def structure_key(self) -> tuple:
+        return ("linear",)
+
+    def parameter_vector(self) -> np.ndarray:
+        return np.array([self.a_N, self.b_N, self.c_N, self.a_E, self.b_E, self.c_E], float)
+
+    def symbolic(self, lat, lon, t, p):
+        return p[0] + p[1] * lat + p[2] * lon, p[3] + p[4] * lat + p[5] * lon
+
+    def wind_mps(self, lat, lon, t_s=0.0):  # a direct numpy path: same formula, no CasADi call
+        lat, lon = np.asarray(lat, float), np.asarray(lon, float)
+        shape = np.broadcast(lat, lon, np.asarray(t_s)).shape
+        return (np.broadcast_to(self.a_N + self.b_N * lat + self.c_N * lon, shape).copy(),
+                np.broadcast_to(self.a_E + self.b_E * lat + self.c_E * lon, shape).copy())
+
+    def bounds_rad(self):
+        return self.region_rad
+
+    @property
+    def is_uniform(self) -> bool:
+        return self.b_N == self.c_N == self.b_E == self.c_E == 0.0
+
+    def max_speed_mps(self) -> float:
+        if self.is_uniform:
+            return float(np.hypot(self.a_N, self.a_E))
+        if self.region_rad is None:
+            return float("inf")
+        la = np.array(self.region_rad[:2])
+        lo = np.array(self.region_rad[2:])
+        corners = np.array([(a, b) for a in la for b in lo])
+        wn, we = self.wind_mps(corners[:, 0], corners[:, 1])
+        return float(np.max(np.hypot(wn, we)))  # a plane's extremes lie on the corners
+
+    def describe(self) -> str:
+        if self.is_uniform:
+            return f"{self.name} (uniform W_N={self.a_N:g} m/s, W_E={self.a_E:g} m/s)"
+        return (f"{self.name} (linear W_N={self.a_N:g}{self.b_N:+g} lat{self.c_N:+g} lon, "
+                f"W_E={self.a_E:g}{self.b_E:+g} lat{self.c_E:+g} lon; rad)")
+
+
+def uniform(wind_north_mps: float, wind_east_mps: float, name: str = "uniform") -> LinearWind:
+    """A uniform wind (eqs. 24-25 form)."""
+    return LinearWind(float(wind_north_mps), 0.0, 0.0, float(wind_east_mps), 0.0, 0.0, name=name)
+
+
+def calm() -> LinearWind:
+    return uniform(0.0, 0.0, name="calm")
+
+
+# The paper's wind models, coefficients exactly as printed (lat, lon in radians).
+PAPER_WINDS = {
+    # eqs. 24-25: DFW, 19 Jan 2019 08:00 CST, uniform
+    "dfw": dict(a_N=-16.92, b_N=0.0, c_N=0.0, a_E=10.83, b_E=0.0, c_E=0.0),
+    # eqs. 26-27: New York, 24 Jan 2019 10:00 EST, linear fit (R^2 0.9764 / 0.9441)
+    "ny": dict(a_N=1218.0, b_N=-691.3, c_N=539.4, a_E=380.0, b_E=-253.5, c_E=153.9),
+    # eqs. 28-29: simulated DFW field, W_N from +15 to -15 m/s across the route, W_E = 15 m/s
+    "dfw-simulated": dict(a_N=-2931.03, b_N=0.0, c_N=-1736.68, a_E=15.0, b_E=0.0, c_E=0.0),
+}
+
+
+def paper_wind(name: str) -> LinearWind:
+    """One of the paper's wind models by name: ``dfw``, ``ny``, ``dfw-simulated``, or ``calm``."""
+    if name == "calm":
+        return calm()
+    try:
+        return LinearWind(**PAPER_WINDS[name], name=name)
+    except KeyError:
+        raise WindError(f"wind name {name!r} unknown; choose one of {['calm', *PAPER_WINDS]}") from None
+
+
+def _regular_axis(values, what: str) -> np.ndarray:
+    v = np.asarray(values, dtype=float).ravel()
+    if v.size < 2:
+        raise WindError(f"{what}: need at least 2 values, got {v.size}")
+    if not np.all(np.isfinite(v)):
+        raise WindError(f"{what}: non-finite value {v[~np.isfinite(v)][0]!r}")
+    d = np.diff(v)
+    if np.any(d <= 0):
+        i = int(np.argmax(d <= 0))
+        raise WindError(f"{what}: not strictly increasing at index {i + 1} ({v[i]!r} then {v[i + 1]!r})")
+    if np.max(np.abs(d - d.mean())) > 1e-6 * max(abs(d.mean()), 1e-12) + 1e-9:
+        i = int(np.argmax(np.abs(d - d.mean())))
+        raise WindError(f"{what}: irregular spacing (step {d[i]!r} at index {i}, mean {d.mean()!r})")
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class GridWind(WindField):
+    """Wind samples on a regular latitude/longitude grid, optionally at several epochs.
+
+    ``lat_deg`` (n_lat,), ``lon_deg`` (n_lon,) ascending and evenly spaced; ``wind_north_mps`` and
+    ``wind_east_mps`` of shape (n_lat, n_lon) or (n_time, n_lat, n_lon); ``times_s`` (n_time,) epoch
+    seconds when there is a time axis; ``valid_time_s`` the epoch the field is valid for (or None).
+    """
+
+    lat_deg: np.ndarray
+    lon_deg: np.ndarray
+    wind_north_mps: np.ndarray
+    wind_east_mps: np.ndarray
+    times_s: np.ndarray | None = None
+    valid_time_s: float | None = None
+    name: str = "grid"
+
+    kind = "grid"
+
+    def __post_init__(self):
+        lat = _regular_axis(self.lat_deg, f"{self.name}: latitude")
+        lon = _regular_axis(self.lon_deg, f"{self.name}: longitude")
+        if lat[0] < -90 or lat[-1] > 90:
+            raise WindError(f"{self.name}: latitude {lat[0] if lat[0] < -90 else lat[-1]!r} deg outside [-90, 90]")
+        if lon[0] < -180 or lon[-1] > 360:
+            raise WindError(f"{self.name}: longitude {lon[0] if lon[0] < -180 else lon[-1]!r} deg outside [-180, 360]")
+        wn = np.asarray(self.wind_north_mps, float)
+        we = np.asarray(self.wind_east_mps, float)
+        if wn.ndim == 2:
+            wn, we = wn[None], we[None]
+        expected = (lat.size, lon.size)
+        for label, w in (("wind_north", wn), ("wind_east", we)):
+            if w.ndim != 3 or w.shape[1:] != expected:
+                raise WindError(f"{self.name}: {label} has shape {np.shape(w)}, expected {expected} "
+                                f"(latitudes x longitudes) or (times, {expected[0]}, {expected[1]})")
+            bad = ~np.isfinite(w)
+            if bad.any():
+                k, i, j = np.argwhere(bad)[0]
+                raise WindError(f"{self.name}: {label} value {w[k, i, j]!r} at latitude {lat[i]:g} deg, "
+                                f"longitude {lon[j]:g} deg is not finite")
+        if wn.shape != we.shape:
+            raise WindError(f"{self.name}: wind_north shape {wn.shape} differs from wind_east shape {we.shape}")
+        times = None
+        if wn.shape[0] > 1:
+            if self.times_s is None:
+                raise WindError(f"{self.name}: {wn.shape[0]} epochs but no times_s")
+            times = _regular_axis(self.times_s, f"{self.name}: times_s")
+            if times.size != wn.shape[0]:
+                raise WindError(f"{self.name}: times_s has {times.size} values for {wn.shape[0]} epochs")
+        object.__setattr__(self, "lat_deg", lat)
+        object.__setattr__(self, "lon_deg", lon)
+        object.__setattr__(self, "wind_north_mps", wn)
+        object.__setattr__(self, "wind_east_mps", we)
+        object.__setattr__(self, "times_s", times)
+
+    @property
+    def n_time(self) -> int:
+        return self.wind_north_mps.shape[0]
+
+    @property
+    def varies_in_time(self) -> bool:  # type: ignore[override]
+        return self.n_time > 1
+
+    @property
+    def shape(self) -> tuple:
+        return (self.n_time, self.lat_deg.size, self.lon_deg.size)
+
+    def _method(self) -> str:
+        return "bspline" if min(self.lat_deg.size, self.lon_deg.size) >= 5 else "linear"
+
+    def structure_key(self) -> tuple:
+        return ("grid", self.shape, self._method())
+
+    def parameter_vector(self) -> np.ndarray:
+        lat, lon = np.radians(self.lat_deg), np.radians(self.lon_deg)
+        head = [lat[0], lat[1] - lat[0], lon[0], lon[1] - lon[0]]
+        if self.n_time > 1:
+            head += [self.times_s[0], self.times_s[1] - self.times_s[0]]
+        else:
+            head += [0.0, 1.0]
+        # CasADi interpolants take values with the first grid axis fastest: (lat, lon) -> order="F"
+        vals = [w[k].ravel(order="F") for w in (self.wind_north_mps, self.wind_east_mps) for k in range(self.n_time)]
+        return np.concatenate([np.asarray(head, float), *vals])
+
+    @cached_property
+    def _interpolant(self) -> ca.Function:
+        n_lat, n_lon = self.lat_deg.size, self.lon_deg.size
+        return ca.interpolant(f"{self.name}_grid", self._method(),
+                              [np.arange(n_lat, dtype=float), np.arange(n_lon, dtype=float)])
+
+    def symbolic(self, lat, lon, t, p):
+        n_t, n_lat, n_lon = self.shape
+        m = n_lat * n_lon
+        i = (lat - p[0]) / p[1]
+        j = (lon - p[2]) / p[3]
+        x = ca.vertcat(i, j)
+        f = self._interpolant
+        off = 6
+        wn_k = [f(x, p[off + k * m: off + (k + 1) * m]) for k in range(n_t)]
+        we_k = [f(x, p[off + (n_t + k) * m: off + (n_t + k + 1) * m]) for k in range(n_t)]
+        if n_t == 1:
+            return wn_k[0], we_k[0]
+        s = (t - p[4]) / p[5]  # fractional epoch index
+        s = ca.fmin(ca.fmax(s, 0), n_t - 1)
+        wn = 0
+        we = 0
+        for k in range(n_t):  # hat functions: linear in time between epochs, held beyond the ends
+            w = ca.fmax(0, 1 - ca.fabs(s - k))
+            wn += w * wn_k[k]
+            we += w * we_k[k]
+        return wn, we
+
+    def bounds_rad(self):
+        return (np.radians(self.lat_deg[0]), np.radians(self.lat_deg[-1]),
+                np.radians(self.lon_deg[0]), np.radians(self.lon_deg[-1]))
+
+    def max_speed_mps(self) -> float:
+        return float(np.max(np.hypot(self.wind_north_mps, self.wind_east_mps)))
+
+    def describe(self) -> str:
+        return (f"{self.name} (grid {self.lat_deg.size}x{self.lon_deg.size}"
+                f"{f'x{self.n_time} epochs' if self.n_time > 1 else ''}, lat {self.lat_deg[0]:.4f}..{self.lat_deg[-1]:.4f}, "
+                f"lon {self.lon_deg[0]:.4f}..{self.lon_deg[-1]:.4f} deg)")
+
+    @classmethod
+    def sample(cls, field: WindField, lat_deg, lon_deg, t_s: float = 0.0, name: str | None = None) -> "GridWind":
+        """Sample any field on the grid ``lat_deg`` x ``lon_deg``."""
+        la, lo = np.meshgrid(np.radians(lat_deg), np.radians(lon_deg), indexing="ij")
+        wn, we = field.wind_mps(la, lo, t_s)
+        return cls(np.asarray(lat_deg, float), np.asarray(lon_deg, float), wn, we,
+                   valid_time_s=None, name=name or f"{field.name}-grid")
+
+
+@dataclass(frozen=True)
+class LinearFit:
+    """W = a + b*lat + c*lon (lat, lon radians) fitted by least squares, with its R^2."""
+
+    a: float
+    b: float
+    c: float
+    r2: float
+    mean_mps: float
+    std_mps: float
+
+
+def fit_linear(lat_rad, lon_rad, values_mps) -> LinearFit:
+    """Least-squares plane through samples (the paper's curve fit, eqs. 26-27), with R^2.
+
+    R^2 = 1 - SS_res / SS_tot; a field with no variance (SS_tot = 0) that the plane reproduces has R^2 = 1.
+    """
+    lat = np.asarray(lat_rad, float).ravel()
+    lon = np.asarray(lon_rad, float).ravel()
+    w = np.asarray(values_mps, float).ravel()
+    if not (lat.size == lon.size == w.size) or w.size < 3:
+        raise WindError(f"fit_linear: need >= 3 samples of equal length, got {lat.size}, {lon.size}, {w.size}")
+    # centre the regressors: lat ~ 0.7 rad with a spread of 1e-3 makes the raw normal equations ill-conditioned
+    lat0, lon0 = lat.mean(), lon.mean()
+    A = np.column_stack([np.ones_like(lat), lat - lat0, lon - lon0])
+    coef, *_ = np.linalg.lstsq(A, w, rcond=None)
+    res = w - A @ coef
+    ss_tot = float(np.sum((w - w.mean()) ** 2))
+    ss_res = float(np.sum(res ** 2))
+    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else (1.0 if ss_res < 1e-20 else 0.0)
+    a = coef[0] - coef[1] * lat0 - coef[2] * lon0
+    return LinearFit(a=float(a), b=float(coef[1]), c=float(coef[2]), r2=r2,
+                     mean_mps=float(w.mean()), std_mps=float(w.std()))
