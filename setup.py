@@ -31,9 +31,17 @@ setup(
         "ros-jazzy-rclpy>=7.1,<8",
         "ros-jazzy-common-interfaces>=5.3,<6",
         "ros-jazzy-rmw-fastrtps-cpp>=8.4,<9",
+        # weather data and studies (issue: studies)
+        "xarray>=2024.1",
+        "netCDF4>=1.6,<2",
+        "cfgrib>=0.9.14,<0.10",
+        "eccodes>=2.37,<3",
+        "dask[distributed]>=2024.1",
+        "tqdm>=4.66,<5",
+        "matplotlib>=3.8,<4",
     ],
     extras_require={
-        "test": ["pytest>=8,<10", "hypothesis>=6.100,<7"],
+        "test": ["pytest>=8,<10", "hypothesis>=6.100,<7", "pytest-timeout>=2.3,<3"],
     },
     zip_safe=False,
     maintainer="evtol_wind_planner developers",
@@ -43,6 +51,9 @@ setup(
     entry_points={
         "console_scripts": [
             "evtol-wind-planner = evtol_wind_planner.cli:main",
+            "planner_node = evtol_wind_planner.nodes.planner_node:main",
+            "great_circle_node = evtol_wind_planner.nodes.great_circle_node:main",
+            "wind_field_node = evtol_wind_planner.nodes.wind_field_node:main",
         ],
     },
 )
