@@ -24,6 +24,11 @@ STATUS_CODES = {
     "INVALID_MISSION": "the mission is malformed or outside the configured limits",
     "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
     "WIND_COVERAGE": "an end point lies outside the wind grid",
+    # set by the ROS shell (evtol_wind_planner.nodes), never by the core
+    "QUEUE_OVERFLOW": "the planner node's request queue was full; the request was not planned",
+    "STALE_REQUEST": "the request waited in the queue longer than max_request_age_s; not planned",
+    "SUPERSEDED": "a newer request with the same request id replaced this one before it started",
+    "INACTIVE": "the planner node is not active (lifecycle state unconfigured or inactive); not planned",
 }
 
 SUMMARY_KEYS = ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations",
