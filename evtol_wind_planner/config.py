@@ -137,8 +137,9 @@ class AircraftConfig:
 class TranscriptionConfig:
     scheme: str = field(default="hermite_simpson",
                         metadata={"choices": ("hermite_simpson", "radau")})
-    segments: int = _spec(lambda v: 4 <= v <= 2000, "an integer in [4, 2000]", default=24)
+    segments: int = _spec(lambda v: 4 <= v <= 2000, "an integer in [4, 2000]", default=16)
     radau_degree: int = _spec(lambda v: 1 <= v <= 9, "an integer in [1, 9]", default=3)
+    end_clustering: float = _spec(lambda v: 0 <= v <= 1, "in [0, 1]", default=0.5)
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,8 @@ class CollocationSolver:
         self.spec = spec
         self.config = config
         self.ocp = CruiseOcp(spec, wind_template, config)
-        self.scheme = make_scheme(tc.scheme, tc.segments, tc.radau_degree)
+        self.scheme = make_scheme(tc.scheme, tc.segments, tc.radau_degree,
+                                  tc.end_clustering if spec.speed == "free" else 0.0)
         t_build = time.perf_counter()
         self.tr: Transcribed = self.scheme.transcribe(self.ocp)
         ip = config.planner.ipopt
@@ -146,7 +147,7 @@ class SolverCache:
 
     def get(self, spec: OcpSpec, wind_template, max_wall_time_s: float | None = None) -> CollocationSolver:
         tc = self.config.planner.transcription
-        key = (spec, tc.scheme, tc.segments, tc.radau_degree, max_wall_time_s)
+        key = (spec, tc, max_wall_time_s)
         s = self._solvers.get(key)
         if s is None:
             s = self._solvers[key] = CollocationSolver(spec, wind_template, self.config, max_wall_time_s)

@@ -54,11 +54,14 @@ class HermiteSimpson:
 
     name = "hermite_simpson"
 
-    def __init__(self, segments: int):
+    def __init__(self, segments: int, clustering: float = 0.0):
         self.N = int(segments)
+        self.edges = mesh_edges(self.N, clustering)
 
     def sample_s(self) -> np.ndarray:
-        return np.linspace(0.0, 1.0, 2 * self.N + 1)
+        e = self.edges
+        mids = 0.5 * (e[:-1] + e[1:])
+        return np.insert(e, np.arange(1, e.size), mids)
 
     def transcribe(self, ocp) -> Transcribed:
         N, nx, nu = self.N, ocp.nx, ocp.nu
@@ -81,10 +84,11 @@ class HermiteSimpson:
         s = self.sample_s()
         F = ocp.point.map(n_pts)
         dx, dJ, g = F(Xs, Us, z, p, ca.DM(s).T)
-        h = 1.0 / N
+        h = ca.DM(np.diff(self.edges)).T  # interval lengths (1, N)
         k, m, k1 = np.arange(0, n_pts - 1, 2), np.arange(1, n_pts, 2), np.arange(2, n_pts, 2)
-        simpson = Xs[:, k1] - Xs[:, k] - h / 6 * (dx[:, k] + 4 * dx[:, m] + dx[:, k1])
-        midpoint = Xs[:, m] - 0.5 * (Xs[:, k] + Xs[:, k1]) - h / 8 * (dx[:, k] - dx[:, k1])
+        hx = ca.repmat(h, nx, 1)
+        simpson = Xs[:, k1] - Xs[:, k] - hx / 6 * (dx[:, k] + 4 * dx[:, m] + dx[:, k1])
+        midpoint = Xs[:, m] - 0.5 * (Xs[:, k] + Xs[:, k1]) - hx / 8 * (dx[:, k] - dx[:, k1])
         J = ca.sum2(h / 6 * (dJ[:, k] + 4 * dJ[:, m] + dJ[:, k1]))
         defects = ca.vertcat(simpson, midpoint)  # (2 nx, N)
         lbp, ubp = ocp.path_lbg, ocp.path_ubg
@@ -118,8 +122,9 @@ class HermiteSimpson:
 class RadauCollocation:
     name = "radau"
 
-    def __init__(self, segments: int, degree: int = 3):
+    def __init__(self, segments: int, degree: int = 3, clustering: float = 0.0):
         self.N, self.d = int(segments), int(degree)
+        self.edges = mesh_edges(self.N, clustering)
         tau = np.asarray(ca.collocation_points(self.d, "radau"))
         self.tau = np.concatenate([[0.0], tau])
         d = self.d
@@ -137,13 +142,13 @@ class RadauCollocation:
             self.B[j] = np.polyint(poly)(1.0)
 
     def sample_s(self) -> np.ndarray:
-        h = 1.0 / self.N
-        pts = [0.0] + [(i + t) * h for i in range(self.N) for t in self.tau[1:]]
+        e = self.edges
+        pts = [0.0] + [e[i] + t * (e[i + 1] - e[i]) for i in range(self.N) for t in self.tau[1:]]
         return np.asarray(pts)
 
     def transcribe(self, ocp) -> Transcribed:
         N, d, nx, nu = self.N, self.d, ocp.nx, ocp.nu
-        h = 1.0 / N
+        hs = np.diff(self.edges)
         n_col = N * d
         # layout: [x0, (x_ij, u_ij for j=1..d) for each interval, z]; x at an interval end is its last
         # Radau point (tau_d = 1), so continuity is built in. Controls and path constraints live on the
@@ -169,7 +174,7 @@ class RadauCollocation:
             xs = [x0 if i == 0 else Xc[:, i * d - 1]] + [Xc[:, i * d + j] for j in range(d)]
             for r in range(1, d + 1):
                 xp = sum(self.C[j, r] * xs[j] for j in range(d + 1))
-                rows.append(xp - h * dx[:, i * d + r - 1])
+                rows.append(xp - hs[i] * dx[:, i * d + r - 1])
                 defect_rows.append(np.arange(row, row + nx))
                 row += nx
                 lbg.append(np.zeros(nx))
@@ -178,7 +183,7 @@ class RadauCollocation:
             lbg += [lbp] * d
             ubg += [ubp] * d
             row += ng * d
-            J += h * sum(self.B[r] * dJ[:, i * d + r - 1] for r in range(1, d + 1))
+            J += hs[i] * sum(self.B[r] * dJ[:, i * d + r - 1] for r in range(1, d + 1))
         x_index = np.vstack([np.arange(nx)] + [nx + c * (nx + nu) + np.arange(nx) for c in range(n_col)])
         u_index = np.vstack([nx + c * (nx + nu) + nx + np.arange(nu) for c in range(n_col)])
         # the control reported at s = 0 is that of the first collocation point
@@ -188,9 +193,20 @@ class RadauCollocation:
                            first_x=x_index[0], last_x=x_index[-1], defect_rows=np.concatenate(defect_rows))
 
 
-def make_scheme(name: str, segments: int, radau_degree: int = 3):
+def mesh_edges(segments: int, clustering: float) -> np.ndarray:
+    """Interval edges on [0, 1]: uniform for ``clustering`` 0, cosine-clustered toward both ends for 1.
+
+    Blends s_i = i/N with the Chebyshev-Gauss-Lobatto points (1 - cos(pi i/N))/2. Clustering resolves the
+    short speed transients at both ends of a ``speed=free`` plan (the airspeed is pinned there) without
+    refining the long cruise in between.
+    """
+    u = np.linspace(0.0, 1.0, segments + 1)
+    return (1 - clustering) * u + clustering * 0.5 * (1 - np.cos(np.pi * u))
+
+
+def make_scheme(name: str, segments: int, radau_degree: int = 3, clustering: float = 0.0):
     if name == "hermite_simpson":
-        return HermiteSimpson(segments)
+        return HermiteSimpson(segments, clustering)
     if name == "radau":
-        return RadauCollocation(segments, radau_degree)
+        return RadauCollocation(segments, radau_degree, clustering)
     raise ValueError(f"transcription scheme {name!r} unknown (hermite_simpson, radau)")

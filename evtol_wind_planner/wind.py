@@ -298,7 +298,7 @@ class GridWind(WindField):
     @cached_property
     def _interpolant(self) -> ca.Function:
         n_lat, n_lon = self.lat_deg.size, self.lon_deg.size
-        return ca.interpolant(f"{self.name}_grid", self._method(),
+        return ca.interpolant("wind_grid", self._method(),
                               [np.arange(n_lat, dtype=float), np.arange(n_lon, dtype=float)])
 
     def symbolic(self, lat, lon, t, p):

@@ -1,0 +1,52 @@
+"""The command-line entry point, run as a user would (the installed console script)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXE = str(Path(sys.executable).with_name("evtol-wind-planner"))
+KEYS = {"energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations", "solve_time_ms",
+        "resim_miss_m", "mode", "speed"}
+
+
+def run(*args, cwd="/"):
+    return subprocess.run([EXE, *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+def test_plan_json_table_7_from_any_directory():
+    r = run("plan", "--origin", "32.901767,-97.193954", "--destination", "32.897850,-96.204208",
+            "--wind", "dfw-simulated", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert set(out) == KEYS
+    assert out["mode"] == "wind_optimal" and out["speed"] == "fixed" and out["solver_status"] == "OK"
+    assert out["duration_s"] == pytest.approx(1413.76, rel=5e-3)
+
+
+def test_plan_baseline_uniform_wind_by_hand():
+    # due north 30 nm... in a uniform 10 m/s tailwind: ground speed 60.41 m/s, power 157.34 kW
+    r = run("plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--wind", "uniform:10,0",
+            "--mode", "baseline", "--json")
+    out = json.loads(r.stdout)
+    d_m = 0.5 * 3.141592653589793 / 180 * (6371008.8 + 487.68)
+    assert out["duration_s"] == pytest.approx(d_m / 60.41, rel=1e-6)
+    assert out["energy_MJ"] == pytest.approx(157.3375e3 * d_m / 60.41 / 1e6, rel=1e-4)
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["plan", "--origin", "95,1", "--destination", "40,-74"], "--origin: latitude 95.0 outside [-90, 90]"),
+    (["plan", "--origin", "40,-74", "--destination", "40.5"], "--destination: expected LAT,LON"),
+    (["plan", "--origin", "40,-74", "--destination", "40.5,-74", "--wind", "breezy"], "--wind: 'breezy' unknown"),
+    (["plan", "--origin", "40,-74", "--destination", "40.5,-74", "--mode", "fast"], "--mode"),
+    (["--config", "/nonexistent.yaml", "plan", "--origin", "40,-74", "--destination", "40.5,-74"],
+     "/nonexistent.yaml: cannot read"),
+])
+def test_bad_arguments_one_line_exit_2(args, needle):
+    r = run(*args)
+    assert r.returncode == 2
+    assert needle in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr

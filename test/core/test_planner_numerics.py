@@ -1,0 +1,153 @@
+"""Numerics of the planner: mesh convergence, schemes, speed policies, re-simulation, the guard."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from evtol_wind_planner import geodesy
+from evtol_wind_planner.baseline import fly_great_circle
+from evtol_wind_planner.config import TranscriptionConfig
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.paper import KEWR, routes
+from evtol_wind_planner.planner import Planner
+from evtol_wind_planner.wind import paper_wind
+
+NY_HEAD = {r.scenario: r for r in routes("ny")}["headwind"]
+T7 = routes("dfw-simulated")[0]
+
+
+def mission_of(route):
+    return Mission.from_degrees(route.origin_deg, route.destination_deg)
+
+
+def with_mesh(config, **kw):
+    tc = dataclasses.replace(config.planner.transcription, **kw)
+    return Planner(config.with_planner(transcription=tc))
+
+
+@pytest.mark.parametrize("route", [NY_HEAD, T7], ids=["ny-headwind", "table-7"])
+@pytest.mark.parametrize("speed", ["fixed", "free"])
+def test_mesh_refinement_changes_energy_by_less_than_0_1_percent(config, route, speed):
+    n = config.planner.transcription.segments
+    e = []
+    for k in (1, 2, 4):
+        r = with_mesh(config, segments=n * k).plan(mission_of(route), paper_wind(route.wind), "wind_optimal", speed)
+        assert r.ok, r.message
+        e.append(r.summary.energy_MJ)
+    assert abs(e[1] - e[0]) / e[2] < 1e-3
+    assert abs(e[2] - e[0]) / e[2] < 1e-3
+
+
+def test_radau_and_hermite_simpson_agree(config, planner):
+    radau = with_mesh(config, scheme="radau", segments=24, radau_degree=3)
+    for route in (NY_HEAD, T7):
+        a = planner.plan(mission_of(route), paper_wind(route.wind), "wind_optimal", "fixed")
+        b = radau.plan(mission_of(route), paper_wind(route.wind), "wind_optimal", "fixed")
+        assert a.ok and b.summary.solver_status in ("OK", "RESIM_MISS")
+        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-4)
+
+
+def test_resimulation_reproduces_the_plan(planner):
+    for route in (NY_HEAD, T7):
+        r = planner.plan(mission_of(route), paper_wind(route.wind), "wind_optimal", "fixed")
+        assert r.summary.resim_miss_m < 1e-3 * mission_of(route).distance_m()
+        assert abs(r.summary.resim_energy_rel) < 1e-4
+        # an independent invariant: the along-path integral of ground speed is the track length
+        tr = r.trajectory
+        track = np.trapezoid(tr.ground_speed_mps, tr.t_s)
+        assert track == pytest.approx(r.ground_track_distance_m, rel=2e-3)
+
+
+@pytest.mark.parametrize("route", [NY_HEAD, T7, {r.scenario: r for r in routes("ny")}["tailwind"]],
+                         ids=["ny-headwind", "table-7", "ny-tailwind"])
+def test_free_speed_never_costs_more_than_fixed_and_respects_pmax(planner, config, route):
+    m, w = mission_of(route), paper_wind(route.wind)
+    fixed = planner.plan(m, w, "wind_optimal", "fixed")
+    free = planner.plan(m, w, "wind_optimal", "free")
+    assert free.ok, free.message
+    assert free.summary.energy_MJ <= fixed.summary.energy_MJ * (1 + 1e-9)
+    assert free.summary.max_power_kW <= config.aircraft.max_power_W / 1e3 * (1 + 1e-6)
+    tr = free.trajectory
+    lim = config.planner.limits
+    # airspeed pinned at both ends, bounds not binding in between (the headwind route wants > 60 m/s)
+    assert tr.airspeed_mps[0] == pytest.approx(config.aircraft.cruise_airspeed_mps)
+    assert tr.airspeed_mps[-1] == pytest.approx(config.aircraft.cruise_airspeed_mps)
+    assert lim.min_airspeed_mps + 1 < tr.airspeed_mps.min() and tr.airspeed_mps.max() < lim.max_airspeed_mps - 1
+    if route is NY_HEAD:
+        assert np.median(tr.airspeed_mps) > 60.0
+
+
+def test_cached_and_warm_plans_equal_cold_plans(config):
+    cold = Planner(config)
+    m, w = mission_of(NY_HEAD), paper_wind("ny")
+    first = cold.plan(m, w)
+    again = cold.plan(m, w)  # the NLP is built once and reused
+    assert len(cold.solvers) == 1
+    assert again.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-6)
+    shifted = paper_wind("ny")
+    shifted = dataclasses.replace(shifted, a_N=shifted.a_N + 2.0)
+    warm = cold.plan(m, shifted, warm_start=first)
+    fresh = Planner(config).plan(m, shifted)
+    assert warm.ok and fresh.ok
+    assert warm.summary.energy_MJ == pytest.approx(fresh.summary.energy_MJ, rel=1e-6)
+    assert warm.summary.energy_MJ != pytest.approx(first.summary.energy_MJ, rel=1e-3)
+
+
+def test_local_optimum_guard_recovers_from_a_bad_guess(config, monkeypatch):
+    """A heading guess that winds once around (what a naive 2 pi unwrap of the guess produces) converges
+    to a local optimum that flies a loop: 231.7 MJ on Table 7's route against 224.8 MJ for the great circle
+    (measured). The guard must notice and return a plan no worse than the baseline."""
+    p = Planner(config)
+    m, w = mission_of(T7), paper_wind("dfw-simulated")
+    good = p.plan(m, w)
+    original = Planner._guess
+
+    def detour(self, solver, mission, base, V_ref):  # the wind-optimal solve starts from a looping guess
+        w0 = original(self, solver, mission, base, V_ref)
+        if solver.spec.mode != "wind_optimal":
+            return w0
+        X = w0[solver.tr.x_index]
+        X[:, 2] += 2 * np.pi * solver.sample_s  # heading winds once around
+        w0[solver.tr.x_index] = X
+        return w0
+
+    monkeypatch.setattr(Planner, "_guess", detour)
+    bad = p.plan(m, w)
+    base = fly_great_circle(m, w, config)
+    assert bad.status == "OK_RETRIED", bad.message
+    assert bad.summary.energy_MJ <= base.summary.energy_MJ * (1 + 1e-6)
+    assert bad.summary.energy_MJ == pytest.approx(good.summary.energy_MJ, rel=1e-4)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(bearing=st.floats(0, 360), length_nm=st.floats(20, 60), dlat=st.floats(-0.1, 0.1), dlon=st.floats(-0.1, 0.1))
+def test_random_ny_routes_wind_optimal_never_worse_than_baseline(planner, config, bearing, length_nm, dlat, dlon):
+    la0, lo0 = np.radians(KEWR[0] + dlat), np.radians(KEWR[1] + dlon)
+    la1, lo1 = geodesy.destination_point(la0, lo0, np.radians(bearing), length_nm * geodesy.METERS_PER_NM,
+                                         config.aircraft.cruise_altitude_m)
+    m = Mission(float(la0), float(lo0), float(la1), float(lo1))
+    w = paper_wind("ny")
+    base = fly_great_circle(m, w, config)
+    wo = planner.plan(m, w, "wind_optimal", "fixed")
+    gc = planner.plan(m, w, "great_circle", "fixed")
+    assert wo.ok and gc.ok, (wo.message, gc.message)
+    assert wo.summary.energy_MJ <= base.summary.energy_MJ * (1 + 1e-6)
+    assert gc.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=2e-3)
+
+
+def test_bad_missions_are_reported_not_raised(planner):
+    w = paper_wind("ny")
+    same = Mission.from_degrees(KEWR, (KEWR[0], KEWR[1] + 1e-7))
+    r = planner.plan(same, w)
+    assert r.status == "INVALID_MISSION" and "identical" in r.message and r.summary is None
+    far = Mission.from_degrees(KEWR, (KEWR[0] + 3.0, KEWR[1]))
+    r = planner.plan(far, w)
+    assert r.status == "INVALID_MISSION" and "exceeds the maximum 100.0 nm" in r.message
+    r = planner.plan(mission_of(NY_HEAD), w, mode="fastest")
+    assert r.status == "INVALID_MISSION" and "'fastest'" in r.message
+    from evtol_wind_planner.wind import uniform
+    r = planner.plan(mission_of(NY_HEAD), uniform(0.0, 55.0))
+    assert r.status == "WIND_INFEASIBLE" and "55.0 m/s" in r.message
