@@ -152,7 +152,7 @@ class Planner:
         key = (tuple(solver.sample_s), wind.structure_key())
         r = self._resims.get(key)
         if r is None:
-            r = self._resims[key] = Resimulator(solver.sample_s, wind, self.config)
+            r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config)
         return r
 
     def _assemble(self, solver, raw: RawSolution, mission: Mission, wind: WindField, mode: str, speed: str,

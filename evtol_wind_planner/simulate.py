@@ -1,14 +1,16 @@
 """Independent re-simulation of every plan.
 
 The optimised controls T(t), theta(t), phi(t) - reported at the collocation samples - are interpolated
-by a cubic spline in time and the *full* equations of motion, eqs. 1-4 with the airspeed a state (not
+by the polynomial through each interval's samples (quadratic for Hermite-Simpson: node, midpoint, node)
+and the *full* equations of motion, eqs. 1-4 with the airspeed a state (not
 the quasi-steady elimination the NLP uses), are integrated by CVODES (BDF/Adams with adaptive steps,
 tight tolerances) together with the energy int P dt. Nothing of the collocation (its defects, its
 quadrature, its scaling) is reused; only the wind expression and the power model are shared, being the
 model itself. The check reports the miss distance at the destination and the relative energy difference.
 
 The integrator is built once per (sample grid, wind structure) and takes the controls, end time and wind
-as parameters, so a check costs about a millisecond.
+as parameters; for analytic (linear/uniform) winds the right-hand side is a plain SX expression, so a
+check costs a few milliseconds.
 """
 
 from __future__ import annotations
@@ -35,8 +37,28 @@ class ResimResult:
     final_lon: float
 
 
+def piecewise_lagrange(s, values, sample_s, groups):
+    """The piecewise polynomial (in s) through ``values`` at ``sample_s``, one polynomial per group."""
+    out = 0
+    last = len(groups) - 1
+    for i, g in enumerate(groups):
+        nodes = sample_s[g]
+        poly = 0
+        for j, sj in enumerate(nodes):
+            basis = 1
+            for r, sr in enumerate(nodes):
+                if r != j:
+                    basis = basis * (s - sr) / (sj - sr)
+            poly = poly + values[int(g[j])] * basis
+        # the first and last pieces extend beyond [0, 1] (an adaptive integrator may probe there)
+        lower = 1 if i == 0 else (s >= nodes[0])
+        upper = 1 if i == last else (s < nodes[-1])
+        out = out + lower * upper * poly
+    return out
+
+
 class Resimulator:
-    def __init__(self, sample_s: np.ndarray, wind_template: WindField, config: Config):
+    def __init__(self, sample_s: np.ndarray, groups, wind_template: WindField, config: Config):
         self.config = config
         ac = config.aircraft
         self.sample_s = np.asarray(sample_s, float)
@@ -44,14 +66,13 @@ class Resimulator:
         rho = density_kgpm3(ac.cruise_altitude_m)
         R = geodesy.EARTH_RADIUS_M + ac.cruise_altitude_m
         n_wind = len(wind_template.parameter_vector())
-        y = ca.MX.sym("y", 5)           # lat, lon (rad), V (m/s), psi (rad), E (MJ)
-        s = ca.MX.sym("s")              # normalised time (the integrator's own time variable)
-        p = ca.MX.sym("p", 3 * n + 2 + n_wind)
-        method = "bspline" if n >= 5 else "linear"
-        spline = ca.interpolant("controls", method, [self.sample_s])
-        T = spline(s, p[0:n])
-        theta = spline(s, p[n:2 * n])
-        phi = spline(s, p[2 * n:3 * n])
+        sym = ca.SX if wind_template.kind == "linear" else ca.MX  # interpolants need MX
+        y = sym.sym("y", 5)             # lat, lon (rad), V (m/s), psi (rad), E (MJ)
+        s = sym.sym("s")                # normalised time (the integrator's own time variable)
+        p = sym.sym("p", 3 * n + 2 + n_wind)
+        T = piecewise_lagrange(s, p[0:n], self.sample_s, groups)
+        theta = piecewise_lagrange(s, p[n:2 * n], self.sample_s, groups)
+        phi = piecewise_lagrange(s, p[2 * n:3 * n], self.sample_s, groups)
         t0, tf = p[3 * n], p[3 * n + 1]
         pw = p[3 * n + 2:]
         lat, lon, V, psi = y[0], y[1], y[2], y[3]

@@ -63,6 +63,10 @@ class HermiteSimpson:
         mids = 0.5 * (e[:-1] + e[1:])
         return np.insert(e, np.arange(1, e.size), mids)
 
+    def sample_groups(self) -> list[np.ndarray]:
+        """Sample indices of each interval (node, midpoint, node)."""
+        return [np.arange(2 * i, 2 * i + 3) for i in range(self.N)]
+
     def transcribe(self, ocp) -> Transcribed:
         N, nx, nu = self.N, ocp.nx, ocp.nu
         n_pts = 2 * N + 1
@@ -145,6 +149,10 @@ class RadauCollocation:
         e = self.edges
         pts = [0.0] + [e[i] + t * (e[i + 1] - e[i]) for i in range(self.N) for t in self.tau[1:]]
         return np.asarray(pts)
+
+    def sample_groups(self) -> list[np.ndarray]:
+        """Sample indices of each interval (its start and its d Radau points)."""
+        return [np.arange(i * self.d, (i + 1) * self.d + 1) for i in range(self.N)]
 
     def transcribe(self, ocp) -> Transcribed:
         N, d, nx, nu = self.N, self.d, ocp.nx, ocp.nu
