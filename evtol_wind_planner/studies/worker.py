@@ -1,0 +1,122 @@
+"""What runs in a worker process: one :class:`~evtol_wind_planner.planner.Planner` per process, built on
+first use and reused for every task (CasADi solvers are not thread-safe: a lock keeps a process with several
+worker threads, e.g. a Dask worker, to one solve at a time).
+
+Winds travel as plain *payloads* (numbers and arrays) and are rebuilt and cached here by their key, so no
+CasADi object is ever pickled.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import threading
+import traceback
+
+import numpy as np
+
+from ..mission import Mission, MissionError
+from ..wind import GridWind, LinearWind, WindField
+
+_LOCK = threading.Lock()
+_STATE: dict = {"config": None, "planner": None, "winds": {}}
+
+ROW_KEYS = ("key", "route", "scenario", "mode", "speed", "origin_lat", "origin_lon", "destination_lat",
+            "destination_lon", "status", "energy_MJ", "duration_s", "distance_nm", "max_power_kW", "iterations",
+            "resim_miss_m", "solve_time_ms", "message")
+TRAJ_KEYS = ("t_s", "lat_rad", "lon_rad", "airspeed_mps", "heading_rad", "roll_rad", "ground_speed_mps",
+             "wind_north_mps", "wind_east_mps")
+
+
+def wind_payload(w: WindField) -> dict:
+    if isinstance(w, LinearWind):
+        p = {"kind": "linear", "coef": [float(x) for x in w.parameter_vector()], "name": w.name,
+             "region_rad": None if w.region_rad is None else [float(x) for x in w.region_rad]}
+    elif isinstance(w, GridWind):
+        p = {"kind": "grid", "lat_deg": w.lat_deg, "lon_deg": w.lon_deg, "wn": w.wind_north_mps,
+             "we": w.wind_east_mps, "times_s": w.times_s, "valid_time_s": w.valid_time_s, "name": w.name}
+    else:
+        raise TypeError(f"cannot ship a {type(w).__name__} to workers")
+    h = hashlib.sha1(repr(p["kind"]).encode())
+    for v in p.values():
+        h.update(np.asarray(v).tobytes() if isinstance(v, np.ndarray) else repr(v).encode())
+    p["key"] = h.hexdigest()
+    return p
+
+
+def wind_from_payload(p: dict) -> WindField:
+    w = _STATE["winds"].get(p["key"])
+    if w is None:
+        if p["kind"] == "linear":
+            c = p["coef"]
+            w = LinearWind(*c, name=p["name"], region_rad=None if p["region_rad"] is None else tuple(p["region_rad"]))
+        else:
+            wn, we = p["wn"], p["we"]
+            if wn.shape[0] == 1:
+                wn, we = wn[0], we[0]
+            w = GridWind(p["lat_deg"], p["lon_deg"], wn, we, times_s=p["times_s"], valid_time_s=p["valid_time_s"],
+                         name=p["name"])
+        _STATE["winds"] = {p["key"]: w}  # keep one: a study uses one wind
+    return w
+
+
+def init_worker(config, payload: dict | None = None) -> None:
+    """ProcessPoolExecutor initializer: build the Planner (and the wind) once for this process."""
+    _planner(config)
+    _STATE["payload"] = payload
+    if payload is not None:
+        wind_from_payload(payload)
+
+
+def _planner(config):
+    from ..planner import Planner
+
+    if _STATE["planner"] is None or _STATE["config"] != config:
+        _STATE["planner"] = Planner(config)
+        _STATE["config"] = config
+    return _STATE["planner"]
+
+
+def _f(v) -> float:
+    return float("nan") if v is None else float(v)
+
+
+def solve_task(task: dict, payload: dict, config) -> dict:
+    """Plan one task; returns {'row': {...ROW_KEYS}, 'trajectory': {...} or None}. Never raises."""
+    row = {k: "" for k in ROW_KEYS}
+    row.update({k: task[k] for k in ("key", "route", "scenario", "mode", "speed")})
+    (row["origin_lat"], row["origin_lon"]), (row["destination_lat"], row["destination_lon"]) = (
+        task["origin_deg"], task["destination_deg"])
+    traj = None
+    with _LOCK:
+        try:
+            planner = _planner(config)
+            wind = wind_from_payload(payload)
+            mission = Mission.from_degrees(task["origin_deg"], task["destination_deg"],
+                                           departure_time_s=task["departure_time_s"], request_id=task["key"])
+            res = planner.plan(mission, wind, task["mode"], task["speed"])
+            row["status"], row["message"] = res.status, res.message
+            s = res.summary
+            for k in ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "resim_miss_m", "solve_time_ms"):
+                row[k] = _f(getattr(s, k)) if s is not None else math.nan
+            row["iterations"] = int(s.iterations) if s is not None else -1
+            if res.trajectory is not None:
+                tr = res.trajectory
+                traj = {k: np.asarray(getattr(tr, k)).tolist() for k in TRAJ_KEYS}
+                traj["power_W"] = tr.power_W.tolist()
+        except MissionError as exc:
+            row.update(status="INVALID_MISSION", message=str(exc))
+        except Exception as exc:  # noqa: BLE001 - a study reports every failure as a row, never dies
+            row.update(status="ERROR", message=f"{type(exc).__name__}: {exc} "
+                                               f"({traceback.format_exc(limit=1).splitlines()[-1]})")
+    for k in ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "resim_miss_m", "solve_time_ms"):
+        if row[k] == "":
+            row[k] = math.nan
+    if row["iterations"] == "":
+        row["iterations"] = -1
+    return {"row": row, "trajectory": traj}
+
+
+def solve_task_pool(task: dict) -> dict:
+    """For ProcessPoolExecutor: the config and wind were installed by :func:`init_worker`."""
+    return solve_task(task, _STATE["payload"], _STATE["config"])

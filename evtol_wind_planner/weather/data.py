@@ -1,0 +1,226 @@
+"""Wind data as read from a file: the native grid (:class:`NativeWind`) and the cruise-level product on a
+regular latitude/longitude grid (:class:`WindData`) that the planner and the analyses use.
+
+The pipeline (``read_wind`` in :mod:`.readers`): native levels -> the cruise altitude (linear in height,
+per column and epoch, between the two levels that bracket it) -> earth-relative components (rotation of
+grid-relative u/v, :mod:`.lambert`) -> crop to the region -> resample to a regular lat/lon grid (10 km by
+default, as the paper) by linear interpolation on a Delaunay triangulation of the native points.
+
+Units: m/s toward north/east, degrees at the edges (axes), seconds since the UNIX epoch for times.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import LinearNDInterpolator
+
+from ..geodesy import EARTH_RADIUS_M
+from ..wind import GridWind, WindError
+from .lambert import LambertConformal, grid_to_earth
+
+CRUISE_ALTITUDE_M = 487.68  # 1600 ft MSL (the paper's cruise level)
+KM_PER_DEG = EARTH_RADIUS_M * np.pi / 180 / 1000.0
+
+
+def iso_utc(epoch_s: float) -> str:
+    """ISO 8601 UTC ('2019-01-24T15:00:00Z') of a UNIX time."""
+    t = _dt.datetime.fromtimestamp(float(epoch_s), tz=_dt.timezone.utc)
+    return t.strftime("%Y-%m-%dT%H:%M:%SZ") if t.microsecond == 0 else t.isoformat().replace("+00:00", "Z")
+
+
+def parse_iso(text: str, what: str = "time") -> float:
+    """UNIX seconds of an ISO 8601 time; naive times are UTC."""
+    try:
+        t = _dt.datetime.fromisoformat(text.strip().replace("Z", "+00:00"))
+    except ValueError:
+        raise WindError(f"{what}: {text!r} is not an ISO 8601 time (e.g. 2019-01-24T15:00Z)") from None
+    if t.tzinfo is None:
+        t = t.replace(tzinfo=_dt.timezone.utc)
+    return t.timestamp()
+
+
+@dataclass
+class NativeWind:
+    """Winds on the file's own grid, all levels: arrays (time, level, y, x), rows ordered south to north.
+
+    ``heights_m`` holds the height MSL of every sample (geopotential height for isobaric levels) or is None
+    when the levels are heights MSL themselves (``level_values`` in m). ``grid_relative``: u/v along the
+    grid axes (needs ``projection``)."""
+
+    source: str
+    times_s: np.ndarray
+    lat_deg: np.ndarray        # (ny, nx)
+    lon_deg: np.ndarray        # (ny, nx), in [-180, 180)
+    level_kind: str            # 'isobaric' | 'height_msl'
+    level_values: np.ndarray   # (nl,) hPa or m
+    level_units: str
+    u: np.ndarray              # (nt, nl, ny, nx), m/s
+    v: np.ndarray
+    heights_m: np.ndarray | None
+    grid_relative: bool
+    projection: LambertConformal | None = None
+    grid_name: str = "regular_ll"
+
+
+@dataclass(frozen=True, eq=False)
+class WindData:
+    """Cruise-level winds on a regular lat/lon grid: ``wind_*_mps`` of shape (time, lat, lon)."""
+
+    source: str
+    level: str
+    times_s: np.ndarray
+    lat_deg: np.ndarray
+    lon_deg: np.ndarray
+    wind_north_mps: np.ndarray
+    wind_east_mps: np.ndarray
+    notes: dict = field(default_factory=dict)
+
+    @property
+    def n_time(self) -> int:
+        return int(self.times_s.size)
+
+    def speed_mps(self) -> np.ndarray:
+        return np.hypot(self.wind_north_mps, self.wind_east_mps)
+
+    def mean_speed_mps(self) -> np.ndarray:
+        """Spatial mean wind speed per epoch (the paper's strongest-wind criterion), shape (time,)."""
+        return self.speed_mps().reshape(self.n_time, -1).mean(axis=1)
+
+    def region_deg(self) -> tuple[float, float, float, float]:
+        return (float(self.lat_deg[0]), float(self.lat_deg[-1]), float(self.lon_deg[0]), float(self.lon_deg[-1]))
+
+    def index_of(self, epoch_s: float) -> int:
+        i = int(np.argmin(np.abs(self.times_s - epoch_s)))
+        if abs(self.times_s[i] - epoch_s) > 0.5:
+            raise WindError(f"{self.source}: no epoch {iso_utc(epoch_s)}; the file has "
+                            f"{iso_utc(self.times_s[0])} .. {iso_utc(self.times_s[-1])} ({self.n_time} epochs)")
+        return i
+
+    def grid_wind(self, index: int | None = None, name: str | None = None) -> GridWind:
+        """A :class:`GridWind` of one epoch (``index``), or of all epochs (then the times must be regular)."""
+        name = name or "wind-data"
+        if index is not None:
+            return GridWind(self.lat_deg, self.lon_deg, self.wind_north_mps[index], self.wind_east_mps[index],
+                            valid_time_s=float(self.times_s[index]), name=name)
+        if self.n_time == 1:
+            return self.grid_wind(0, name)
+        return GridWind(self.lat_deg, self.lon_deg, self.wind_north_mps, self.wind_east_mps,
+                        times_s=self.times_s, name=name)
+
+
+# -- the pipeline ----------------------------------------------------------------------------------------
+def to_altitude(nw: NativeWind, altitude_m: float) -> tuple[np.ndarray, np.ndarray, str]:
+    """u, v (time, y, x) at ``altitude_m`` MSL, linear in height between bracketing levels, and a description."""
+    nt, nl, ny, nx = nw.u.shape
+    if nw.heights_m is None:
+        z = np.broadcast_to(nw.level_values[None, :, None, None].astype(float), nw.u.shape)
+    else:
+        z = nw.heights_m
+    alt_ft = altitude_m / 0.3048
+    exact = np.isclose(z, altitude_m, atol=1e-6).all(axis=(0, 2, 3))
+    if exact.any():
+        k = int(np.argmax(exact))
+        return nw.u[:, k], nw.v[:, k], (f"{alt_ft:.0f} ft MSL ({altitude_m:.2f} m): level {nw.level_values[k]:g} "
+                                       f"{nw.level_units} read directly")
+    if nl < 2:
+        raise WindError(f"{nw.source}: one vertical level only ({nw.level_values[0]:g} {nw.level_units}); "
+                        f"need levels bracketing {altitude_m:.2f} m MSL")
+    order = np.argsort(z.reshape(nt, nl, -1).mean(axis=(0, 2)))  # ascending height
+    z, u, v, lev = z[:, order], nw.u[:, order], nw.v[:, order], nw.level_values[order]
+    below = (z <= altitude_m).sum(axis=1) - 1  # index of the level at or below, per column
+    ok = (below >= 0) & (below < nl - 1)
+    if not ok.all():
+        bad = int((~ok).sum())
+        zmin, zmax = float(np.nanmin(z[:, 0])), float(np.nanmax(z[:, -1]))
+        raise WindError(f"{nw.source}: the levels ({lev[0]:g}..{lev[-1]:g} {nw.level_units}, heights "
+                        f"{zmin:.0f}..{zmax:.0f} m) do not bracket {altitude_m:.2f} m MSL in {bad} columns")
+    k0 = below[:, None]
+    take = lambda a, k: np.take_along_axis(a, k, axis=1)[:, 0]  # noqa: E731
+    z0, z1 = take(z, k0), take(z, k0 + 1)
+    w = (altitude_m - z0) / (z1 - z0)
+    ui = (1 - w) * take(u, k0) + w * take(u, k0 + 1)
+    vi = (1 - w) * take(v, k0) + w * take(v, k0 + 1)
+    pairs = sorted({(float(lev[a]), float(lev[a + 1])) for a in np.unique(below)})
+    pair_txt = ", ".join(f"{a:g}-{b:g}" for a, b in pairs)
+    if nw.heights_m is not None:
+        how = (f"linear in geopotential height between {nw.level_kind} levels {pair_txt} {nw.level_units} "
+               f"(their heights {float(z0.min()):.0f}..{float(z1.max()):.0f} m)")
+    else:
+        how = f"linear in height between levels {pair_txt} {nw.level_units} MSL"
+    return ui, vi, f"{alt_ft:.0f} ft MSL ({altitude_m:.2f} m): {how}"
+
+
+def regular_axes(region_deg, resolution_km: float) -> tuple[np.ndarray, np.ndarray]:
+    """Latitude and longitude axes (deg) from the region's south-west corner, ``resolution_km`` apart
+    (longitude spacing at the region's middle latitude)."""
+    lat0, lat1, lon0, lon1 = region_deg
+    dlat = resolution_km / KM_PER_DEG
+    dlon = resolution_km / (KM_PER_DEG * np.cos(np.radians(0.5 * (lat0 + lat1))))
+    nlat = int(np.floor((lat1 - lat0) / dlat + 1e-9)) + 1
+    nlon = int(np.floor((lon1 - lon0) / dlon + 1e-9)) + 1
+    if nlat < 2 or nlon < 2:
+        raise WindError(f"region {region_deg}: smaller than two {resolution_km:g} km grid cells")
+    return lat0 + dlat * np.arange(nlat), lon0 + dlon * np.arange(nlon)
+
+
+def inner_region_deg(lat2d: np.ndarray, lon2d: np.ndarray) -> tuple[float, float, float, float]:
+    """The largest lat/lon box inside a (rows south->north, columns west->east) grid."""
+    return (float(np.max(lat2d[0])), float(np.min(lat2d[-1])), float(np.max(lon2d[:, 0])), float(np.min(lon2d[:, -1])))
+
+
+def finish(nw: NativeWind, region_deg=None, altitude_m: float = CRUISE_ALTITUDE_M,
+           resolution_km: float = 10.0) -> WindData:
+    """Cruise level, earth-relative, cropped, resampled: the :class:`WindData` of a :class:`NativeWind`."""
+    if nw.times_s.size == 0:
+        raise WindError(f"{nw.source}: no epochs with u and v (in the time window)")
+    inner = inner_region_deg(nw.lat_deg, nw.lon_deg)
+    if region_deg is None:
+        region_deg = inner
+    lat0, lat1, lon0, lon1 = map(float, region_deg)
+    if not (lat0 < lat1 and lon0 < lon1):
+        raise WindError(f"region {region_deg}: expected LAT0 < LAT1 and LON0 < LON1 (deg)")
+    tol = 1e-6
+    if lat0 < inner[0] - tol or lat1 > inner[1] + tol or lon0 < inner[2] - tol or lon1 > inner[3] + tol:
+        raise WindError(f"{nw.source}: region {lat0:g},{lat1:g},{lon0:g},{lon1:g} deg is not covered by the data "
+                        f"(covered: {inner[0]:.4f},{inner[1]:.4f},{inner[2]:.4f},{inner[3]:.4f})")
+    # crop the native grid to the region plus a margin of two native cells before any heavy work
+    margin = 2.5 * max(np.nanmax(np.abs(np.diff(nw.lat_deg, axis=0))), np.nanmax(np.abs(np.diff(nw.lon_deg, axis=1))))
+    inside = ((nw.lat_deg >= lat0 - margin) & (nw.lat_deg <= lat1 + margin)
+              & (nw.lon_deg >= lon0 - margin) & (nw.lon_deg <= lon1 + margin))
+    rows, cols = np.nonzero(inside.any(axis=1))[0], np.nonzero(inside.any(axis=0))[0]
+    rs, cs = slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+    sub = lambda a: a[..., rs, cs]  # noqa: E731
+    la, lo = nw.lat_deg[rs, cs], nw.lon_deg[rs, cs]
+    nw_c = NativeWind(nw.source, nw.times_s, la, lo, nw.level_kind, nw.level_values, nw.level_units,
+                      sub(nw.u), sub(nw.v), None if nw.heights_m is None else sub(nw.heights_m),
+                      nw.grid_relative, nw.projection, nw.grid_name)
+    u, v, level = to_altitude(nw_c, altitude_m)
+    rotation = "earth-relative u/v in the file"
+    if nw.grid_relative:
+        if nw.projection is None:
+            raise WindError(f"{nw.source}: grid-relative u/v on a {nw.grid_name} grid without its projection")
+        alpha = nw.projection.rotation_angle_rad(np.radians(lo))
+        u, v = grid_to_earth(u, v, alpha[None])
+        rotation = (f"grid-relative u/v rotated to earth-relative (Lambert conformal, cone constant "
+                    f"{nw.projection.n:.4f}, angle {np.degrees(alpha.min()):.2f}..{np.degrees(alpha.max()):.2f} deg)")
+    lat_ax, lon_ax = regular_axes((lat0, lat1, lon0, lon1), resolution_km)
+    # linear interpolation on a triangulation of the native points (any curvilinear grid), in a local
+    # equirectangular plane so that triangles are not stretched by the longitude convergence
+    c = np.cos(np.radians(0.5 * (lat0 + lat1)))
+    pts = np.column_stack([lo.ravel() * c, la.ravel()])
+    nt = u.shape[0]
+    vals = np.concatenate([v.reshape(nt, -1).T, u.reshape(nt, -1).T], axis=1)  # (points, 2*nt)
+    qlat, qlon = np.meshgrid(lat_ax, lon_ax, indexing="ij")
+    out = LinearNDInterpolator(pts, vals)(np.column_stack([qlon.ravel() * c, qlat.ravel()]))
+    if not np.all(np.isfinite(out)):
+        raise WindError(f"{nw.source}: missing values inside the region {lat0:g},{lat1:g},{lon0:g},{lon1:g}")
+    out = out.reshape(lat_ax.size, lon_ax.size, 2 * nt)
+    wn = np.moveaxis(out[..., :nt], -1, 0)
+    we = np.moveaxis(out[..., nt:], -1, 0)
+    return WindData(source=nw.source, level=level, times_s=np.asarray(nw.times_s, float), lat_deg=lat_ax,
+                    lon_deg=lon_ax, wind_north_mps=wn, wind_east_mps=we,
+                    notes={"rotation": rotation, "native_grid": f"{nw.grid_name} {nw.lat_deg.shape[0]}x{nw.lat_deg.shape[1]}",
+                           "resolution_km": resolution_km})
