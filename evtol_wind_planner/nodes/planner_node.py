@@ -1,0 +1,423 @@
+"""The planner server: one lifecycle node class for both planners (``mode`` is a parameter).
+
+``planner_node`` runs it as ``wind_optimal_planner`` (mode ``wind_optimal``), ``great_circle_node`` as
+``great_circle_planner`` (mode ``great_circle``). The node only converts (``msg_adapters``), queues, calls
+the core ``Planner`` and publishes; the interface is documented in ``docs/ros_interface.md``.
+
+Threads: the executor (a MultiThreadedExecutor) runs subscriptions, the ``~/get_plan`` service, parameter
+and lifecycle services and the diagnostics timer; ONE worker thread owns the ``Planner`` and runs every solve
+(CasADi: one solver thread per process), taking requests in order from a bounded queue. A ``~/get_plan``
+call is queued like a topic request; its callback (reentrant group) waits for the worker's answer without
+blocking the other callbacks. A wind update replaces the field the worker reads when it *starts* a request.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Path
+from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.lifecycle import Node as LifecycleNode
+from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import NavSatFix, PointCloud2
+from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
+
+from evtol_wind_planner.config import ConfigError, load_config
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.paper import routes
+from evtol_wind_planner.result import PlanResult
+from evtol_wind_planner.wind import WindError, paper_wind
+from msg_adapters import GEODETIC_FRAME, AdapterError
+from msg_adapters.markers import plan_markers
+from msg_adapters.mission import get_plan_to_mission, path_to_mission
+from msg_adapters.path import enu_origin, origin_to_navsatfix, result_to_enu_path, result_to_geodetic_path
+from msg_adapters.report import report_array, result_to_status
+from msg_adapters.stamps import request_id, time_to_s
+from msg_adapters.wind_cloud import cloud_to_grid
+
+PLANNER_MODES = ("wind_optimal", "great_circle")
+SPEEDS = ("fixed", "free")
+DEFAULT_WINDS = ("calm", "dfw", "ny", "dfw-simulated")
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     history=HistoryPolicy.KEEP_LAST)
+REQUESTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                      history=HistoryPolicy.KEEP_LAST)
+REPORTS = REQUESTS
+
+
+@dataclass
+class Job:
+    """One request on its way through the queue."""
+
+    mission: Mission
+    kind: str                          # "topic" | "service" | "warmup"
+    received_s: float = field(default_factory=time.monotonic)
+    done: threading.Event | None = None
+    result: PlanResult | None = None
+
+
+def _params_spec(mode: str) -> dict:
+    """name -> (default, descriptor); validation ranges live in the descriptors and in _check."""
+    d = ParameterDescriptor
+    return {
+        "mode": (mode, d(description=f"planning mode: {' | '.join(PLANNER_MODES)}")),
+        "speed": ("fixed", d(description="speed policy: fixed (V_cruise held) | free (airspeed optimised)")),
+        "default_wind": ("calm", d(description="embedded wind used until a wind_field message arrives: "
+                                               + " | ".join(DEFAULT_WINDS))),
+        "queue_size": (10, d(description="bounded request queue; a request beyond it gets a QUEUE_OVERFLOW report",
+                             integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)])),
+        "max_request_age_s": (60.0, d(description="a request that waited in the queue longer than this (s) gets a "
+                                                  "STALE_REQUEST report; 0 = no limit",
+                                      floating_point_range=[FloatingPointRange(from_value=0.0, to_value=86400.0)])),
+        "solve_time_limit_s": (30.0, d(description="IPOPT wall-time limit per solve (s); hitting it is a TIMEOUT report",
+                                       floating_point_range=[FloatingPointRange(from_value=0.001, to_value=3600.0)])),
+        "autostart": (True, d(description="walk the lifecycle to active at start-up (configure + activate)",
+                              read_only=True)),
+    }
+
+
+def _check(name: str, value) -> str | None:
+    """The reason a parameter value is rejected, or None."""
+    if name == "mode" and value not in PLANNER_MODES:
+        return f"mode: {value!r} unknown; one of {list(PLANNER_MODES)}"
+    if name == "speed" and value not in SPEEDS:
+        return f"speed: {value!r} unknown; one of {list(SPEEDS)}"
+    if name == "default_wind" and value not in DEFAULT_WINDS:
+        return f"default_wind: {value!r} unknown; one of {list(DEFAULT_WINDS)}"
+    if name == "queue_size" and not 1 <= value <= 1000:
+        return f"queue_size: {value!r} outside [1, 1000]"
+    if name == "max_request_age_s" and not (math.isfinite(value) and value >= 0):
+        return f"max_request_age_s: {value!r} must be >= 0 (0 = no limit)"
+    if name == "solve_time_limit_s" and not (math.isfinite(value) and value > 0):
+        return f"solve_time_limit_s: {value!r} must be > 0"
+    return None
+
+
+class PlannerNode(LifecycleNode):
+    def __init__(self, node_name: str = "wind_optimal_planner", mode: str = "wind_optimal", **kwargs):
+        super().__init__(node_name, **kwargs)
+        self._cv = threading.Condition()
+        self._queue: deque[Job] = deque()
+        self._active = False
+        self._state = "unconfigured"
+        self._worker: threading.Thread | None = None
+        self._stop = False
+        self._config = None
+        self._counts = {"received": 0, "published": 0, "failed": 0}
+        self._last: PlanResult | None = None
+        self._wind_error = ""
+        self._pub_lock = threading.Lock()
+
+        self._params = {}
+        for name, (default, desc) in _params_spec(mode).items():
+            self._params[name] = self.declare_parameter(name, default, desc).value
+        for name, v in self._params.items():
+            reason = _check(name, v)
+            if reason:
+                raise ValueError(f"parameter {reason}")
+        self._wind = paper_wind(self._params["default_wind"])
+        self._wind_from_topic = False
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        io = MutuallyExclusiveCallbackGroup()
+        self._srv_group = ReentrantCallbackGroup()
+        self._path_pub = self.create_publisher(Path, "~/path", LATCHED)
+        self._geo_pub = self.create_publisher(Path, "~/path_geodetic", LATCHED)
+        self._origin_pub = self.create_publisher(NavSatFix, "~/enu_origin", LATCHED)
+        self._marker_pub = self.create_publisher(MarkerArray, "~/markers", LATCHED)
+        self._report_pub = self.create_publisher(DiagnosticArray, "~/plan_report", REPORTS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(PointCloud2, "wind_field", self._on_wind, LATCHED, callback_group=io)
+        self.create_subscription(Path, "mission_request", self._on_mission, REQUESTS, callback_group=io)
+        self.create_service(GetPlan, "~/get_plan", self._on_get_plan, callback_group=self._srv_group)
+        self.create_timer(1.0, self._publish_diagnostics, callback_group=io)
+
+    # -- parameters ---------------------------------------------------------------------------------
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        for p in params:
+            if p.name in self._params:
+                reason = _check(p.name, p.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
+        with self._cv:
+            old_default = self._params["default_wind"]
+            for p in params:
+                if p.name in self._params:
+                    self._params[p.name] = p.value
+            if not self._wind_from_topic and self._params["default_wind"] != old_default:
+                self._wind = paper_wind(self._params["default_wind"])
+        return SetParametersResult(successful=True)
+
+    # -- lifecycle ----------------------------------------------------------------------------------
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        try:
+            self._config = load_config()
+        except ConfigError as e:
+            self.get_logger().error(f"configure: {e}")
+            return TransitionCallbackReturn.FAILURE
+        self._stop = False
+        self._worker = threading.Thread(target=self._work, name=f"{self.get_name()}-solver", daemon=True)
+        self._worker.start()
+        # warm-up: build the NLP for the embedded wind kind (one plan, on the worker thread)
+        r = routes("ny")[0]
+        job = Job(Mission.from_degrees(r.origin_deg, r.destination_deg, request_id="warmup"), "warmup",
+                  done=threading.Event())
+        with self._cv:
+            self._queue.appendleft(job)
+            self._cv.notify_all()
+        if not job.done.wait(timeout=300.0) or job.result is None or not job.result.ok:
+            msg = job.result.message if job.result is not None else "no answer within 300 s"
+            self.get_logger().error(f"configure: warm-up plan failed: {msg}")
+            self._stop_worker()
+            return TransitionCallbackReturn.FAILURE
+        self._state = "inactive"
+        self.get_logger().info(f"configured: {self._params['mode']}/{self._params['speed']}, warm-up plan "
+                               f"{job.result.summary.solve_time_ms:.0f} ms")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        with self._cv:
+            self._active = True
+            self._state = "active"
+        self.get_logger().info("active: serving mission_request and ~/get_plan")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        with self._cv:
+            self._active = False
+            self._state = "inactive"
+            pending = list(self._queue)
+            self._queue.clear()
+        for job in pending:
+            self._finish(job, self._failure(job.mission, "INACTIVE", "the planner was deactivated before this "
+                                                                     "request started"))
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        self._stop_worker()
+        self._config = None
+        self._state = "unconfigured"
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        self.on_deactivate(state)
+        self._stop_worker(join=False)
+        self._state = "finalized"
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop_worker(self, join: bool = True):
+        with self._cv:
+            self._stop = True
+            self._cv.notify_all()
+        w, self._worker = self._worker, None
+        if join and w is not None and w is not threading.current_thread():
+            w.join(timeout=float(self._params["solve_time_limit_s"]) + 10.0)
+
+    # -- inputs (executor threads) ------------------------------------------------------------------
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_wind(self, msg: PointCloud2):
+        try:
+            stamp = msg.header.stamp
+            grid = cloud_to_grid(msg, name="wind_field" + (f"@{request_id(stamp)}" if time_to_s(stamp) > 0 else ""))
+        except AdapterError as e:
+            self._wind_error = str(e)
+            self.get_logger().error(f"wind_field rejected, keeping {self._wind.describe()}: {e}")
+            return
+        with self._cv:
+            self._wind, self._wind_from_topic, self._wind_error = grid, True, ""
+        self.get_logger().info(f"wind_field: now {grid.describe()} (applies to requests not yet started)")
+
+    def _on_mission(self, msg: Path):
+        rid = request_id(msg.header.stamp)
+        try:
+            mission = path_to_mission(msg, self._now_s())
+        except AdapterError as e:
+            self._report(self._failure(None, "INVALID_MISSION", f"mission_request: {e}", rid))
+            return
+        self._submit(Job(mission, "topic"))
+
+    def _on_get_plan(self, request, response):
+        response.plan = Path(header=Header(frame_id=GEODETIC_FRAME))
+        try:
+            mission = get_plan_to_mission(request.start, request.goal, self._now_s())
+        except AdapterError as e:
+            self._report(self._failure(None, "INVALID_MISSION", f"get_plan: {e}", request_id(request.goal.header.stamp)))
+            return response
+        job = Job(mission, "service", done=threading.Event())
+        self._submit(job)
+        while not job.done.wait(timeout=0.5):
+            if not self.context.ok():
+                return response
+        if job.result is not None and job.result.ok:
+            response.plan = result_to_geodetic_path(job.result, self._config.aircraft.cruise_altitude_m)
+        return response
+
+    def _submit(self, job: Job):
+        rejected = superseded = None
+        with self._cv:
+            self._counts["received"] += 1
+            rid = job.mission.request_id
+            if not self._active:
+                rejected = self._failure(job.mission, "INACTIVE", f"the planner is {self._state}; activate it "
+                                                                  f"through ~/change_state")
+            else:
+                same = [i for i, q in enumerate(self._queue) if q.kind == job.kind and rid not in ("", "0.000000000")
+                        and q.mission.request_id == rid]
+                if same:
+                    superseded = self._queue[same[0]]
+                    self._queue[same[0]] = job
+                elif len(self._queue) >= self._params["queue_size"]:
+                    rejected = self._failure(job.mission, "QUEUE_OVERFLOW", f"queue full ({len(self._queue)} of "
+                                                                            f"queue_size {self._params['queue_size']})")
+                else:
+                    self._queue.append(job)
+                self._cv.notify_all()
+        if superseded is not None:
+            self._finish(superseded, self._failure(superseded.mission, "SUPERSEDED", f"replaced by a newer request "
+                                                                                     f"with the same id {rid}"))
+        if rejected is not None:
+            self._finish(job, rejected)
+
+    # -- the worker ---------------------------------------------------------------------------------
+    def _work(self):
+        from evtol_wind_planner.planner import Planner  # built here: the worker owns the solver
+        planner = Planner(self._config)
+        while True:
+            with self._cv:
+                while not self._queue and not self._stop:
+                    self._cv.wait()
+                if self._stop:
+                    return
+                job = self._queue.popleft()
+                wind, params, active = self._wind, dict(self._params), self._active
+            if job.kind == "warmup":
+                wind = paper_wind(params["default_wind"])
+            elif not active:
+                self._finish(job, self._failure(job.mission, "INACTIVE", f"the planner is {self._state}"))
+                continue
+            age = time.monotonic() - job.received_s
+            if job.kind != "warmup" and params["max_request_age_s"] > 0 and age > params["max_request_age_s"]:
+                self._finish(job, self._failure(job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, "
+                                                f"more than max_request_age_s {params['max_request_age_s']:g} s",
+                                                wind=wind))
+                continue
+            try:
+                result = planner.plan(job.mission, wind, params["mode"], params["speed"],
+                                      max_wall_time_s=params["solve_time_limit_s"])
+            except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
+                result = self._failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind)
+            if self._stop:
+                return
+            self._finish(job, result, wind)
+
+    def _finish(self, job: Job, result: PlanResult, wind=None):
+        """Publish (topic requests that planned OK), report, and wake a waiting service call."""
+        job.result = result
+        if job.kind == "warmup":
+            job.done.set()
+            return
+        if job.kind == "topic" and result.ok:
+            try:
+                self._publish_plan(result, wind)
+            except AdapterError as e:  # e.g. a stamp a Time cannot hold
+                result = self._failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {e}", wind=wind)
+                job.result = result
+        self._report(result)
+        if job.done is not None:
+            job.done.set()
+
+    def _publish_plan(self, result: PlanResult, wind):
+        h = self._config.aircraft.cruise_altitude_m
+        origin = enu_origin(result, h)
+        enu = result_to_enu_path(result, origin, h)
+        geo = result_to_geodetic_path(result, h)
+        markers = plan_markers(result, wind, origin, h, stamp_s=self._now_s())
+        with self._pub_lock:
+            self._origin_pub.publish(origin_to_navsatfix(origin, self._now_s()))
+            self._path_pub.publish(enu)
+            self._geo_pub.publish(geo)
+            self._marker_pub.publish(markers)
+
+    def _failure(self, mission: Mission | None, status: str, message: str, rid: str = "", wind=None) -> PlanResult:
+        p = self._params
+        return PlanResult.failure(status, message, p["mode"], p["speed"], (wind or self._wind).describe(),
+                                  request_id=mission.request_id if mission is not None else rid)
+
+    def _report(self, result: PlanResult):
+        with self._cv:
+            self._last = result
+            self._counts["published" if result.ok else "failed"] += 1
+        log = self.get_logger().info if result.ok else self.get_logger().warning
+        log(f"request {result.request_id or '-'}: {result.status}: {result.message}")
+        with self._pub_lock:
+            self._report_pub.publish(report_array([result_to_status(result, self.get_name())], self._now_s()))
+
+    # -- /diagnostics ---------------------------------------------------------------------------------
+    def _publish_diagnostics(self):
+        with self._cv:
+            last, counts, n_queue = self._last, dict(self._counts), len(self._queue)
+            wind, from_topic, state = self._wind, self._wind_from_topic, self._state
+        level = DiagnosticStatus.OK if state == "active" else DiagnosticStatus.WARN
+        kv = lambda k, v: KeyValue(key=k, value=str(v))  # noqa: E731
+        planner = DiagnosticStatus(
+            level=level, name=f"{self.get_name()}: planner", hardware_id=self.get_name(),
+            message=f"{state}; {n_queue} queued",
+            values=[kv("lifecycle state", state), kv("mode", self._params["mode"]), kv("speed", self._params["speed"]),
+                    kv("queue length", n_queue), kv("queue size", self._params["queue_size"]),
+                    kv("requests received", counts["received"]), kv("plans OK", counts["published"]),
+                    kv("requests failed", counts["failed"]),
+                    kv("last status", last.status if last else ""),
+                    kv("last energy (MJ)", f"{last.summary.energy_MJ:.3f}" if last and last.summary else ""),
+                    kv("last solve time (ms)", f"{last.summary.solve_time_ms:.1f}" if last and last.summary else "")])
+        wind_status = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if self._wind_error else DiagnosticStatus.OK,
+            name=f"{self.get_name()}: wind field", hardware_id=self.get_name(),
+            message=self._wind_error or ("from wind_field" if from_topic else "embedded default"),
+            values=[kv("wind source", wind.describe()), kv("from topic", from_topic)])
+        self._diag_pub.publish(report_array([planner, wind_status], self._now_s()))
+
+
+def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_optimal") -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = PlannerNode(node_name, mode)
+        except ValueError as e:  # a parameter file with a bad value
+            print(f"{node_name}: {e}", file=sys.stderr)
+            return 2
+        if node.get_parameter("autostart").value:
+            node.trigger_configure()
+            node.trigger_activate()
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            with node._cv:
+                node._stop = True
+                node._cv.notify_all()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

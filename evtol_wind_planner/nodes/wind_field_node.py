@@ -1,0 +1,124 @@
+"""``wind_field_node`` (node name ``wind_field_source``): publishes one wind field on ``wind_field``.
+
+The field is one of the paper's (``dfw``, ``ny``, ``dfw-simulated``), ``calm`` or ``uniform``
+(``uniform_wind_north_mps``/``uniform_wind_east_mps``), sampled on a square grid (``grid_spacing_m``,
+``grid_extent_m``, centred on ``center_lat_deg``/``center_lon_deg``; NaN = the field's default centre, see
+:mod:`.wind_grid`). Latched (reliable, transient local, depth 1), so late joiners get it; republished on
+every accepted parameter change. ``header.stamp`` = ``valid_time_s`` (0: none).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
+
+from evtol_wind_planner.wind import WindError
+from msg_adapters import AdapterError
+from msg_adapters.wind_cloud import grid_to_cloud
+
+from .planner_node import LATCHED
+from .wind_grid import DEFAULT_CENTER_DEG, DEFAULT_EXTENT_M, DEFAULT_SPACING_M, FIELDS, sample_field
+
+PARAMS = {
+    "field": ("ny", f"wind field: {' | '.join(FIELDS)}"),
+    "grid_spacing_m": (DEFAULT_SPACING_M, "distance between grid samples (m)"),
+    "grid_extent_m": (DEFAULT_EXTENT_M, "side of the square grid (m)"),
+    "center_lat_deg": (math.nan, "grid centre latitude (deg); NaN = the field's default centre"),
+    "center_lon_deg": (math.nan, "grid centre longitude (deg); NaN = the field's default centre"),
+    "uniform_wind_north_mps": (0.0, "field=uniform: wind toward north (m/s)"),
+    "uniform_wind_east_mps": (0.0, "field=uniform: wind toward east (m/s)"),
+    "altitude_m": (487.68, "altitude of the layer (m above MSL), published in the altitude field"),
+    "valid_time_s": (0.0, "valid time (epoch s) stamped on the cloud; 0 = none"),
+    "point_type": ("float64", "point field type: float64 | float32"),
+}
+
+
+def build_cloud(p: dict) -> PointCloud2:
+    """The cloud for a parameter set; raises WindError / AdapterError with the reason."""
+    if p["point_type"] not in ("float64", "float32"):
+        raise WindError(f"point_type: {p['point_type']!r}; float64 or float32")
+    if p["field"] not in FIELDS:
+        raise WindError(f"field: {p['field']!r} unknown; one of {list(FIELDS)}")
+    la, lo = p["center_lat_deg"], p["center_lon_deg"]
+    center = DEFAULT_CENTER_DEG[p["field"]] if math.isnan(la) or math.isnan(lo) else (la, lo)
+    if abs(center[0]) >= 89 or abs(center[1]) > 180:
+        raise WindError(f"center: ({center[0]!r}, {center[1]!r}) deg; latitude within +-89, longitude +-180")
+    grid = sample_field(p["field"], center, p["grid_spacing_m"], p["grid_extent_m"], p["uniform_wind_north_mps"],
+                        p["uniform_wind_east_mps"], p["valid_time_s"] or None)
+    if grid.lat_deg.size > 201:
+        raise WindError(f"grid: {grid.lat_deg.size} x {grid.lon_deg.size} samples; at most 201 per axis")
+    return grid_to_cloud(grid, p["point_type"], altitude_m=p["altitude_m"])
+
+
+class WindFieldNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("wind_field_source", **kwargs)
+        for name, (default, text) in PARAMS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+        self._pub = self.create_publisher(PointCloud2, "wind_field", LATCHED)
+        self._params = {n: self.get_parameter(n).value for n in PARAMS}
+        self._cloud = build_cloud(self._params)  # a bad parameter file fails here, with the reason
+        self.add_on_set_parameters_callback(self._on_set)
+        self._pub.publish(self._cloud)
+        self.get_logger().info(self._summary())
+        self._republish = None
+
+    def _summary(self) -> str:
+        p = self._params
+        return (f"publishing {p['field']} on a {self._cloud.height}x{self._cloud.width} grid "
+                f"({p['grid_spacing_m']:g} m spacing, {p['point_type']})")
+
+    def _on_set(self, params) -> SetParametersResult:
+        new = dict(self._params)
+        for q in params:
+            if q.name in new:
+                new[q.name] = q.value
+        try:
+            cloud = build_cloud(new)
+        except (WindError, AdapterError, TypeError) as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        self._params, self._cloud = new, cloud
+        # publish after the parameter service has answered (and the new values are stored)
+        if self._republish is not None:
+            self._republish.cancel()
+        self._republish = self.create_timer(0.0, self._publish_once)
+        return SetParametersResult(successful=True)
+
+    def _publish_once(self):
+        if self._republish is not None:
+            self._republish.cancel()
+            self.destroy_timer(self._republish)
+            self._republish = None
+        self._pub.publish(self._cloud)
+        self.get_logger().info(self._summary())
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = WindFieldNode()
+        except (WindError, AdapterError) as e:
+            print(f"wind_field_source: {e}", file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

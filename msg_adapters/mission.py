@@ -1,0 +1,94 @@
+"""nav_msgs/Path <-> :class:`~evtol_wind_planner.mission.Mission` (the ``mission_request`` topic) and the
+nav_msgs/srv/GetPlan request.
+
+Contract: ``header.frame_id`` ``wgs84`` (x = longitude deg, y = latitude deg, z = altitude m);
+``header.stamp`` is the request id; ``poses[0]`` is the origin (top of climb), its stamp the departure time
+(zero: "now", filled in by the caller's clock); the last pose is the destination (top of descent). Poses in
+between are ignored (the planner chooses the path). Pose frame ids must be empty or ``wgs84``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from std_msgs.msg import Header
+
+from evtol_wind_planner import geodesy
+from evtol_wind_planner.mission import Mission, MissionError
+
+from .errors import GEODETIC_FRAME, AdapterError
+from .stamps import request_id, s_to_time, stamp_from_request_id, time_to_s
+
+#: end points closer than this (m, on the sphere at z of the origin) are "identical"
+MIN_SEPARATION_M = 1.0
+
+
+def _pose(lat_deg: float, lon_deg: float, alt_m: float, t_s: float) -> PoseStamped:
+    p = PoseStamped()
+    p.header = Header(stamp=s_to_time(t_s), frame_id=GEODETIC_FRAME)
+    p.pose.position.x, p.pose.position.y, p.pose.position.z = float(lon_deg), float(lat_deg), float(alt_m)
+    return p
+
+
+def mission_to_path(mission: Mission, altitude_m: float) -> Path:
+    """The ``mission_request`` message for a mission; its request id must be ``"<sec>.<nanosec>"`` or empty."""
+    msg = Path()
+    msg.header.frame_id = GEODETIC_FRAME
+    if mission.request_id:
+        msg.header.stamp = stamp_from_request_id(mission.request_id)
+    (la1, lo1), (la2, lo2) = mission.origin_deg, mission.destination_deg
+    msg.poses = [_pose(la1, lo1, altitude_m, mission.departure_time_s), _pose(la2, lo2, altitude_m, 0.0)]
+    return msg
+
+
+def _point(pose: PoseStamped, label: str) -> tuple[float, float, float]:
+    if pose.header.frame_id not in ("", GEODETIC_FRAME):
+        raise AdapterError(f"{label}.header.frame_id: {pose.header.frame_id!r}; must be {GEODETIC_FRAME!r} or empty")
+    p = pose.pose.position
+    lon, lat, alt = p.x, p.y, p.z
+    for axis, v in (("x (longitude deg)", lon), ("y (latitude deg)", lat), ("z (altitude m)", alt)):
+        if not math.isfinite(v):
+            raise AdapterError(f"{label}.pose.position.{axis}: {v!r} is not finite")
+    if abs(lat) > 90:
+        raise AdapterError(f"{label}.pose.position.y (latitude deg): {lat!r} outside [-90, 90]")
+    if abs(lon) > 180:
+        raise AdapterError(f"{label}.pose.position.x (longitude deg): {lon!r} outside [-180, 180]")
+    return lat, lon, alt
+
+
+def endpoints_to_mission(start: PoseStamped, goal: PoseStamped, rid: str, now_s: float,
+                         labels=("poses[0]", "poses[-1]")) -> Mission:
+    """A Mission from origin and destination poses (validated); a zero departure stamp means ``now_s``."""
+    la1, lo1, _ = _point(start, labels[0])
+    la2, lo2, _ = _point(goal, labels[1])
+    d = float(geodesy.distance_m(math.radians(la1), math.radians(lo1), math.radians(la2), math.radians(lo2)))
+    if d < MIN_SEPARATION_M:
+        raise AdapterError(f"{labels[0]} and {labels[1]}: identical end points ({la1!r}, {lo1!r}) deg and "
+                           f"({la2!r}, {lo2!r}) deg ({d:.3g} m apart); origin and destination must differ")
+    t = time_to_s(start.header.stamp)
+    try:
+        return Mission.from_degrees((la1, lo1), (la2, lo2), departure_time_s=t if t > 0 else float(now_s),
+                                    request_id=rid)
+    except MissionError as e:
+        raise AdapterError(str(e)) from e
+
+
+def path_to_mission(msg: Path, now_s: float) -> Mission:
+    """The Mission of a ``mission_request`` Path; raises AdapterError naming what is malformed."""
+    if msg.header.frame_id != GEODETIC_FRAME:
+        raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; mission_request must be in {GEODETIC_FRAME!r}")
+    if len(msg.poses) < 2:
+        raise AdapterError(f"poses: {len(msg.poses)} pose(s); need at least 2 (origin first, destination last)")
+    return endpoints_to_mission(msg.poses[0], msg.poses[-1], request_id(msg.header.stamp), now_s)
+
+
+def get_plan_to_mission(start: PoseStamped, goal: PoseStamped, now_s: float) -> Mission:
+    """The Mission of a GetPlan request: start and goal in ``wgs84``; the departure time is
+    ``start.header.stamp`` (zero: now) and the request id is ``goal.header.stamp``."""
+    for label, p in (("start", start), ("goal", goal)):
+        if p.header.frame_id != GEODETIC_FRAME:
+            raise AdapterError(f"{label}.header.frame_id: {p.header.frame_id!r}; GetPlan start and goal must be "
+                               f"in {GEODETIC_FRAME!r}")
+    return endpoints_to_mission(start, goal, request_id(goal.header.stamp), now_s, labels=("start", "goal"))

@@ -1,0 +1,125 @@
+"""A planned :class:`~evtol_wind_planner.result.PlanResult` -> nav_msgs/Path (``~/path`` in ``map``,
+``~/path_geodetic`` in ``wgs84``) and the ENU origin as sensor_msgs/NavSatFix (``~/enu_origin``).
+
+Every pose is stamped with its planned absolute time. Orientation is the REP-103 yaw of the heading (a
+quaternion about z): in ``wgs84`` the yaw in each point's own east-north frame, yaw = pi/2 - heading
+(heading clockwise from north, yaw counter-clockwise from east); in ``map`` the heading direction expressed
+in the origin's east-north axes (this includes the meridian convergence away from the origin).
+The ``map`` origin is the mission's origin at cruise altitude, so the ENU path begins at (0, 0, 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, Quaternion
+from nav_msgs.msg import Path
+from sensor_msgs.msg import NavSatFix, NavSatStatus
+from std_msgs.msg import Header
+
+from evtol_wind_planner import geodesy
+from evtol_wind_planner.result import PlanResult
+
+from .errors import ENU_FRAME, GEODETIC_FRAME, AdapterError
+from .stamps import s_to_time, stamp_from_request_id, time_to_s
+
+
+def yaw_quaternion(yaw_rad: float) -> Quaternion:
+    return Quaternion(x=0.0, y=0.0, z=math.sin(yaw_rad / 2), w=math.cos(yaw_rad / 2))
+
+
+def quaternion_yaw(q: Quaternion) -> float:
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def _trajectory(result: PlanResult):
+    if result.trajectory is None or not result.ok:
+        raise AdapterError(f"result: status {result.status!r} has no plan to publish ({result.message})")
+    return result.trajectory
+
+
+def _header(result: PlanResult, frame: str) -> Header:
+    h = Header(frame_id=frame)
+    if result.request_id:
+        h.stamp = stamp_from_request_id(result.request_id)
+    return h
+
+
+def enu_origin(result: PlanResult, altitude_m: float) -> tuple[float, float, float]:
+    """(lat rad, lon rad, alt m) of the ``map`` origin for a plan: its first point at cruise altitude."""
+    tr = _trajectory(result)
+    return float(tr.lat_rad[0]), float(tr.lon_rad[0]), float(altitude_m)
+
+
+def origin_to_navsatfix(origin: tuple[float, float, float], stamp_s: float = 0.0) -> NavSatFix:
+    lat, lon, alt = origin
+    fix = NavSatFix()
+    fix.header = Header(stamp=s_to_time(stamp_s), frame_id=ENU_FRAME)
+    fix.status.status = NavSatStatus.STATUS_FIX
+    fix.status.service = NavSatStatus.SERVICE_GPS
+    fix.latitude, fix.longitude, fix.altitude = math.degrees(lat), math.degrees(lon), alt
+    fix.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
+    return fix
+
+
+def navsatfix_to_origin(fix: NavSatFix) -> tuple[float, float, float]:
+    return math.radians(fix.latitude), math.radians(fix.longitude), fix.altitude
+
+
+def result_to_geodetic_path(result: PlanResult, altitude_m: float) -> Path:
+    tr = _trajectory(result)
+    msg = Path(header=_header(result, GEODETIC_FRAME))
+    yaw = math.pi / 2 - np.asarray(tr.heading_rad, float)
+    for t, la, lo, y in zip(tr.t_s, tr.lat_rad, tr.lon_rad, yaw):
+        p = PoseStamped(header=Header(stamp=s_to_time(float(t)), frame_id=GEODETIC_FRAME))
+        p.pose.position.x, p.pose.position.y, p.pose.position.z = math.degrees(lo), math.degrees(la), float(altitude_m)
+        p.pose.orientation = yaw_quaternion(float(y))
+        msg.poses.append(p)
+    return msg
+
+
+def result_to_enu_path(result: PlanResult, origin: tuple[float, float, float], altitude_m: float) -> Path:
+    tr = _trajectory(result)
+    lat0, lon0, alt0 = origin
+    e, n, u = geodesy.enu_from_geodetic(tr.lat_rad, tr.lon_rad, np.full(tr.lat_rad.shape, float(altitude_m)),
+                                        lat0, lon0, alt0)
+    # heading direction at each point, expressed in the origin's east/north axes
+    north_i, east_i = geodesy.north_east_basis(tr.lat_rad, tr.lon_rad)
+    psi = np.asarray(tr.heading_rad, float)[:, None]
+    d = np.cos(psi) * north_i + np.sin(psi) * east_i
+    north0, east0 = geodesy.north_east_basis(lat0, lon0)
+    yaw = np.arctan2(d @ north0, d @ east0)
+    msg = Path(header=_header(result, ENU_FRAME))
+    for t, x, y, z, w in zip(tr.t_s, e, n, u, yaw):
+        p = PoseStamped(header=Header(stamp=s_to_time(float(t)), frame_id=ENU_FRAME))
+        p.pose.position.x, p.pose.position.y, p.pose.position.z = float(x), float(y), float(z)
+        p.pose.orientation = yaw_quaternion(float(w))
+        msg.poses.append(p)
+    return msg
+
+
+def geodetic_path_arrays(msg: Path) -> dict:
+    """The samples of a ``wgs84`` Path: t_s, lat_deg, lon_deg, alt_m, heading_rad (clockwise from north)."""
+    if msg.header.frame_id != GEODETIC_FRAME:
+        raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; expected {GEODETIC_FRAME!r}")
+    P = msg.poses
+    return {"t_s": np.array([time_to_s(p.header.stamp) for p in P]),
+            "lat_deg": np.array([p.pose.position.y for p in P]),
+            "lon_deg": np.array([p.pose.position.x for p in P]),
+            "alt_m": np.array([p.pose.position.z for p in P]),
+            "heading_rad": np.array([math.pi / 2 - quaternion_yaw(p.pose.orientation) for p in P])}
+
+
+def enu_path_arrays(msg: Path, origin: tuple[float, float, float]) -> dict:
+    """The samples of a ``map`` Path back in geodetic terms: t_s, lat_deg, lon_deg, alt_m, and x/y/z (m)."""
+    if msg.header.frame_id != ENU_FRAME:
+        raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; expected {ENU_FRAME!r}")
+    P = msg.poses
+    x = np.array([p.pose.position.x for p in P])
+    y = np.array([p.pose.position.y for p in P])
+    z = np.array([p.pose.position.z for p in P])
+    lat, lon, alt = geodesy.geodetic_from_enu(x, y, z, *origin)
+    return {"t_s": np.array([time_to_s(p.header.stamp) for p in P]), "lat_deg": np.degrees(lat),
+            "lon_deg": np.degrees(lon), "alt_m": alt, "x_m": x, "y_m": y, "z_m": z,
+            "yaw_rad": np.array([quaternion_yaw(p.pose.orientation) for p in P])}
