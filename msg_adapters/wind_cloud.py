@@ -129,7 +129,7 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
         bad = ~np.isfinite(a)
         if bad.any():
             i, j = np.argwhere(bad)[0]
-            raise AdapterError(f"{n}: value {a[i, j]!r} at row {i}, column {j} is not finite")
+            raise AdapterError(f"{n}: value {float(a[i, j])!r} at row {i}, column {j} is not finite")
         out[n] = a
     return out
 
@@ -137,23 +137,23 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
 def _axis(values: np.ndarray, along: int, name: str, float32: bool) -> np.ndarray:
     """The grid axis from a 2-D field that must be constant across ``1 - along`` and regular along ``along``."""
     v = np.moveaxis(values, along, 0)          # (n_axis, n_other)
-    axis = v[:, 0]
+    axis = np.array(v[:, 0], float)
     tol = (4 * np.finfo(np.float32).eps if float32 else 1e-12) * max(1.0, float(np.max(np.abs(axis))))
     dev = np.abs(v - axis[:, None])
     if dev.max() > tol:
         i, j = np.unravel_index(np.argmax(dev), dev.shape)
         where = f"row {i}, column {j}" if along == 0 else f"row {j}, column {i}"
-        raise AdapterError(f"{name}: not a grid: value {v[i, j]!r} at {where} differs from {axis[i]!r} on the same "
+        raise AdapterError(f"{name}: not a grid: value {float(v[i, j])!r} at {where} differs from {float(axis[i])!r} on the same "
                            f"{'row' if along == 0 else 'column'} (height = latitudes, width = longitudes)")
     d = np.diff(axis)
     if np.any(d <= 0):
         k = int(np.argmax(d <= 0))
-        raise AdapterError(f"{name}: not a grid: {axis[k]!r} then {axis[k + 1]!r} at index {k + 1}; must increase "
+        raise AdapterError(f"{name}: not a grid: {float(axis[k])!r} then {float(axis[k + 1])!r} at index {k + 1}; must increase "
                            f"strictly along the {'rows' if along == 0 else 'columns'}")
     regular = np.linspace(axis[0], axis[-1], axis.size)
     if np.max(np.abs(axis - regular)) > max(tol, 1e-9 * abs(d.mean())):
         k = int(np.argmax(np.abs(axis - regular)))
-        raise AdapterError(f"{name}: not a regular grid: {axis[k]!r} at index {k}, expected {regular[k]!r} for "
+        raise AdapterError(f"{name}: not a regular grid: {float(axis[k])!r} at index {k}, expected {float(regular[k])!r} for "
                            f"even spacing")
     return axis if not float32 else regular
 
@@ -168,9 +168,9 @@ def cloud_to_grid(msg: PointCloud2, name: str = "wind_field") -> GridWind:
     lat = _axis(cols["latitude"], 0, "latitude", float32)
     lon = _axis(cols["longitude"], 1, "longitude", float32)
     if lat[0] < -90 or lat[-1] > 90:
-        raise AdapterError(f"latitude: {lat[0] if lat[0] < -90 else lat[-1]!r} deg outside [-90, 90]")
+        raise AdapterError(f"latitude: {float(lat[0] if lat[0] < -90 else lat[-1])!r} deg outside [-90, 90]")
     if lon[0] < -180 or lon[-1] > 180:
-        raise AdapterError(f"longitude: {lon[0] if lon[0] < -180 else lon[-1]!r} deg outside [-180, 180]")
+        raise AdapterError(f"longitude: {float(lon[0] if lon[0] < -180 else lon[-1])!r} deg outside [-180, 180]")
     t = time_to_s(msg.header.stamp)
     try:
         return GridWind(lat, lon, cols["wind_north"], cols["wind_east"], valid_time_s=t if t > 0 else None,
