@@ -22,7 +22,7 @@ ipopt:
   print_level: 0
   linear_solver: mumps
 checks:
-  resim_rtol: 1.0e-10               # solve_ivp tolerances for the independent re-simulation
+  resim_rtol: 1.0e-9                # CVODES (Adams) tolerances of the independent re-simulation
   resim_atol: 1.0e-10
   max_resim_miss_fraction: 1.0e-3   # miss distance / route length above this: the plan is rejected
   local_optimum_tolerance: 1.0e-6   # wind_optimal worse than the baseline by more than this (relative): retry

@@ -70,8 +70,12 @@ def _triangle(V, wn, we, course):
     return course + crab, vgs
 
 
-def _best_airspeed(wn, we, course, rho, config: Config, iterations: int = 45):
-    """Per point: the airspeed minimising P/V_GS in [V_min, V_max] with P <= P_max (golden section)."""
+def _best_airspeed(wn, we, course, rho, config: Config, iterations: int = 30):
+    """Per point: the airspeed minimising P/V_GS in [V_min, V_max] with P <= P_max (golden section).
+
+    30 iterations shrink the 80 m/s bracket to 5e-5 m/s; the energy is flat at the optimum, so its error
+    is O(1e-9) relative.
+    """
     ac, lim = config.aircraft, config.planner.limits
 
     def cost(V):
@@ -99,14 +103,16 @@ def _best_airspeed(wn, we, course, rho, config: Config, iterations: int = 45):
     return 0.5 * (a + b)
 
 
-def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: str = "fixed") -> PlanResult:
-    """The baseline plan (mode ``baseline``) of ``mission`` in ``wind``."""
+def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: str = "fixed",
+                     samples: int | None = None) -> PlanResult:
+    """The baseline plan (mode ``baseline``) of ``mission`` in ``wind``, at ``samples`` points along the
+    geodesic (default ``checks.baseline_samples``; an initial guess needs far fewer)."""
     t_start = time.perf_counter()
     ac, checks = config.aircraft, config.planner.checks
     h = ac.cruise_altitude_m
     rho = density_kgpm3(h)
     V0 = mission.airspeed_mps or ac.cruise_airspeed_mps
-    n = checks.baseline_samples
+    n = samples or checks.baseline_samples
     f, lat, lon, course = geodesic_samples(mission, n)
     L = mission.distance_m(h)
     s = f * L

@@ -53,11 +53,11 @@ def _spec(check=_positive, allowed: str = "> 0", **kw):
 def _from_mapping(cls, data: Any, where: str):
     """Build dataclass ``cls`` from ``data``, validating every field (type, range, presence)."""
     if not isinstance(data, Mapping):
-        raise ConfigError(f"{where}: expected a mapping, got {type(data).__name__} {data!r}")
+        raise ConfigError(f"{where or 'top level'}: expected a mapping, got {type(data).__name__} {data!r}")
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - set(fields))
     if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {unknown}; allowed keys are {sorted(fields)}")
+        raise ConfigError(f"{where + ': ' if where else ''}unknown key(s) {unknown}; allowed keys are {sorted(fields)}")
     values = {}
     for name, f in fields.items():
         key = f"{where}.{name}" if where else name
@@ -72,6 +72,12 @@ def _from_mapping(cls, data: Any, where: str):
         raw = data[name]
         kind = f.type if isinstance(f.type, str) else f.type.__name__
         if kind in ("float", "int"):
+            if kind == "float" and isinstance(raw, str):
+                # YAML 1.1 (PyYAML) reads 1e-9 - an exponent without a dot - as a string
+                try:
+                    raw = float(raw)
+                except ValueError:
+                    pass
             if isinstance(raw, bool) or not isinstance(raw, (int, float)):
                 raise ConfigError(f"{key}: expected a number, got {type(raw).__name__} {raw!r}")
             if kind == "int" and not float(raw).is_integer():
@@ -174,7 +180,7 @@ class IpoptConfig:
 
 @dataclass(frozen=True)
 class ChecksConfig:
-    resim_rtol: float = _spec(default=1e-10)
+    resim_rtol: float = _spec(default=1e-9)
     resim_atol: float = _spec(default=1e-10)
     max_resim_miss_fraction: float = _spec(default=1e-3)
     local_optimum_tolerance: float = _spec(_nonnegative, ">= 0", default=1e-6)
@@ -244,15 +250,22 @@ def _read_yaml(path: Path) -> Any:
         raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
 
 
+def _load(cls, path: Path, empty_ok: bool):
+    data = _read_yaml(path)
+    if data is None and empty_ok:
+        data = {}
+    try:
+        return _from_mapping(cls, data, "")
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
 def load_aircraft(path: str | os.PathLike | None = None) -> AircraftConfig:
-    path = Path(path) if path else config_dir() / "aircraft.yaml"
-    return _from_mapping(AircraftConfig, _read_yaml(path), str(path))
+    return _load(AircraftConfig, Path(path) if path else config_dir() / "aircraft.yaml", empty_ok=False)
 
 
 def load_planner(path: str | os.PathLike | None = None) -> PlannerConfig:
-    path = Path(path) if path else config_dir() / "planner.yaml"
-    data = _read_yaml(path)
-    return _from_mapping(PlannerConfig, {} if data is None else data, str(path))
+    return _load(PlannerConfig, Path(path) if path else config_dir() / "planner.yaml", empty_ok=True)
 
 
 def aircraft_from_mapping(data: Mapping, where: str = "aircraft") -> AircraftConfig:

@@ -13,6 +13,7 @@ Not thread-safe by design: one Planner (one CasADi solver thread) per process.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -77,28 +78,49 @@ class Planner:
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
             return failure
-        base = fly_great_circle(mission, wind, self.config, speed)
-        if mode == "baseline" or not base.ok and base.trajectory is None:
-            return base
+        if mode == "baseline":
+            return fly_great_circle(mission, wind, self.config, speed)
         # the guard's yardstick: the great circle at the held airspeed is feasible for every mode and policy
-        yardstick = base if speed == "fixed" else fly_great_circle(mission, wind, self.config, "fixed")
+        yardstick = fly_great_circle(mission, wind, self.config, "fixed")
         spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms)
         solver = self.solvers.get(spec, wind, max_wall_time_s)
-        raw = self._solve(solver, mission, wind, base, warm_start)
+        warm = self._usable_warm_start(warm_start, solver)
+        guess_base = None
+
+        def guess():  # the baseline at the plan's own speed policy; only needed for a cold start
+            nonlocal guess_base
+            if guess_base is None:
+                guess_base = yardstick if speed == "fixed" else fly_great_circle(
+                    mission, wind, self.config, speed, samples=4 * solver.sample_s.size + 1)
+            return guess_base
+
+        if warm is None and guess().trajectory is None:
+            return dataclasses.replace(guess(), mode=mode)
+        raw = self._solve(solver, mission, wind, None if warm is not None else guess(), warm)
         retried = False
-        if (mode == "wind_optimal" and raw.status == "OK"
-                and yardstick.summary is not None
+        if (mode == "wind_optimal" and raw.status == "OK" and yardstick.ok
                 and self._energy_J(raw) > yardstick.summary.energy_MJ * 1e6
-                * (1 + self.config.planner.checks.local_optimum_tolerance)):
-            gc = self._solve(self.solvers.get(OcpSpec("great_circle", speed, spec.wind_key, spec.wind_rate_terms),
-                                              wind, max_wall_time_s), mission, wind, base, None)
+                * (1 + self.config.planner.checks.local_optimum_tolerance)
+                and guess().trajectory is not None):
+            gc_solver = self.solvers.get(OcpSpec("great_circle", speed, spec.wind_key, spec.wind_rate_terms),
+                                         wind, max_wall_time_s)
+            gc = self._solve(gc_solver, mission, wind, guess(), None)
             if gc.status == "OK":
-                again = solver.solve(raw.p, gc.w, *self._bounds(solver, mission, wind, raw.p))
+                again = solver.solve(gc.p, gc.w, *self._bounds(solver, mission, wind, gc.p))
                 retried = True
                 if again.status == "OK" and self._energy_J(again) < self._energy_J(raw):
                     again.iterations += raw.iterations + gc.iterations
+                    again.solve_time_s += raw.solve_time_s + gc.solve_time_s
                     raw = again
-        return self._assemble(solver, raw, mission, wind, mode, speed, base, retried, t_start)
+        return self._assemble(solver, raw, mission, wind, mode, speed, yardstick, retried, t_start)
+
+    @staticmethod
+    def _usable_warm_start(warm_start: PlanResult | None, solver) -> RawSolution | None:
+        """The previous solution, if it came from this very NLP."""
+        if warm_start is None or warm_start.details.get("spec") != solver.spec:
+            return None
+        raw = warm_start.details.get("raw")
+        return raw if raw is not None and raw.w.size == solver.nw else None
 
     def _energy_J(self, raw: RawSolution) -> float:
         return raw.objective * P_REF_W * raw.p[6]
@@ -118,17 +140,16 @@ class Planner:
                 ubx[ix[inner, k]] = np.minimum(ubx[ix[inner, k]], hi[k][0])
         return lbx, ubx
 
-    def _solve(self, solver, mission: Mission, wind: WindField, base: PlanResult,
-               warm_start: PlanResult | None) -> RawSolution:
+    def _solve(self, solver, mission: Mission, wind: WindField, base: PlanResult | None,
+               warm: RawSolution | None) -> RawSolution:
+        """Cold from ``base`` (the baseline trajectory), or warm from a previous solution with multipliers."""
         V_ref = mission.airspeed_mps or self.config.aircraft.cruise_airspeed_mps
-        t_ref = base.summary.duration_s
+        # t_ref only scales t_f; a warm start keeps the previous one so that its z stays valid
+        t_ref = warm.p[6] if warm is not None else base.summary.duration_s
         p = solver.ocp.parameters(mission, wind, t_ref, V_ref)
         lbx, ubx = self._bounds(solver, mission, wind, p)
-        raw_prev = warm_start.details.get("raw") if warm_start is not None else None
-        if raw_prev is not None and raw_prev.w.size == solver.nw and warm_start.details.get("spec") == solver.spec:
-            w0 = raw_prev.w.copy()
-            w0[solver.tr.z_index] *= raw_prev.p[6] / t_ref  # same t_f, new t_ref
-            return solver.solve(p, w0, lbx, ubx, raw_prev.lam_x, raw_prev.lam_g)
+        if warm is not None:
+            return solver.solve(p, warm.w, lbx, ubx, warm.lam_x, warm.lam_g)
         return solver.solve(p, self._guess(solver, mission, base, V_ref), lbx, ubx)
 
     def _guess(self, solver, mission: Mission, base: PlanResult, V_ref: float) -> np.ndarray:
@@ -156,7 +177,7 @@ class Planner:
         return r
 
     def _assemble(self, solver, raw: RawSolution, mission: Mission, wind: WindField, mode: str, speed: str,
-                  base: PlanResult, retried: bool, t_start: float) -> PlanResult:
+                  yardstick: PlanResult, retried: bool, t_start: float) -> PlanResult:
         X, U, z = solver.unpack(raw.w)
         n = X.shape[0]
         out_f = self._outputs.get(id(solver))
@@ -197,8 +218,10 @@ class Planner:
                           iterations=raw.iterations, solve_time_ms=raw.solve_time_s * 1e3,
                           resim_miss_m=resim.miss_m if resim else float("nan"),
                           resim_energy_rel=resim.energy_rel if resim else float("nan"))
-        details = {"raw": raw, "spec": solver.spec, "baseline_energy_MJ": base.summary.energy_MJ,
-                   "baseline_duration_s": base.summary.duration_s,
+        ys = yardstick.summary
+        details = {"raw": raw, "spec": solver.spec,
+                   "baseline_energy_MJ": ys.energy_MJ if ys else float("nan"),
+                   "baseline_duration_s": ys.duration_s if ys else float("nan"),
                    "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status}
         from .result import track_length_m
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),

@@ -36,7 +36,7 @@ from .config import AircraftConfig
 NUMPY = SimpleNamespace(sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, name="numpy")
 CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, name="casadi")
 
-NEWTON_STEPS = 6  # from the alpha = 0 root; 4 already reach 1e-12 m/s on 0-90 m/s, 0-0.5 rad
+NEWTON_STEPS = 4  # from the alpha = 0 root: < 2e-13 m/s on V 0-90 m/s, alpha 0-0.5 rad, v_h 5-10 m/s (3 give 1e-6)
 
 
 def drag_N(airspeed_mps, rho_kgpm3: float, ac: AircraftConfig):

@@ -94,15 +94,19 @@ class Resimulator:
         ode = tf * ca.vertcat(lat_dot, lon_dot, V_dot, psi_dot, P / 1e6)
         rtol, atol = config.planner.checks.resim_rtol, config.planner.checks.resim_atol
         dae = {"x": y, "t": s, "p": p, "ode": ode}
-        self.integrator = ca.integrator("resim", "cvodes", dae, 0.0, 1.0,
-                                        {"reltol": rtol, "abstol": atol, "max_num_steps": 100000})
+        # stop at every interval edge: the interpolated controls have kinks there, and stepping across
+        # them costs CVODES many rejected steps
+        edges = [float(self.sample_s[g[-1]]) for g in groups]
+        self.integrator = ca.integrator("resim", "cvodes", dae, 0.0, edges,
+                                        {"reltol": rtol, "abstol": atol, "max_num_steps": 100000,
+                                         "linear_multistep_method": "adams"})  # non-stiff: Adams
         self.R = R
 
     def run(self, thrust_N, pitch_rad, roll_rad, t0_s, duration_s, lat0, lon0, V0, psi0,
             wind: WindField, dest_lat, dest_lon, energy_plan_J) -> ResimResult:
         p = np.concatenate([thrust_N, pitch_rad, roll_rad, [t0_s, duration_s], wind.parameter_vector()])
         out = self.integrator(x0=[lat0, lon0, V0, psi0, 0.0], p=p)
-        yf = np.asarray(out["xf"]).ravel()
+        yf = np.asarray(out["xf"])[:, -1]
         miss = float(geodesy.distance_m(yf[0], yf[1], dest_lat, dest_lon, self.config.aircraft.cruise_altitude_m))
         e = yf[4] * 1e6
         return ResimResult(miss_m=miss, energy_J=float(e), energy_rel=float((e - energy_plan_J) / energy_plan_J),

@@ -1,0 +1,257 @@
+#!/usr/bin/env python3
+"""Planner speed, measured: ``python benchmarks/bench_plan.py [--json] [--repeat N]`` (installed env).
+
+Every figure is a median over repeated runs with its spread (10th-90th percentile), on the NY headwind
+route of Table 5 at the default mesh, printed beside the optimizer-free baseline's time in the same run
+(a ratio that survives a noisy machine) and the energy error against a 4x finer mesh.
+
+A "plan" is what a node does for a request: checks, baseline, solve, re-simulation, result assembly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+FIRST_PLAN_SNIPPET = r"""
+import time
+t0 = time.perf_counter()
+from evtol_wind_planner.config import load_config
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.planner import Planner
+from evtol_wind_planner.wind import paper_wind
+r = Planner(load_config()).plan(Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071)), paper_wind("ny"))
+assert r.ok, r.message
+print(time.perf_counter() - t0)
+"""
+
+
+def stats(samples_s):
+    a = np.asarray(samples_s) * 1e3
+    return {"median": float(np.median(a)), "p10": float(np.percentile(a, 10)), "p90": float(np.percentile(a, 90)),
+            "n": int(a.size)}
+
+
+def fmt(st):
+    return f"{st['median']:8.2f} ms  [{st['p10']:.2f} - {st['p90']:.2f}]  n={st['n']}"
+
+
+def jittered_missions(n, rng, origin=(40.703869, -74.176071), dest=(40.203523, -74.176071)):
+    """The headwind route with end points moved by up to ~1 km: new end points, same NLP."""
+    from evtol_wind_planner.mission import Mission
+
+    return [Mission.from_degrees((origin[0] + rng.uniform(-0.01, 0.01), origin[1] + rng.uniform(-0.01, 0.01)),
+                                 (dest[0] + rng.uniform(-0.01, 0.01), dest[1] + rng.uniform(-0.01, 0.01)))
+            for _ in range(n)]
+
+
+def time_plans(planner, missions, wind, speed, warm_from=None, winds=None):
+    times, iters, results = [], [], []
+    for i, m in enumerate(missions):
+        w = winds[i] if winds is not None else wind
+        t = time.perf_counter()
+        r = planner.plan(m, w, "wind_optimal", speed, warm_start=warm_from)
+        times.append(time.perf_counter() - t)
+        assert r.ok, r.message
+        iters.append(r.summary.iterations)
+        results.append(r)
+    return times, iters, results
+
+
+def bench_cached_and_warm(planner, repeat, speed, rng):
+    from evtol_wind_planner.baseline import fly_great_circle
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    missions = jittered_missions(repeat, rng)
+    planner.plan(missions[0], ny, "wind_optimal", speed)  # build once
+    cached, it_cached, _ = time_plans(planner, missions, ny, speed)
+    # re-plan after a wind update: same mission, the field's coefficients perturbed (a new forecast)
+    m = missions[0]
+    prev = planner.plan(m, ny, "wind_optimal", speed)
+    warm_t, it_warm = [], []
+    for k in range(repeat):
+        w = dataclasses.replace(ny, a_N=ny.a_N + rng.uniform(-1, 1), a_E=ny.a_E + rng.uniform(-1, 1))
+        t = time.perf_counter()
+        r = planner.plan(m, w, "wind_optimal", speed, warm_start=prev)
+        warm_t.append(time.perf_counter() - t)
+        assert r.ok, r.message
+        it_warm.append(r.summary.iterations)
+        cold = planner.plan(m, w, "wind_optimal", speed)
+        assert abs(r.summary.energy_MJ - cold.summary.energy_MJ) <= 1e-6 * cold.summary.energy_MJ, \
+            (r.summary.energy_MJ, cold.summary.energy_MJ)
+        prev = r
+    base = []
+    for mm in missions:
+        t = time.perf_counter()
+        fly_great_circle(mm, ny, planner.config, speed)
+        base.append(time.perf_counter() - t)
+    return cached, warm_t, base, it_cached, it_warm
+
+
+def bench_scaling(config, Ns, repeat):
+    from evtol_wind_planner.mission import Mission
+    from evtol_wind_planner.planner import Planner
+    from evtol_wind_planner.wind import paper_wind
+
+    m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071))
+    med = []
+    for N in Ns:
+        tc = dataclasses.replace(config.planner.transcription, segments=N)
+        p = Planner(config.with_planner(transcription=tc))
+        p.plan(m, paper_wind("ny"))
+        ts = []
+        for _ in range(repeat):
+            t = time.perf_counter()
+            r = p.plan(m, paper_wind("ny"))
+            ts.append(time.perf_counter() - t)
+            assert r.ok
+        med.append(float(np.median(ts)))
+    slope = float(np.polyfit(np.log(Ns), np.log(med), 1)[0])
+    return med, slope
+
+
+_WORKER = {}
+
+
+def _init_worker():
+    from evtol_wind_planner.config import load_config
+    from evtol_wind_planner.planner import Planner
+
+    _WORKER["planner"] = Planner(load_config())
+
+
+def _plan_route(args):
+    from evtol_wind_planner.mission import Mission
+    from evtol_wind_planner.wind import paper_wind
+
+    la0, lo0, la1, lo1 = args
+    r = _WORKER["planner"].plan(Mission(la0, lo0, la1, lo1), paper_wind("ny"), "wind_optimal", "fixed")
+    return r.status
+
+
+def random_ny_routes(n, seed=7):
+    from evtol_wind_planner import geodesy
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        la0 = math.radians(40.703869 + rng.uniform(-0.1, 0.1))
+        lo0 = math.radians(-74.176071 + rng.uniform(-0.1, 0.1))
+        la1, lo1 = geodesy.destination_point(la0, lo0, rng.uniform(0, 2 * math.pi),
+                                             rng.uniform(20, 60) * geodesy.METERS_PER_NM, 487.68)
+        out.append((la0, lo0, float(la1), float(lo1)))
+    return out
+
+
+def bench_study(n_routes=200, jobs=2):
+    routes = random_ny_routes(n_routes)
+    with ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker) as ex:
+        list(ex.map(_plan_route, routes[:jobs * 2]))  # every worker built its solver
+        t = time.perf_counter()
+        statuses = list(ex.map(_plan_route, routes, chunksize=8))
+        dt = time.perf_counter() - t
+    ok = sum(s in ("OK", "OK_RETRIED") for s in statuses)
+    return n_routes / dt, ok
+
+
+def bench_node_latency(repeat):
+    try:
+        from evtol_wind_planner.nodes.bench import node_latency_ms  # provided by the ROS shell
+    except ImportError:
+        return None
+    return node_latency_ms(repeat)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--repeat", type=int, default=30)
+    ap.add_argument("--skip-study", action="store_true")
+    ap.add_argument("--skip-node", action="store_true")
+    args = ap.parse_args(argv)
+    log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
+
+    firsts = []
+    for _ in range(3):
+        out = subprocess.run([sys.executable, "-c", FIRST_PLAN_SNIPPET], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONWARNINGS": "ignore"})
+        firsts.append(float(out.stdout.strip().splitlines()[-1]))
+    log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(firsts):.3f} s  "
+        f"[{min(firsts):.3f} - {max(firsts):.3f}]")
+
+    from evtol_wind_planner.config import load_config
+    from evtol_wind_planner.mission import Mission
+    from evtol_wind_planner.planner import Planner
+    from evtol_wind_planner.wind import paper_wind
+
+    config = load_config()
+    rng = np.random.default_rng(0)
+    planner = Planner(config)
+    fixed = bench_cached_and_warm(planner, args.repeat, "fixed", rng)
+    free = bench_cached_and_warm(planner, args.repeat, "free", rng)
+    N = config.planner.transcription.segments
+    for name, (cached, warm, base, itc, itw) in (("fixed", fixed), ("free", free)):
+        log(f"[speed={name}] cached plan : {fmt(stats(cached))}   iterations median {np.median(itc):.0f}")
+        log(f"[speed={name}] warm re-plan: {fmt(stats(warm))}   iterations median {np.median(itw):.0f}")
+        log(f"[speed={name}] baseline    : {fmt(stats(base))}   cached/baseline = "
+            f"{np.median(cached) / np.median(base):.1f}")
+
+    # accuracy: energy at the default mesh against a 4x finer one
+    m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071))
+    e = {}
+    for speed in ("fixed", "free"):
+        fine_tc = dataclasses.replace(config.planner.transcription, segments=4 * N)
+        e_def = planner.plan(m, paper_wind("ny"), "wind_optimal", speed).summary.energy_MJ
+        e_fine = Planner(config.with_planner(transcription=fine_tc)).plan(m, paper_wind("ny"), "wind_optimal",
+                                                                           speed).summary.energy_MJ
+        e[speed] = abs(e_def - e_fine) / e_fine
+    log(f"energy error vs a 4x finer mesh (N={N} vs {4 * N}): fixed {e['fixed']:.2e}, free {e['free']:.2e}")
+
+    Ns = [20, 40, 80, 160, 320]
+    med, slope = bench_scaling(config, Ns, max(5, args.repeat // 3))
+    log("plan time vs mesh: " + ", ".join(f"N={n}: {t * 1e3:.1f} ms" for n, t in zip(Ns, med))
+        + f"  -> exponent {slope:.2f}")
+
+    study = None
+    if not args.skip_study:
+        rate, ok = bench_study()
+        study = rate
+        log(f"study throughput, 200 random 20-60 nm NY routes, 2 processes: {rate:.1f} plans/s ({ok}/200 OK)")
+
+    latency = None if args.skip_node else bench_node_latency(args.repeat)
+    if latency is None:
+        log("node latency: not measured (the ROS shell's bench hook is not installed)")
+    else:
+        log(f"node latency (request published -> path received): {fmt(stats(np.asarray(latency) / 1e3))}")
+
+    if args.json:
+        print(json.dumps({
+            "first_plan_s": float(np.median(firsts)),
+            "cached_plan_ms": stats(fixed[0])["median"],
+            "warm_replan_ms": stats(fixed[1])["median"],
+            "cached_plan_free_ms": stats(free[0])["median"],
+            "warm_replan_free_ms": stats(free[1])["median"],
+            "baseline_ms": stats(fixed[2])["median"],
+            "scaling_exponent": slope,
+            "study_plans_per_s": study,
+            "node_latency_ms": float(np.median(latency)) if latency is not None else None,
+            "iterations": {"cached": float(np.median(fixed[3])), "warm": float(np.median(fixed[4])),
+                           "cached_free": float(np.median(free[3])), "warm_free": float(np.median(free[4]))},
+            "energy_error_rel": e,
+            "mesh_nodes": N,
+        }))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
