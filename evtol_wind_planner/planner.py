@@ -91,7 +91,7 @@ class Planner:
             nonlocal guess_base
             if guess_base is None:
                 guess_base = yardstick if speed == "fixed" else fly_great_circle(
-                    mission, wind, self.config, speed, samples=4 * solver.sample_s.size + 1)
+                    mission, wind, self.config, speed, samples=solver.sample_s.size // 2 + 1)
             return guess_base
 
         if warm is None and guess().trajectory is None:
@@ -164,7 +164,11 @@ class Planner:
         U = [omega / OMEGA_REF_RADPS]
         X = [xi_n, xi_e, psi]
         if solver.ocp.nx == 4:
-            V = np.interp(tq, el, tr.airspeed_mps)
+            # the baseline's pointwise-best airspeed, reached from and returned to the pinned end values
+            # at the acceleration limit, so the guess satisfies the end conditions and the bounds
+            a = self.config.planner.limits.max_acceleration_mps2
+            ramp = np.minimum(tq, tq[-1] - tq) * a
+            V = np.clip(np.interp(tq, el, tr.airspeed_mps), V_ref - ramp, V_ref + ramp)
             X.append(V / V_ref)
             U.append(np.gradient(V, tq) / ACCEL_REF_MPS2)
         return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
