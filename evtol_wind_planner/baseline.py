@@ -70,18 +70,18 @@ def _triangle(V, wn, we, course):
     return course + crab, vgs
 
 
-def _best_airspeed(wn, we, course, rho, config: Config, iterations: int = 30):
+def _best_airspeed(wn, we, course, rho, config: Config, tolerance_mps: float = 1e-4):
     """Per point: the airspeed minimising P/V_GS in [V_min, V_max] with P <= P_max (golden section).
 
-    30 iterations shrink the 80 m/s bracket to 5e-5 m/s; the energy is flat at the optimum, so its error
-    is O(1e-9) relative.
+    The bracket shrinks by 0.618 per evaluation until it is narrower than ``tolerance_mps``; the energy
+    is flat at the optimum, so 1e-4 m/s leaves an O(1e-10) relative energy error.
     """
     ac, lim = config.aircraft, config.planner.limits
+    w_cross = -wn * np.sin(course) + we * np.cos(course)
+    w_along = wn * np.cos(course) + we * np.sin(course)
 
     def cost(V):
         with np.errstate(invalid="ignore", divide="ignore"):
-            w_cross = -wn * np.sin(course) + we * np.cos(course)
-            w_along = wn * np.cos(course) + we * np.sin(course)
             vgs = np.sqrt(np.maximum(V ** 2 - w_cross ** 2, 0.0)) + w_along
             p = cruise_power_W(V, 0.0, rho, ac, NUMPY)[0].total_W
             c = p / vgs
@@ -92,21 +92,23 @@ def _best_airspeed(wn, we, course, rho, config: Config, iterations: int = 30):
     b = np.full_like(wn, lim.max_airspeed_mps)
     c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
     fc, fd = cost(c), cost(d)
-    for _ in range(iterations):
-        left = fc <= fd  # minimum in [a, d]
+    n = int(np.ceil(np.log(tolerance_mps / (lim.max_airspeed_mps - lim.min_airspeed_mps)) / np.log(GOLDEN)))
+    for _ in range(max(n, 1)):
+        left = fc <= fd  # the minimum lies in [a, d]: d becomes b, c becomes d; else c becomes a, d becomes c
         b = np.where(left, d, b)
         a = np.where(left, a, c)
-        c_new = b - GOLDEN * (b - a)
-        d_new = a + GOLDEN * (b - a)
-        c, d = c_new, d_new
-        fc, fd = cost(c), cost(d)
+        new = np.where(left, b - GOLDEN * (b - a), a + GOLDEN * (b - a))  # the one new point
+        f_new = cost(new)
+        c, d, fc, fd = (np.where(left, new, d), np.where(left, c, new),
+                        np.where(left, f_new, fd), np.where(left, fc, f_new))
     return 0.5 * (a + b)
 
 
 def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: str = "fixed",
-                     samples: int | None = None) -> PlanResult:
+                     samples: int | None = None, speed_tolerance_mps: float = 1e-4) -> PlanResult:
     """The baseline plan (mode ``baseline``) of ``mission`` in ``wind``, at ``samples`` points along the
-    geodesic (default ``checks.baseline_samples``; an initial guess needs far fewer)."""
+    geodesic (default ``checks.baseline_samples``), the ``speed=free`` airspeed found to
+    ``speed_tolerance_mps``. An initial guess needs far fewer samples and a coarser airspeed."""
     t_start = time.perf_counter()
     ac, checks = config.aircraft, config.planner.checks
     h = ac.cruise_altitude_m
@@ -119,7 +121,8 @@ def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: s
     t0 = mission.departure_time_s
 
     def airspeed_at(wn, we):
-        return _best_airspeed(wn, we, course, rho, config) if speed == "free" else np.full_like(wn, V0)
+        return _best_airspeed(wn, we, course, rho, config, speed_tolerance_mps) if speed == "free" \
+            else np.full_like(wn, V0)
 
     try:
         if wind.varies_in_time:
@@ -129,8 +132,8 @@ def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: s
                                                     mission.destination_lat, mission.destination_lon, fi)
                 chi = np.interp(fi, f, np.unwrap(course))
                 wn, we = wind.wind_mps(la, lo, y[0])
-                Vs = _best_airspeed(np.atleast_1d(wn), np.atleast_1d(we), np.atleast_1d(chi), rho, config) \
-                    if speed == "free" else V0
+                Vs = _best_airspeed(np.atleast_1d(wn), np.atleast_1d(we), np.atleast_1d(chi), rho, config,
+                                    speed_tolerance_mps) if speed == "free" else V0
                 _, vg = _triangle(Vs, wn, we, chi)
                 return [1.0 / float(np.ravel(vg)[0])]
 

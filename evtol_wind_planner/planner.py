@@ -91,7 +91,7 @@ class Planner:
             nonlocal guess_base
             if guess_base is None:
                 guess_base = yardstick if speed == "fixed" else fly_great_circle(
-                    mission, wind, self.config, speed, samples=solver.sample_s.size // 2 + 1)
+                    mission, wind, self.config, speed, samples=solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05)
             return guess_base
 
         if warm is None and guess().trajectory is None:
