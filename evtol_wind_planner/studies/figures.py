@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -20,12 +21,14 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 DPI = 100
 MODE_LABEL = {"wind_optimal": "wind-optimal", "great_circle": "great-circle", "baseline": "baseline"}
 STYLE = {("wind_optimal", "fixed"): dict(ls="-", lw=2.0), ("great_circle", "fixed"): dict(ls="--", lw=1.6),
          ("wind_optimal", "free"): dict(ls=":", lw=2.0), ("great_circle", "free"): dict(ls="-.", lw=1.2)}
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+MODE_COLOR = {"wind_optimal": "#d62728", "great_circle": "#ff7f0e", "baseline": "#7f7f7f"}  # same in every figure
 
 
 def _ok(r) -> bool:
@@ -56,9 +59,23 @@ def _quiver(ax, wind, bbox, n=16, t_s=0.0):
     LA, LO = np.meshgrid(la, lo, indexing="ij")
     wn, we = wind.wind_mps(np.radians(LA), np.radians(LO), t_s)
     sp = np.hypot(wn, we)
-    q = ax.quiver(LO, LA, we, wn, sp, cmap="viridis", scale_units="inches",
-                  scale=max(float(np.nanmax(sp)), 1.0) * 3.0, width=0.0035, alpha=0.9)
-    return q
+    kw = dict(scale_units="inches", scale=max(float(np.nanmax(sp)), 1.0) * 3.0, width=0.0035, alpha=0.9)
+    if np.ptp(sp) < 0.05:  # uniform: one colour, the speed in a key instead of a colour bar
+        q = ax.quiver(LO, LA, we, wn, color="0.45", **kw)
+        ax.quiverkey(q, 0.86, 1.015, float(sp.mean()), f"{float(sp.mean()):.2f} m/s", labelpos="E",
+                     coordinates="axes", fontproperties={"size": 8})
+        return None
+    return ax.quiver(LO, LA, we, wn, sp, cmap="viridis", **kw)
+
+
+def square_bbox(lat_deg, lon_deg, margin=1.15, min_km=20.0):
+    """A roughly square (in km) lat/lon box (deg) around points, with a margin."""
+    lat_deg, lon_deg = np.asarray(lat_deg, float), np.asarray(lon_deg, float)
+    coslat = math.cos(math.radians(float(lat_deg.mean())))
+    half_km = 0.5 * max(np.ptp(lat_deg) * 111.2, np.ptp(lon_deg) * 111.2 * coslat, min_km) * margin
+    lat_c, lon_c = 0.5 * (lat_deg.min() + lat_deg.max()), 0.5 * (lon_deg.min() + lon_deg.max())
+    return [lat_c - half_km / 111.2, lat_c + half_km / 111.2,
+            lon_c - half_km / (111.2 * coslat), lon_c + half_km / (111.2 * coslat)]
 
 
 def routes_map(rows, out, wind, path, title, max_routes=12, t_s=0.0):
@@ -72,32 +89,30 @@ def routes_map(rows, out, wind, path, title, max_routes=12, t_s=0.0):
     lats = [np.degrees(tr["lat_rad"]) for _, tr in tracks] or [np.array([rows[0]["origin_lat"], rows[0]["destination_lat"]])]
     lons = [np.degrees(tr["lon_rad"]) for _, tr in tracks] or [np.array([rows[0]["origin_lon"], rows[0]["destination_lon"]])]
     lat_all, lon_all = np.concatenate(lats), np.concatenate(lons)
-    coslat = math.cos(math.radians(float(lat_all.mean())))
-    # a roughly square map (in km) around all tracks, with a margin
-    half_km = 0.5 * max(np.ptp(lat_all) * 111.2, np.ptp(lon_all) * 111.2 * coslat, 20.0) * 1.15
-    lat_c, lon_c = 0.5 * (lat_all.min() + lat_all.max()), 0.5 * (lon_all.min() + lon_all.max())
-    bbox = [lat_c - half_km / 111.2, lat_c + half_km / 111.2,
-            lon_c - half_km / (111.2 * coslat), lon_c + half_km / (111.2 * coslat)]
+    bbox = square_bbox(lat_all, lon_all)
     b = wind.bounds_rad()
     if b is not None:  # stay where the field is defined
         bd = np.degrees(b)
         bbox = [max(bbox[0], bd[0]), min(bbox[1], bd[1]), max(bbox[2], bd[2]), min(bbox[3], bd[3])]
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
     q = _quiver(ax, wind, bbox, t_s=t_s)
-    fig.colorbar(q, ax=ax, shrink=0.7, label="wind speed (m/s)")
+    if q is not None:
+        fig.colorbar(q, ax=ax, shrink=0.7, label="wind speed (m/s)")
     for name in routes:
         for r, tr in tracks:
             if r["route"] != name:
                 continue
             st = STYLE.get((r["mode"], r["speed"]), dict(ls="-", lw=1))
-            c = COLORS[3] if r["mode"] == "wind_optimal" else COLORS[1]
+            c = MODE_COLOR.get(r["mode"], "k")
             ax.plot(np.degrees(tr["lon_rad"]), np.degrees(tr["lat_rad"]), color=c, **st)
         r0 = next(r for r in rows if r["route"] == name)
         ax.plot(r0["origin_lon"], r0["origin_lat"], "o", color="k", ms=5)
         ax.plot(r0["destination_lon"], r0["destination_lat"], "s", color="w", ms=6, mec="k")
+        right = r0["destination_lon"] > 0.5 * (bbox[2] + bbox[3])
         ax.annotate(name, (r0["destination_lon"], r0["destination_lat"]), textcoords="offset points",
-                    xytext=(5, 5), fontsize=8, bbox=dict(boxstyle="round,pad=0.2", fc="w", alpha=0.7, lw=0))
-    handles = [plt.Line2D([], [], color=COLORS[3] if k[0] == "wind_optimal" else COLORS[1], **STYLE[k],
+                    xytext=(-6 if right else 6, 6), ha="right" if right else "left", fontsize=8,
+                    bbox=dict(boxstyle="round,pad=0.2", fc="w", alpha=0.7, lw=0))
+    handles = [plt.Line2D([], [], color=MODE_COLOR[k[0]], **STYLE[k],
                           label=_label(*k)) for k in STYLE if any((r["mode"], r["speed"]) == k for r, _ in tracks)]
     handles += [plt.Line2D([], [], color="k", marker="o", ls="", label="origin"),
                 plt.Line2D([], [], color="w", marker="s", ls="", mec="k", label="destination")]
@@ -128,7 +143,7 @@ def bars(rows, path, title):
             vals = [by.get((rt, m, s), {}).get(key, math.nan) * scale if _ok(by.get((rt, m, s), {"status": ""}))
                     else math.nan for rt in routes]
             ax.bar(x + (i - (len(combos) - 1) / 2) * width, vals, width, label=_label(m, s),
-                   color=COLORS[0] if m == "wind_optimal" else COLORS[1], hatch=hatches.get(s, ""),
+                   color=MODE_COLOR.get(m, "0.5"), hatch=hatches.get(s, ""),
                    edgecolor="k", lw=0.5)
             pk = "paper_energy_MJ" if key == "energy_MJ" else "paper_duration_s"
             pub = [by.get((rt, m, s), {}).get(pk, math.nan) * scale for rt in routes]
@@ -181,7 +196,7 @@ def timeseries(rows, out, route, path, title):
             continue
         t = (tr["t_s"] - tr["t_s"][0]) / 60
         st = STYLE.get((r["mode"], r["speed"]), {})
-        c = COLORS[0] if r["mode"] == "wind_optimal" else COLORS[1]
+        c = MODE_COLOR.get(r["mode"], "k")
         lab = f"{_label(r['mode'], r['speed'])}: {r['energy_MJ']:.1f} MJ"
         axes[0].plot(t, tr["airspeed_mps"], color=c, label=lab, **st)
         axes[1].plot(t, np.degrees(np.unwrap(tr["heading_rad"])) % 360, color=c, **st)
@@ -219,7 +234,8 @@ def wind_data_figures(data, analysis, out) -> list[Path]:
     ax.set_xlabel("longitude (deg)")
     ax.set_ylabel("latitude (deg)")
     ax.set_title(f"{Path(data.source).name}: wind at {iso_utc(analysis.epoch_s)} (strongest mean "
-                 f"{analysis.mean_speed_mps:.2f} m/s)\n{data.level}", fontsize=8)
+                 f"{analysis.mean_speed_mps:.2f} m/s)\n" + textwrap.fill(data.level, 80), fontsize=8)
+    ax.xaxis.set_major_locator(MaxNLocator(5))
     fig.tight_layout()
     paths.append(out / "wind_map.png")
     fig.savefig(paths[-1], dpi=DPI)
@@ -235,7 +251,9 @@ def wind_data_figures(data, analysis, out) -> list[Path]:
         ax.set_xlabel("longitude (deg)")
         ax.set_ylabel("latitude (deg)")
         ax.set_title(f"{lab} = {fit.a:.1f} {fit.b:+.1f} lat {fit.c:+.1f} lon (rad), R² = {fit.r2:.4f}\n"
-                     f"fill: fitted plane, dots: data (mean {fit.mean_mps:.2f}, std {fit.std_mps:.2f} m/s)", fontsize=8)
+                     f"fill: fitted plane; dots: data, same colours (mean {fit.mean_mps:.2f}, std {fit.std_mps:.2f} m/s)",
+                     fontsize=8)
+        ax.xaxis.set_major_locator(MaxNLocator(5))
         del sc
     fig.suptitle(f"linear fits at {iso_utc(analysis.epoch_s)}; model: {analysis.model} "
                  f"(uniform if std <= {analysis.std_threshold_mps:g} m/s)", fontsize=9)
@@ -261,14 +279,17 @@ def wind_data_figures(data, analysis, out) -> list[Path]:
     return paths
 
 
-def model_wind_map(wind, bbox, path, title, t_s=0.0):
+def model_wind_map(wind, bbox, path, title, t_s=0.0, points=()):
     """Fig. 8 analogue: a model field (north component coloured, arrows) over ``bbox`` (deg)."""
     lat0, lat1, lon0, lon1 = bbox
     LA, LO = np.meshgrid(np.linspace(lat0, lat1, 60), np.linspace(lon0, lon1, 80), indexing="ij")
     wn, we = wind.wind_mps(np.radians(LA), np.radians(LO), t_s)
     fig, ax = plt.subplots(figsize=(7.5, 5.5))
-    cs = ax.contourf(LO, LA, wn, levels=16, cmap="coolwarm")
-    fig.colorbar(cs, ax=ax, shrink=0.8, label="W_N (m/s, toward north)")
+    if np.ptp(wn) > 0.05:
+        cs = ax.contourf(LO, LA, wn, levels=16, cmap="coolwarm")
+        fig.colorbar(cs, ax=ax, shrink=0.8, label="W_N (m/s, toward north)")
+    for la, lo in points:
+        ax.plot(lo, la, "ko", ms=5)
     s = (slice(None, None, 6), slice(None, None, 6))
     sp = np.hypot(wn, we)
     ax.quiver(LO[s], LA[s], we[s], wn[s], scale_units="inches", scale=float(sp.max()) * 2.5, width=0.003)
@@ -294,3 +315,8 @@ def study_figures(spec, rows, out, wind, data=None, analysis=None) -> None:
         timeseries(rows, out, rt, out / f"timeseries_{rt}.png", f"{spec.title}: {rt}")
     if data is not None and analysis is not None:
         wind_data_figures(data, analysis, out)
+    elif getattr(wind, "kind", "") == "linear":  # Fig. 8 analogue for a model field
+        la = [r[k] for r in rows for k in ("origin_lat", "destination_lat")]
+        lo = [r[k] for r in rows for k in ("origin_lon", "destination_lon")]
+        model_wind_map(wind, square_bbox(la, lo, margin=1.3), out / "wind_field.png", spec.title, t_s,
+                       points=set(zip(la, lo)))
