@@ -141,33 +141,75 @@ def _ymdhm(t_s: float) -> tuple[int, int]:
     return d.year * 10000 + d.month * 100 + d.day, d.hour * 100 + d.minute
 
 
-def write_grib(path, syn: Synthetic) -> str:
-    """GRIB2 messages u, v, gh per epoch and isobaric level, Lambert grid, grid-relative u/v."""
+def latlon_fields(syn: Synthetic, resolution_deg: float = 0.1):
+    """The noise-free planted field on a regular lat/lon grid inside the Lambert grid's footprint:
+    (lat axis, lon axis, u_east, v_north, gh) with arrays (time, level, lat, lon), isobaric levels of the spec."""
+    spec = syn.spec
+    lat0, lon0 = spec.center_deg
+    half = 0.4 * spec.nx * spec.dx_m / 111e3  # deg
+    lat = np.arange(lat0 - half, lat0 + half + 1e-9, resolution_deg)
+    lon = np.arange(lon0 - half / np.cos(np.radians(lat0)), lon0 + half / np.cos(np.radians(lat0)) + 1e-9,
+                    resolution_deg)
+    la, lo = np.meshgrid(np.radians(lat), np.radians(lon), indexing="ij")
+    nt = spec.n_epochs
+    gh = (standard_height_m(spec.levels_hPa)[None, :, None, None] + 20.0 * np.sin(5 * (lo - lo.mean()))[None, None]
+          + 8.0 * np.arange(nt)[:, None, None, None])
+    s = np.asarray(spec.epoch_scale, float)[:, None, None, None]
+    dz = (gh - CRUISE_ALTITUDE_M) / 1000.0
+    aN, bN, cN = spec.coefficients("north")
+    aE, bE, cE = spec.coefficients("east")
+    vn = s * (aN + bN * la + cN * lo)[None, None] + spec.shear_mps_per_km[0] * dz
+    ue = s * (aE + bE * la + cE * lo)[None, None] + spec.shear_mps_per_km[1] * dz
+    return lat, lon, ue, vn, gh
+
+
+def write_grib(path, syn: Synthetic, grid: str = "lambert", with_gh: bool = True) -> str:
+    """GRIB2 messages u, v, gh per epoch and isobaric level: ``grid='lambert'`` (grid-relative u/v, as RAP)
+    or ``'latlon'`` (a regular 0.1 deg grid, earth-relative, noise-free; see :func:`latlon_fields`).
+    ``with_gh=False`` leaves out the geopotential height (an unsuitable file, for the error path)."""
     import eccodes as ec
 
     spec = syn.spec
     path = os.fspath(path)
     tmpl = ec.codes_grib_new_from_samples("GRIB2")
     try:
-        ec.codes_set(tmpl, "gridDefinitionTemplateNumber", 30)  # Lambert conformal
-        ec.codes_set(tmpl, "shapeOfTheEarth", 6)                 # sphere, R = 6371229 m
-        for k, v in dict(Nx=spec.nx, Ny=spec.ny,
-                         latitudeOfFirstGridPointInDegrees=float(syn.lat_deg[0, 0]),
-                         longitudeOfFirstGridPointInDegrees=float(syn.lon_deg[0, 0]) % 360.0,
-                         LaDInDegrees=spec.latin_deg[0], LoVInDegrees=spec.lov_deg % 360.0,
-                         Latin1InDegrees=spec.latin_deg[0], Latin2InDegrees=spec.latin_deg[1],
-                         DxInMetres=spec.dx_m, DyInMetres=spec.dx_m).items():
-            ec.codes_set(tmpl, k, v)
-        ec.codes_set(tmpl, "jScansPositively", 1)   # rows south -> north, as RAP (scanning mode 64)
-        ec.codes_set(tmpl, "resolutionAndComponentFlags", 8)  # bit: u/v relative to the grid
+        if grid == "lambert":
+            ec.codes_set(tmpl, "gridDefinitionTemplateNumber", 30)  # Lambert conformal
+            ec.codes_set(tmpl, "shapeOfTheEarth", 6)                 # sphere, R = 6371229 m
+            for k, v in dict(Nx=spec.nx, Ny=spec.ny,
+                             latitudeOfFirstGridPointInDegrees=float(syn.lat_deg[0, 0]),
+                             longitudeOfFirstGridPointInDegrees=float(syn.lon_deg[0, 0]) % 360.0,
+                             LaDInDegrees=spec.latin_deg[0], LoVInDegrees=spec.lov_deg % 360.0,
+                             Latin1InDegrees=spec.latin_deg[0], Latin2InDegrees=spec.latin_deg[1],
+                             DxInMetres=spec.dx_m, DyInMetres=spec.dx_m).items():
+                ec.codes_set(tmpl, k, v)
+            ec.codes_set(tmpl, "jScansPositively", 1)   # rows south -> north, as RAP (scanning mode 64)
+            ec.codes_set(tmpl, "resolutionAndComponentFlags", 8)  # bit: u/v relative to the grid
+            u, v, gh = syn.u_grid, syn.v_grid, syn.gh_m
+        elif grid == "latlon":
+            lat, lon, u, v, gh = latlon_fields(syn)
+            # scan north -> south (the usual GRIB order), to exercise the reader's re-orientation
+            u, v, gh = u[..., ::-1, :], v[..., ::-1, :], gh[..., ::-1, :]
+            ec.codes_set(tmpl, "shapeOfTheEarth", 6)
+            for k, val in dict(Ni=lon.size, Nj=lat.size, latitudeOfFirstGridPointInDegrees=float(lat[-1]),
+                               longitudeOfFirstGridPointInDegrees=float(lon[0]) % 360.0,
+                               latitudeOfLastGridPointInDegrees=float(lat[0]),
+                               longitudeOfLastGridPointInDegrees=float(lon[-1]) % 360.0,
+                               iDirectionIncrementInDegrees=float(lon[1] - lon[0]),
+                               jDirectionIncrementInDegrees=float(lat[1] - lat[0])).items():
+                ec.codes_set(tmpl, k, val)
+            ec.codes_set(tmpl, "jScansPositively", 0)
+        else:
+            raise ValueError(f"grid: {grid!r}; choose 'lambert' or 'latlon'")
         ec.codes_set(tmpl, "typeOfFirstFixedSurface", 100)
         ec.codes_set(tmpl, "packingType", "grid_simple")
         ec.codes_set(tmpl, "bitsPerValue", 24)
+        fields = [((2, 2), u), ((2, 3), v)] + ([((3, 5), gh)] if with_gh else [])
         with open(path, "wb") as fh:
             for it, t in enumerate(syn.times_s):
                 date, hhmm = _ymdhm(t)
                 for il, p in enumerate(spec.levels_hPa):
-                    for (cat, num), data in (((2, 2), syn.u_grid), ((2, 3), syn.v_grid), ((3, 5), syn.gh_m)):
+                    for (cat, num), data in fields:
                         h = ec.codes_clone(tmpl)
                         ec.codes_set(h, "dataDate", date)
                         ec.codes_set(h, "dataTime", hhmm)

@@ -126,3 +126,22 @@ def test_cli_study(tmp_path, capsys):
     assert math.isnan(rows[0]["paper_energy_MJ"])
     assert (tmp_path / "o" / "results.json").is_file()
     assert np.isfinite(rows[0]["resim_miss_m"])
+
+
+def test_time_varying_grid_wind(config, tmp_path):
+    """A gridded file used with all its epochs: the plan's wind depends on the departure time."""
+    syn = synthetic.make_synthetic()
+    synthetic.write_netcdf(tmp_path / "rap.nc", syn)
+    rows = {}
+    for dep in ("2019-01-24T13:00Z", "2019-01-24T13:45Z"):
+        spec = spec_from_mapping({"name": "tv", "departure": dep,
+                                  "wind": {"file": "rap.nc", "use": "grid", "epoch": "all",
+                                           "region": [40.2, 41.2, -74.9, -73.5]},
+                                  "routes": [{"name": "south", "origin": [40.80, -74.30], "destination": [40.60, -74.30]}],
+                                  "modes": ["great_circle"]}, "tv.yaml", str(tmp_path))
+        wind, _, _ = spec.wind.build(config.aircraft.cruise_altitude_m)
+        assert wind.n_time == 5
+        rows[dep] = run_study(spec, tmp_path / dep.replace(":", ""), config, figures=False)[0]
+        assert rows[dep]["status"] in ("OK", "OK_RETRIED")
+    # flying south into the wind: at the strongest epoch (scale 1.0 vs 0.55) the headwind costs more
+    assert rows["2019-01-24T13:45Z"]["energy_MJ"] > 1.3 * rows["2019-01-24T13:00Z"]["energy_MJ"]

@@ -14,4 +14,5 @@ def files(syn, tmp_path_factory):
     d = tmp_path_factory.mktemp("wx")
     return {"grib": synthetic.write_grib(d / "rap.grib2", syn),
             "nc": synthetic.write_netcdf(d / "rap.nc", syn),
-            "latlon": synthetic.write_netcdf(d / "latlon.nc", syn, grid="latlon")}
+            "latlon": synthetic.write_netcdf(d / "latlon.nc", syn, grid="latlon"),
+            "grib-latlon": synthetic.write_grib(d / "latlon.grib2", syn, grid="latlon")}

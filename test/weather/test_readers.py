@@ -20,7 +20,7 @@ def test_grib_grid_matches_projection(files, syn):
     assert nw.u.shape == (5, 5, 14, 16) and list(nw.level_values) == [900, 925, 950, 975, 1000]
 
 
-@pytest.mark.parametrize("fmt", ["grib", "nc", "latlon"])
+@pytest.mark.parametrize("fmt", ["grib", "nc", "latlon", "grib-latlon"])
 def test_read_back_planted_field(files, syn, fmt):
     """At 1600 ft the read field equals the planted plane + noise, to the resampling error."""
     d = read_wind(files[fmt])
@@ -31,11 +31,13 @@ def test_read_back_planted_field(files, syn, fmt):
     aE, bE, cE = syn.truth["east"]
     errN = d.wind_north_mps[k] - (aN + bN * la + cN * lo)
     errE = d.wind_east_mps[k] - (aE + bE * la + cE * lo)
-    tol = 1e-3 if fmt == "latlon" else 3 * syn.spec.noise_mps  # noise-free lat/lon file: exact
+    exact = fmt in ("latlon", "grib-latlon")    # noise-free lat/lon files: a plane is interpolated exactly
+    tol = 1e-3 if exact else 3 * syn.spec.noise_mps
     assert np.abs(errN).max() < tol and np.abs(errE).max() < tol
     assert abs(errN.mean()) < 0.2 and abs(errE.mean()) < 0.2   # no bias from level or rotation
     assert "1600 ft MSL (487.68 m)" in d.level
     assert ("975-950 hPa" in d.level) if fmt != "latlon" else ("400-650 m" in d.level)
+    assert ("rotated" in d.notes["rotation"]) == (fmt in ("grib", "nc"))
 
 
 def test_grib_and_netcdf_agree(files):
@@ -85,5 +87,8 @@ def test_errors_name_the_file(tmp_path, files):
     ds.to_netcdf(tmp_path / "nogh.nc")
     with pytest.raises(WindError, match="nogh.nc: isobaric levels .* no geopotential height"):
         read_wind(tmp_path / "nogh.nc")
+    nogh = synthetic.write_grib(tmp_path / "nogh.grib2", synthetic.make_synthetic(), with_gh=False)
+    with pytest.raises(WindError, match=r"nogh.grib2: geopotential height \(gh\) for the isobaric levels missing"):
+        read_wind(nogh)
     with pytest.raises(WindError, match="no epochs"):
         read_wind(files["nc"], start_s=0, end_s=10)
