@@ -110,17 +110,16 @@ class CruiseOcp:
         lat, lon, psi, omega, V, tf = q["lat"], q["lon"], q["psi"], q["omega"], q["V"], q["tf"]
         t = p[5] + tf * s
         pw = p[NP_MISSION:]
-        wn, we = self.wind_template.symbolic(lat, lon, t, pw)
+        wind = self.wind_template.function(lat, lon, t, pw)
+        wn, we = wind[0], wind[1]
         vn = V * ca.cos(psi) + wn
         ve = V * ca.sin(psi) + we
         lat_dot = vn / self.R                      # eq. 3
         lon_dot = ve / (self.R * ca.cos(lat))      # eq. 4
         along = across = 0.0
-        if self.spec.wind_rate_terms:
-            xs = ca.vertcat(lat, lon, t)
-            jn, je = ca.jacobian(wn, xs), ca.jacobian(we, xs)
+        if self.spec.wind_rate_terms:  # total derivatives along the flight, for eqs. 1-2
             rates = ca.vertcat(lat_dot, lon_dot, 1.0)
-            dwn, dwe = ca.dot(jn.T, rates), ca.dot(je.T, rates)
+            dwn, dwe = ca.dot(wind[2:5], rates), ca.dot(wind[5:8], rates)
             along = dwn * ca.cos(psi) + dwe * ca.sin(psi)
             across = dwn * ca.sin(psi) - dwe * ca.cos(psi)
         terms, trim = cruise_power_W(V, omega, self.rho, ac, CASADI, along, across, q["accel"])

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from . import geodesy
-from .baseline import fly_great_circle
+from .baseline import fly_great_circle, geodesic_samples
 from .config import Config, load_config
 from .mission import MODES, SPEEDS, Mission
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P_REF_W, OcpSpec
@@ -61,10 +61,15 @@ class Planner:
                                              f"outside the wind field {wind.describe()}")
         V = mission.airspeed_mps or self.config.aircraft.cruise_airspeed_mps
         v_bound = lim.max_airspeed_mps if speed == "free" else V
-        w_max = wind.max_speed_mps() if wind.bounds_rad() is not None or getattr(wind, "is_uniform", False) else None
-        if w_max is not None and w_max >= v_bound:
-            return fail("WIND_INFEASIBLE", f"wind speed {w_max:.1f} m/s at or above the airspeed bound "
-                                           f"{v_bound:.1f} m/s: the mission is infeasible")
+        # the wind along the route (a field may be strong far away from it)
+        _, lat, lon, _ = geodesic_samples(mission, 33)
+        wn, we = wind.wind_mps(lat, lon, mission.departure_time_s)
+        speed_w = np.hypot(wn, we)
+        k = int(np.argmax(speed_w))
+        if speed_w[k] >= v_bound:
+            return fail("WIND_INFEASIBLE", f"wind speed {speed_w[k]:.1f} m/s at ({math.degrees(lat[k]):.4f}, "
+                                           f"{math.degrees(lon[k]):.4f}) deg on the route is at or above the "
+                                           f"airspeed bound {v_bound:.1f} m/s: the mission is infeasible")
         if speed == "fixed" and mission.airspeed_mps is not None and not (
                 lim.min_airspeed_mps <= mission.airspeed_mps <= lim.max_airspeed_mps):
             return fail("INVALID_MISSION", f"airspeed_mps: {mission.airspeed_mps!r} outside "

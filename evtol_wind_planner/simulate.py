@@ -66,7 +66,7 @@ class Resimulator:
         rho = density_kgpm3(ac.cruise_altitude_m)
         R = geodesy.EARTH_RADIUS_M + ac.cruise_altitude_m
         n_wind = len(wind_template.parameter_vector())
-        sym = ca.SX if wind_template.kind == "linear" else ca.MX  # interpolants need MX
+        sym = ca.SX if wind_template.kind == "linear" else ca.MX  # the grid's spline is an MX function
         y = sym.sym("y", 5)             # lat, lon (rad), V (m/s), psi (rad), E (MJ)
         s = sym.sym("s")                # normalised time (the integrator's own time variable)
         p = sym.sym("p", 3 * n + 2 + n_wind)
@@ -77,15 +77,14 @@ class Resimulator:
         pw = p[3 * n + 2:]
         lat, lon, V, psi = y[0], y[1], y[2], y[3]
         t = t0 + tf * s
-        wn, we = wind_template.symbolic(lat, lon, t, pw)
+        wind = wind_template.function(lat, lon, t, pw)
+        wn, we = wind[0], wind[1]
         lat_dot = (V * ca.cos(psi) + wn) / R                    # eq. 3
         lon_dot = (V * ca.sin(psi) + we) / (R * ca.cos(lat))    # eq. 4
         dwn = dwe = 0.0
         if config.planner.model.include_wind_rate_terms:
-            xs = ca.vertcat(lat, lon, t)
             rates = ca.vertcat(lat_dot, lon_dot, 1.0)
-            dwn = ca.dot(ca.jacobian(wn, xs).T, rates)
-            dwe = ca.dot(ca.jacobian(we, xs).T, rates)
+            dwn, dwe = ca.dot(wind[2:5], rates), ca.dot(wind[5:8], rates)
         m = ac.mass_kg
         V_dot = (T * ca.cos(phi) * ca.sin(theta) - drag_N(V, rho, ac)) / m \
             - dwn * ca.cos(psi) - dwe * ca.sin(psi)                              # eq. 1

@@ -13,11 +13,15 @@ Kinds
 -----
 * :class:`LinearWind` - W = a + b*lat + c*lon (lat/lon in radians), eqs. 26-29; uniform winds (eqs.
   24-25) are the special case b = c = 0 and share the NLP.
-* :class:`GridWind` - samples on a regular lat/lon grid (optionally a time axis), interpolated by a cubic
-  B-spline through the samples (CasADi ``interpolant('bspline')`` with the samples as parameters: C2, so
-  IPOPT sees continuous second derivatives; bilinear interpolation has gradient jumps at every cell edge,
-  which stall the line search). Grids with fewer than 5 points on an axis use linear interpolation.
-  Several epochs are blended linearly in time (as FACET does).
+* :class:`GridWind` - samples on a regular lat/lon grid (optionally a time axis), interpolated by the
+  tensor-product cubic B-spline through the samples (not-a-knot, ``scipy.interpolate.make_interp_spline``
+  along each axis): C2, so IPOPT sees continuous second derivatives (bilinear interpolation has gradient
+  jumps at every cell edge, which stall the line search). The NLP parameters are the spline
+  *coefficients*, computed once per wind update, and CasADi's ``bspline`` evaluates them: a wind update
+  on the same grid shape reuses the NLP. (CasADi's parametric ``interpolant`` takes the samples instead,
+  but re-fits the spline - a linear solve - at every evaluation: 5 ms per call, 12 s per plan.) Axes
+  with fewer than 4 points use a lower degree. Several epochs are blended linearly in time (as FACET
+  does).
 * :func:`fit_linear` - the paper's least-squares plane W = a + b*lat + c*lon with R^2.
 """
 
@@ -66,16 +70,20 @@ class WindField:
         eps = 1e-12
         return bool(b[0] - eps <= lat <= b[1] + eps and b[2] - eps <= lon <= b[3] + eps)
 
-    # -- numeric evaluation through the same expression -------------------------------------------------
+    # -- one CasADi function for the optimizer, the re-simulation and numeric evaluation -------------
     @cached_property
-    def _numeric(self) -> ca.Function:
+    def function(self) -> ca.Function:
+        """``wind(lat, lon, t, p) -> [W_N, W_E, dW_N/dlat, dW_N/dlon, dW_N/dt, dW_E/dlat, dW_E/dlon, dW_E/dt]``.
+
+        Built on pure symbols (so the partial derivatives exist) and called with expressions by the
+        optimal control problem and the re-simulation; an SX function is inlined there.
+        """
         lat, lon, t = ca.SX.sym("lat"), ca.SX.sym("lon"), ca.SX.sym("t")
         p = ca.SX.sym("p", len(self.parameter_vector()))
         wn, we = self.symbolic(lat, lon, t, p)
         x = ca.vertcat(lat, lon, t)
         jn, je = ca.jacobian(wn, x), ca.jacobian(we, x)
-        f = ca.Function("wind", [lat, lon, t, p], [ca.vertcat(wn, we, jn.T, je.T)])
-        return f
+        return ca.Function("wind", [lat, lon, t, p], [ca.vertcat(wn, we, jn.T, je.T)])
 
     def evaluate(self, lat, lon, t_s=0.0):
         """Wind and its partial derivatives at points (arrays broadcast).
@@ -86,7 +94,7 @@ class WindField:
         lat, lon, t = np.broadcast_arrays(np.atleast_1d(np.asarray(lat, float)),
                                           np.atleast_1d(np.asarray(lon, float)),
                                           np.atleast_1d(np.asarray(t_s, float)))
-        out = self._numeric(lat.ravel()[None, :], lon.ravel()[None, :], t.ravel()[None, :],
+        out = self.function(lat.ravel()[None, :], lon.ravel()[None, :], t.ravel()[None, :],
                             self.parameter_vector())
         return np.asarray(out).reshape(8, -1)
 
@@ -278,11 +286,29 @@ class GridWind(WindField):
     def shape(self) -> tuple:
         return (self.n_time, self.lat_deg.size, self.lon_deg.size)
 
-    def _method(self) -> str:
-        return "bspline" if min(self.lat_deg.size, self.lon_deg.size) >= 5 else "linear"
+    def _degrees(self) -> tuple[int, int]:
+        return min(3, self.lat_deg.size - 1), min(3, self.lon_deg.size - 1)
 
     def structure_key(self) -> tuple:
-        return ("grid", self.shape, self._method())
+        return ("grid", self.shape)
+
+    @cached_property
+    def _knots(self):
+        """Not-a-knot knot vectors on the index axes 0..n-1 (those of ``make_interp_spline``)."""
+        from scipy.interpolate import make_interp_spline
+
+        (n_lat, n_lon), (k1, k2) = self.shape[1:], self._degrees()
+        return (make_interp_spline(np.arange(n_lat, dtype=float), np.zeros(n_lat), k=k1).t,
+                make_interp_spline(np.arange(n_lon, dtype=float), np.zeros(n_lon), k=k2).t)
+
+    def _coefficients(self, values: np.ndarray) -> np.ndarray:
+        """B-spline coefficients of one (n_lat, n_lon) slice, first axis fastest (CasADi's order)."""
+        from scipy.interpolate import make_interp_spline
+
+        (n_lat, n_lon), (k1, k2) = self.shape[1:], self._degrees()
+        c = make_interp_spline(np.arange(n_lat, dtype=float), values, k=k1, axis=0).c      # (n_lat, n_lon)
+        c = make_interp_spline(np.arange(n_lon, dtype=float), c, k=k2, axis=1).c           # (n_lon, n_lat)
+        return np.ascontiguousarray(c).ravel()
 
     def parameter_vector(self) -> np.ndarray:
         lat, lon = np.radians(self.lat_deg), np.radians(self.lon_deg)
@@ -291,15 +317,19 @@ class GridWind(WindField):
             head += [self.times_s[0], self.times_s[1] - self.times_s[0]]
         else:
             head += [0.0, 1.0]
-        # CasADi interpolants take values with the first grid axis fastest: (lat, lon) -> order="F"
-        vals = [w[k].ravel(order="F") for w in (self.wind_north_mps, self.wind_east_mps) for k in range(self.n_time)]
-        return np.concatenate([np.asarray(head, float), *vals])
+        coefs = [self._coefficients(w[k]) for w in (self.wind_north_mps, self.wind_east_mps) for k in range(self.n_time)]
+        return np.concatenate([np.asarray(head, float), *coefs])
 
     @cached_property
-    def _interpolant(self) -> ca.Function:
-        n_lat, n_lon = self.lat_deg.size, self.lon_deg.size
-        return ca.interpolant("wind_grid", self._method(),
-                              [np.arange(n_lat, dtype=float), np.arange(n_lon, dtype=float)])
+    def _spline(self) -> ca.Function:
+        """B-spline on the index grid with its coefficients as an input (MX: CasADi's bspline is MX-only;
+        SX graphs call it as a function)."""
+        x = ca.MX.sym("x", 2)
+        c = ca.MX.sym("c", self.shape[1] * self.shape[2])
+        k1, k2 = self._degrees()
+        y = ca.bspline(x, c, [list(self._knots[0]), list(self._knots[1])], [k1, k2], 1, {})
+        # never_inline: an SX graph keeps it as a call node (MX bspline has no SX form)
+        return ca.Function("wind_bspline", [x, c], [y], {"never_inline": True})
 
     def symbolic(self, lat, lon, t, p):
         n_t, n_lat, n_lon = self.shape
@@ -307,7 +337,7 @@ class GridWind(WindField):
         i = (lat - p[0]) / p[1]
         j = (lon - p[2]) / p[3]
         x = ca.vertcat(i, j)
-        f = self._interpolant
+        f = self._spline
         off = 6
         wn_k = [f(x, p[off + k * m: off + (k + 1) * m]) for k in range(n_t)]
         we_k = [f(x, p[off + (n_t + k) * m: off + (n_t + k + 1) * m]) for k in range(n_t)]

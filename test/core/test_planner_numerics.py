@@ -151,3 +151,48 @@ def test_bad_missions_are_reported_not_raised(planner):
     from evtol_wind_planner.wind import uniform
     r = planner.plan(mission_of(NY_HEAD), uniform(0.0, 55.0))
     assert r.status == "WIND_INFEASIBLE" and "55.0 m/s" in r.message
+
+
+def test_gridded_wind_reproduces_the_analytic_field(planner):
+    """A cubic B-spline through samples of a plane is the plane: the plan on the 10 km-like grid equals
+    the plan on eqs. 26-27, and the grid's NLP is reused for a new field of the same shape."""
+    from evtol_wind_planner.wind import GridWind
+
+    ny = paper_wind("ny")
+    lat, lon = np.linspace(39.9, 41.5, 17), np.linspace(-75.0, -73.0, 21)
+    grid = GridWind.sample(ny, lat, lon)
+    m = mission_of(NY_HEAD)
+    a, b = planner.plan(m, ny), planner.plan(m, grid)
+    assert b.ok, b.message
+    assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-8)
+    n = len(planner.solvers)
+    other = GridWind.sample(dataclasses.replace(ny, a_N=ny.a_N + 3.0), lat, lon)
+    c = planner.plan(m, other)
+    assert len(planner.solvers) == n and c.ok
+    assert c.summary.energy_MJ != pytest.approx(b.summary.energy_MJ, rel=1e-3)
+    # an end point off the grid is refused with its coordinates
+    r = planner.plan(Mission.from_degrees((38.0, -74.0), (38.4, -74.0)), grid)
+    assert r.status == "WIND_COVERAGE" and "origin (38.00000, -74.00000)" in r.message
+
+
+def test_time_varying_wind_rate_terms(config):
+    """A tailwind rising from 0 to 20 m/s in an hour: eqs. 1-2's dW/dt terms cost energy (the aircraft
+    is carried by accelerating air); the collocation and the baseline agree with and without them."""
+    from evtol_wind_planner.config import ModelConfig
+    from evtol_wind_planner.wind import GridWind
+
+    lat, lon = np.linspace(40.0, 41.4, 8), np.linspace(-74.6, -73.4, 8)
+    wn = np.stack([np.full((8, 8), v) for v in (0.0, 10.0, 20.0)])
+    field = GridWind(lat, lon, wn, np.zeros_like(wn), times_s=np.array([0.0, 1800.0, 3600.0]))
+    m = mission_of({r.scenario: r for r in routes("ny")}["tailwind"])
+    energies = {}
+    for rates in (False, True):
+        cfg = config.with_planner(model=ModelConfig(include_wind_rate_terms=rates))
+        r = Planner(cfg).plan(m, field, "wind_optimal")
+        base = fly_great_circle(m, field, cfg)
+        assert r.ok, r.message
+        assert r.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-4)
+        energies[rates] = r.summary.energy_MJ
+    # extra thrust m dW/dt along the path, dW/dt = 20/3600 m/s^2, over the flight: ~ m a V t
+    extra = 2940 * (20 / 3600) * 50.41 * r.summary.duration_s / 1e6
+    assert energies[True] - energies[False] == pytest.approx(extra, rel=0.35)
