@@ -163,7 +163,7 @@ def _run_dask(todo, payload, config, scheduler, record) -> None:
     from .spec import SpecError
 
     try:
-        client = Client(scheduler, timeout="30s")
+        client = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise SpecError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler ({exc})") from None
     with client:
