@@ -1,0 +1,33 @@
+# Parameters of the ROS nodes (ros2 run ... --ros-args --params-file config/planner_node.yaml; the launch file
+# passes it to all three). Each value is validated on set; a rejected value names the reason.
+# The core's own settings (mesh, IPOPT, limits) are in planner.yaml and aircraft.yaml.
+wind_optimal_planner:
+  ros__parameters:
+    mode: wind_optimal          # wind_optimal | great_circle
+    speed: fixed                # fixed (V_cruise held) | free (airspeed optimised)
+    default_wind: calm          # calm | dfw | ny | dfw-simulated; used until a wind_field message arrives
+    queue_size: 10              # bounded request queue; beyond it: QUEUE_OVERFLOW report
+    max_request_age_s: 60.0     # queue wait above this: STALE_REQUEST report (0 = no limit)
+    solve_time_limit_s: 30.0    # IPOPT wall-time limit per solve; hitting it: TIMEOUT report
+    autostart: true             # configure + activate at start-up (read-only)
+great_circle_planner:
+  ros__parameters:
+    mode: great_circle
+    speed: fixed
+    default_wind: calm
+    queue_size: 10
+    max_request_age_s: 60.0
+    solve_time_limit_s: 30.0
+    autostart: true
+wind_field_source:
+  ros__parameters:
+    field: ny                   # dfw | ny | dfw-simulated | calm | uniform
+    grid_spacing_m: 10000.0     # the paper's 10 km grid
+    grid_extent_m: 120000.0     # square side; 120 km covers the paper's 30 nm routes around the vertiport
+    center_lat_deg: .nan        # NaN: the field's default centre (KEWR for ny, KKEG for dfw, ...)
+    center_lon_deg: .nan
+    uniform_wind_north_mps: 0.0 # field=uniform only
+    uniform_wind_east_mps: 0.0
+    altitude_m: 487.68          # cruise altitude, 1600 ft
+    valid_time_s: 0.0           # header.stamp of the cloud (0: none)
+    point_type: float64         # float64 | float32
