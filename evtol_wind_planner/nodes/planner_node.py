@@ -362,8 +362,11 @@ class PlannerNode(LifecycleNode):
         with self._cv:
             self._last = result
             self._counts["published" if result.ok else "failed"] += 1
-        log = self.get_logger().info if result.ok else self.get_logger().warning
-        log(f"request {result.request_id or '-'}: {result.status}: {result.message}")
+        text = f"request {result.request_id or '-'}: {result.status}: {result.message}"
+        if result.ok:  # rclpy loggers insist on one severity per call site
+            self.get_logger().info(text)
+        else:
+            self.get_logger().warning(text)
         with self._pub_lock:
             self._report_pub.publish(report_array([result_to_status(result, self.get_name())], self._now_s()))
 
