@@ -235,10 +235,10 @@ def test_queue_overflow_and_stale_requests_are_reported(probe, io):
     over = [got[i] for i in ids if status_values(got[i])["status"] == "QUEUE_OVERFLOW"][0]
     assert over.level == b"\x02" and "queue full" in over.message
     assert set_params(probe, "great_circle_planner", queue_size=10, max_request_age_s=1e-9)[0].successful
-    io.publish(mission_to_path(mission(r, 404), ALT))
-    stale = wait_reports(probe, "great_circle", [_rid(404)])[_rid(404)]
-    assert status_values(stale)["status"] == "STALE_REQUEST" and stale.level == b"\x02"
+    io.publish(mission_to_path(mission(r, 450), ALT))
+    stale = wait_reports(probe, "great_circle", [_rid(450)])[_rid(450)]
     assert set_params(probe, "great_circle_planner", max_request_age_s=60.0)[0].successful
+    assert status_values(stale)["status"] == "STALE_REQUEST" and stale.level == b"\x02"
 
 
 def _transition(probe, node, tid):
@@ -293,6 +293,21 @@ def test_malformed_request_gets_an_error_report(probe, io):
     io.publish(msg)
     rep = wait_reports(probe, "wind_optimal", [_rid(601)])[_rid(601)]
     assert status_values(rep)["status"] == "INVALID_MISSION" and "poses: 1 pose(s)" in rep.message
+
+
+@pytest.mark.timeout(300)
+def test_timeout_is_reported_and_never_published(probe, io):
+    r = routes("ny")[0]
+    assert set_params(probe, "wind_optimal_planner", solve_time_limit_s=0.001)[0].successful
+    io.publish(mission_to_path(mission(r, 801), ALT))
+    rep = wait_reports(probe, "wind_optimal", [_rid(801)])[_rid(801)]
+    assert status_values(rep)["status"] == "TIMEOUT" and rep.level == b"\x02"
+    assert set_params(probe, "wind_optimal_planner", solve_time_limit_s=30.0)[0].successful
+    io.publish(mission_to_path(mission(r, 802), ALT))
+    assert status_values(wait_reports(probe, "wind_optimal", [_rid(802)])[_rid(802)])["status"] == "OK"
+    path_for(probe, "wind_optimal", _rid(802))   # published after anything 801 could have published
+    assert not any(_stamp_id(p) == _rid(801) for p in probe.msgs["wind_optimal/path_geodetic"])
+    assert not any(_stamp_id(p) == _rid(801) for p in probe.msgs["wind_optimal/path"])
 
 
 @pytest.mark.timeout(120)
