@@ -37,3 +37,12 @@ def probe(domain_id, procs):
     p = Probe(domain_id, name="launch_test_probe")
     yield p
     p.close()
+
+
+@pytest.fixture(scope="module")
+def core_planner():
+    """The core planner in this process: the reference the nodes' reports are compared with."""
+    from evtol_wind_planner.config import load_config
+    from evtol_wind_planner.planner import Planner
+
+    return Planner(load_config())

@@ -104,7 +104,7 @@ def set_params(probe, node, **values):
 
 # -- plans -----------------------------------------------------------------------------------------
 @pytest.mark.timeout(600)
-def test_ny_missions_plan_on_both_planners_and_match_the_core(probe, io, planner):
+def test_ny_missions_plan_on_both_planners_and_match_the_core(probe, io, core_planner):
     probe.wait(lambda: probe.msgs["wind"], 60, "the latched wind_field")
     wind = cloud_to_grid(probe.msgs["wind"][-1])
     wait_wind(probe, "wind_field")
@@ -112,7 +112,7 @@ def test_ny_missions_plan_on_both_planners_and_match_the_core(probe, io, planner
     ids = [_rid(101 + k) for k in range(len(ny))]
     for k, r in enumerate(ny):
         io.publish(mission_to_path(mission(r, 101 + k), ALT))
-    core = {(mode, k): planner.plan(mission(r, 101 + k), wind, mode, "fixed")
+    core = {(mode, k): core_planner.plan(mission(r, 101 + k), wind, mode, "fixed")
             for k, r in enumerate(ny) for mode in PLANNERS}   # the core, same missions and the same wind
     got = {mode: wait_reports(probe, mode, ids) for mode in PLANNERS}
     for k, r in enumerate(ny):
@@ -187,7 +187,7 @@ def test_get_plan_answers_with_the_topic_path_while_a_topic_request_is_solved(pr
 
 
 @pytest.mark.timeout(300)
-def test_wind_update_between_two_requests_changes_the_second_plan(probe, io, planner):
+def test_wind_update_between_two_requests_changes_the_second_plan(probe, io, core_planner):
     r = routes("ny")[0]
     io.publish(mission_to_path(mission(r, 301), ALT))
     first = status_values(wait_reports(probe, "great_circle", [_rid(301)])[_rid(301)])
@@ -203,7 +203,7 @@ def test_wind_update_between_two_requests_changes_the_second_plan(probe, io, pla
     assert second["wind_source"] != first["wind_source"] and "@1700000000" in second["wind_source"]
     # a 20 m/s headwind on an eastbound route: more energy than in the NY field
     assert second["energy_MJ"] > first["energy_MJ"] * 1.2
-    ref = planner.plan(mission(r, 302), cloud_to_grid(probe.msgs["wind"][-1]), "great_circle", "fixed")
+    ref = core_planner.plan(mission(r, 302), cloud_to_grid(probe.msgs["wind"][-1]), "great_circle", "fixed")
     assert second["energy_MJ"] == pytest.approx(ref.summary.energy_MJ, rel=1e-6)
 
 
