@@ -38,7 +38,7 @@ from evtol_wind_planner.config import ConfigError, load_config
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from evtol_wind_planner.result import PlanResult
-from evtol_wind_planner.wind import WindError, paper_wind
+from evtol_wind_planner.wind import paper_wind
 from msg_adapters import GEODETIC_FRAME, AdapterError
 from msg_adapters.markers import plan_markers
 from msg_adapters.mission import get_plan_to_mission, path_to_mission
@@ -321,9 +321,14 @@ class PlannerNode(LifecycleNode):
                                       max_wall_time_s=params["solve_time_limit_s"])
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
                 result = self._failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind)
-            if self._stop:
-                return
-            self._finish(job, result, wind)
+            try:
+                self._finish(job, result, wind)
+            except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
+                if job.done is not None:
+                    job.done.set()
+                if self._stop or not self.context.ok():
+                    return
+                self.get_logger().error(f"request {job.mission.request_id}: could not publish: {e}")
 
     def _finish(self, job: Job, result: PlanResult, wind=None):
         """Publish (topic requests that planned OK), report, and wake a waiting service call."""
@@ -412,6 +417,10 @@ def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_o
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:  # noqa: BLE001
+        if rclpy.ok():
+            raise
+        # a signal shut the context down while the executor was building its wait set: a clean exit too
     finally:
         if node is not None:
             with node._cv:

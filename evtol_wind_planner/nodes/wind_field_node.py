@@ -113,6 +113,10 @@ def main(args=None) -> int:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:  # noqa: BLE001
+        if rclpy.ok():
+            raise
+        # a signal shut the context down while the executor was building its wait set: a clean exit too
     finally:
         if node is not None:
             node.destroy_node()
