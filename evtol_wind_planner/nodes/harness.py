@@ -146,7 +146,7 @@ class Probe:
         return future.result()
 
     def close(self):
+        rclpy.try_shutdown(context=self.context)   # wakes the spinning thread, which then returns
+        self._thread.join(timeout=5.0)
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=5.0)
