@@ -29,6 +29,7 @@ STATUS_CODES = {
     "STALE_REQUEST": "the request waited in the queue longer than max_request_age_s; not planned",
     "SUPERSEDED": "a newer request with the same request id replaced this one before it started",
     "INACTIVE": "the planner node is not active (lifecycle state unconfigured or inactive); not planned",
+    "DEPARTURE_IN_PAST": "the request's departure time lies further in the past than max_departure_lag_s; not planned",
 }
 
 SUMMARY_KEYS = ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations",
