@@ -9,6 +9,10 @@ wind_optimal_planner:
     queue_size: 10              # bounded request queue; beyond it: QUEUE_OVERFLOW report
     max_request_age_s: 60.0     # queue wait above this: STALE_REQUEST report (0 = no limit)
     solve_time_limit_s: 30.0    # IPOPT wall-time limit per solve; hitting it: TIMEOUT report
+    max_departure_lag_s: 300.0  # departure further in the past than this: DEPARTURE_IN_PAST report (0 = no limit)
+    max_wind_age_s: 3600.0      # plan with an older wind_field: level WARN "stale wind" (0 = no limit)
+    planner_config: ""          # the core's planner.yaml ("" = installed config/ or $EVTOL_WIND_PLANNER_CONFIG_DIR)
+    aircraft_config: ""         # the core's aircraft.yaml (same default)
     autostart: true             # configure + activate at start-up (read-only)
 great_circle_planner:
   ros__parameters:
@@ -18,6 +22,10 @@ great_circle_planner:
     queue_size: 10
     max_request_age_s: 60.0
     solve_time_limit_s: 30.0
+    max_departure_lag_s: 300.0
+    max_wind_age_s: 3600.0
+    planner_config: ""
+    aircraft_config: ""
     autostart: true
 wind_field_source:
   ros__parameters:

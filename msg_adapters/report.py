@@ -1,7 +1,7 @@
 """A :class:`~evtol_wind_planner.result.PlanResult` (a plan or a failure) -> diagnostic_msgs (``~/plan_report``).
 
-One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED) or ERROR (every
-other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
+One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED, or an OK plan
+whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
 ``message`` ``"<STATUS>: <readable reason>"``; ``hardware_id`` the node name; key-values :data:`REPORT_KEYS`
 (numbers with 17 significant digits; absent values as empty strings).
 """
@@ -19,7 +19,7 @@ from .errors import AdapterError
 from .stamps import s_to_time
 
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
-               "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source")
+               "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s")
 _WARN = ("SUPERSEDED",)
 
 
@@ -41,8 +41,11 @@ def _fmt(v) -> str:
 
 def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
-              "wind_source": result.wind_source}
-    return DiagnosticStatus(level=level_of(result.status), name=f"{node_name}: plan",
+              "wind_source": result.wind_source, "wind_age_s": result.details.get("wind_age_s")}
+    level = level_of(result.status)
+    if level == DiagnosticStatus.OK and result.details.get("warnings"):
+        level = DiagnosticStatus.WARN      # e.g. a plan made with a stale wind field
+    return DiagnosticStatus(level=level, name=f"{node_name}: plan",
                             message=f"{result.status}: {result.message}", hardware_id=node_name,
                             values=[KeyValue(key=k, value=_fmt(values.get(k))) for k in REPORT_KEYS])
 

@@ -91,6 +91,9 @@ def grid_to_cloud(wind: GridWind, datatype: str = "float64", altitude_m: float |
 
 def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIELDS) -> dict:
     """Float64 arrays of shape (height, width) per field of an organized cloud; validates the layout."""
+    if msg.height * msg.width == 0 or len(msg.data) == 0:
+        raise AdapterError(f"empty cloud: height {msg.height} x width {msg.width}, {len(msg.data)} bytes of data; "
+                           f"an organized grid needs at least 2 x 2 points")
     fields = {f.name: f for f in msg.fields}
     for n in names:
         if n not in fields:
@@ -116,7 +119,7 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
     if msg.row_step < msg.width * msg.point_step:
         raise AdapterError(f"row_step: {msg.row_step} < width {msg.width} x point_step {msg.point_step}")
     data = np.frombuffer(bytes(msg.data), np.uint8)
-    if data.size < msg.height * msg.row_step:
+    if data.size != msg.height * msg.row_step:
         raise AdapterError(f"data: {data.size} bytes, expected height {msg.height} x row_step {msg.row_step} "
                            f"= {msg.height * msg.row_step}")
     dtype = np.dtype({"names": wanted, "formats": formats, "offsets": [fields[n].offset for n in wanted],

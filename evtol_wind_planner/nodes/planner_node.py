@@ -13,6 +13,7 @@ blocking the other callbacks. A wind update replaces the field the worker reads 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import threading
@@ -34,7 +35,7 @@ from sensor_msgs.msg import NavSatFix, PointCloud2
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from evtol_wind_planner.config import ConfigError, load_config
+from evtol_wind_planner.config import ConfigError, load_aircraft, load_config, load_planner
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from evtol_wind_planner.result import PlanResult
@@ -56,6 +57,12 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 REQUESTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                       history=HistoryPolicy.KEEP_LAST)
 REPORTS = REQUESTS
+# The node's own ends of mission_request and ~/plan_report keep more than the contract's depth 10 (QoS
+# compatibility does not depend on depth): a burst of requests is neither dropped from the subscription's
+# history before the executor takes it, nor are its reports overwritten in the writer's history before a
+# reliable reader acknowledged them. Every request gets its report; none is lost inside DDS on this side.
+REQUEST_BUFFER = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 
 
 @dataclass
@@ -84,6 +91,19 @@ def _params_spec(mode: str) -> dict:
                                       floating_point_range=[FloatingPointRange(from_value=0.0, to_value=86400.0)])),
         "solve_time_limit_s": (30.0, d(description="IPOPT wall-time limit per solve (s); hitting it is a TIMEOUT report",
                                        floating_point_range=[FloatingPointRange(from_value=0.001, to_value=3600.0)])),
+        "max_departure_lag_s": (300.0, d(description="a request whose departure time lies further in the past than "
+                                                     "this (s) gets a DEPARTURE_IN_PAST report; 0 = no limit",
+                                         floating_point_range=[FloatingPointRange(from_value=0.0,
+                                                                                  to_value=31_536_000.0)])),
+        "max_wind_age_s": (3600.0, d(description="a plan made with a wind_field older than this (s; departure time "
+                                                 "minus its valid time, or time since it arrived when it has no "
+                                                 "stamp) is reported at level WARN 'stale wind'; 0 = no limit",
+                                     floating_point_range=[FloatingPointRange(from_value=0.0,
+                                                                              to_value=31_536_000.0)])),
+        "planner_config": ("", d(description="path of the core's planner.yaml; empty = the installed config/ "
+                                             "(or $EVTOL_WIND_PLANNER_CONFIG_DIR); read at configure")),
+        "aircraft_config": ("", d(description="path of the core's aircraft.yaml; empty = the installed config/ "
+                                              "(or $EVTOL_WIND_PLANNER_CONFIG_DIR); read at configure")),
         "autostart": (True, d(description="walk the lifecycle to active at start-up (configure + activate)",
                               read_only=True)),
     }
@@ -101,8 +121,17 @@ def _check(name: str, value) -> str | None:
         return f"queue_size: {value!r} outside [1, 1000]"
     if name == "max_request_age_s" and not (math.isfinite(value) and value >= 0):
         return f"max_request_age_s: {value!r} must be >= 0 (0 = no limit)"
-    if name == "solve_time_limit_s" and not (math.isfinite(value) and value > 0):
-        return f"solve_time_limit_s: {value!r} must be > 0"
+    if name == "solve_time_limit_s" and not (math.isfinite(value) and 0 < value <= 3600):
+        return f"solve_time_limit_s: {value!r} must be in (0, 3600]"
+    if name in ("max_departure_lag_s", "max_wind_age_s") and not (math.isfinite(value) and 0 <= value <= 31_536_000):
+        return f"{name}: {value!r} must be in [0, 31536000] (0 = no limit)"
+    if name == "max_request_age_s" and value > 86400:
+        return f"max_request_age_s: {value!r} must be in [0, 86400] (0 = no limit)"
+    if name in ("planner_config", "aircraft_config") and value:
+        try:
+            (load_planner if name == "planner_config" else load_aircraft)(value)
+        except ConfigError as e:
+            return f"{name}: {e}"
     return None
 
 
@@ -130,6 +159,9 @@ class PlannerNode(LifecycleNode):
                 raise ValueError(f"parameter {reason}")
         self._wind = paper_wind(self._params["default_wind"])
         self._wind_from_topic = False
+        self._wind_received_s = math.nan     # node clock (epoch s) when the current wind_field arrived
+        self._wind_rejected = 0
+        self.config_error = ""               # why the last configure failed (main prints it at start-up)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         io = MutuallyExclusiveCallbackGroup()
@@ -138,10 +170,10 @@ class PlannerNode(LifecycleNode):
         self._geo_pub = self.create_publisher(Path, "~/path_geodetic", LATCHED)
         self._origin_pub = self.create_publisher(NavSatFix, "~/enu_origin", LATCHED)
         self._marker_pub = self.create_publisher(MarkerArray, "~/markers", LATCHED)
-        self._report_pub = self.create_publisher(DiagnosticArray, "~/plan_report", REPORTS)
+        self._report_pub = self.create_publisher(DiagnosticArray, "~/plan_report", REQUEST_BUFFER)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PointCloud2, "wind_field", self._on_wind, LATCHED, callback_group=io)
-        self.create_subscription(Path, "mission_request", self._on_mission, REQUESTS, callback_group=io)
+        self.create_subscription(Path, "mission_request", self._on_mission, REQUEST_BUFFER, callback_group=io)
         self.create_service(GetPlan, "~/get_plan", self._on_get_plan, callback_group=self._srv_group)
         self.create_timer(1.0, self._publish_diagnostics, callback_group=io)
 
@@ -164,10 +196,12 @@ class PlannerNode(LifecycleNode):
     # -- lifecycle ----------------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
         try:
-            self._config = load_config()
+            self._config = load_config(self._params["aircraft_config"] or None, self._params["planner_config"] or None)
         except ConfigError as e:
+            self.config_error = str(e)
             self.get_logger().error(f"configure: {e}")
             return TransitionCallbackReturn.FAILURE
+        self.config_error = ""
         self._stop = False
         self._worker = threading.Thread(target=self._work, name=f"{self.get_name()}-solver", daemon=True)
         self._worker.start()
@@ -180,6 +214,7 @@ class PlannerNode(LifecycleNode):
             self._cv.notify_all()
         if not job.done.wait(timeout=300.0) or job.result is None or not job.result.ok:
             msg = job.result.message if job.result is not None else "no answer within 300 s"
+            self.config_error = f"warm-up plan failed: {msg}"
             self.get_logger().error(f"configure: warm-up plan failed: {msg}")
             self._stop_worker()
             return TransitionCallbackReturn.FAILURE
@@ -234,20 +269,56 @@ class PlannerNode(LifecycleNode):
         try:
             stamp = msg.header.stamp
             grid = cloud_to_grid(msg, name="wind_field" + (f"@{request_id(stamp)}" if time_to_s(stamp) > 0 else ""))
-        except AdapterError as e:
-            self._wind_error = str(e)
-            self.get_logger().error(f"wind_field rejected, keeping {self._wind.describe()}: {e}")
+        except Exception as e:  # noqa: BLE001 - AdapterError, or anything a malformed cloud provokes: never fatal
+            reason = str(e) if isinstance(e, AdapterError) else f"{type(e).__name__}: {e}"
+            with self._cv:
+                self._wind_error = f"last wind_field rejected: {reason}"
+                self._wind_rejected += 1
+                keep = self._wind.describe()
+            self.get_logger().error(f"wind_field rejected, keeping {keep}: {reason}")
             return
+        now = self._now_s()
         with self._cv:
             self._wind, self._wind_from_topic, self._wind_error = grid, True, ""
+            self._wind_received_s = now
         self.get_logger().info(f"wind_field: now {grid.describe()} (applies to requests not yet started)")
+        age, _ = self._wind_age(grid, True, now, now)
+        limit = self._params["max_wind_age_s"]
+        if limit > 0 and age is not None and age > limit:
+            self.get_logger().warning(f"stale wind: {grid.describe()} is {age:.1f} s old (valid time vs now; "
+                                      f"max_wind_age_s {limit:g} s)")
+
+    @staticmethod
+    def _wind_age(wind, from_topic: bool, received_s: float, at_s: float) -> tuple[float | None, str]:
+        """How old a wind field is at time ``at_s`` (a departure, or now): ``at_s`` minus its valid time, or
+        the time since it arrived when it has no stamp; None for an embedded default."""
+        if not from_topic:
+            return None, ""
+        valid = getattr(wind, "valid_time_s", None)
+        if valid:
+            return at_s - valid, "departure time minus the field's valid time"
+        return at_s - received_s, "time since it arrived (the field has no valid time)"
+
+    def _departure_check(self, mission: Mission, label: str) -> PlanResult | None:
+        lag = self._params["max_departure_lag_s"]
+        behind = self._now_s() - mission.departure_time_s
+        if lag > 0 and behind > lag:
+            return self._failure(mission, "DEPARTURE_IN_PAST",
+                                 f"{label}.header.stamp (departure time): {mission.departure_time_s:.3f} s is "
+                                 f"{behind:.1f} s in the past; at most max_departure_lag_s {lag:g} s (0 = now)")
+        return None
 
     def _on_mission(self, msg: Path):
         rid = request_id(msg.header.stamp)
         try:
             mission = path_to_mission(msg, self._now_s())
-        except AdapterError as e:
-            self._report(self._failure(None, "INVALID_MISSION", f"mission_request: {e}", rid))
+        except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed Path provokes
+            reason = str(e) if isinstance(e, AdapterError) else f"{type(e).__name__}: {e}"
+            self._report(self._failure(None, "INVALID_MISSION", f"mission_request: {reason}", rid))
+            return
+        late = self._departure_check(mission, "poses[0]")
+        if late is not None:
+            self._report(late)
             return
         self._submit(Job(mission, "topic"))
 
@@ -255,8 +326,14 @@ class PlannerNode(LifecycleNode):
         response.plan = Path(header=Header(frame_id=GEODETIC_FRAME))
         try:
             mission = get_plan_to_mission(request.start, request.goal, self._now_s())
-        except AdapterError as e:
-            self._report(self._failure(None, "INVALID_MISSION", f"get_plan: {e}", request_id(request.goal.header.stamp)))
+        except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed request provokes
+            reason = str(e) if isinstance(e, AdapterError) else f"{type(e).__name__}: {e}"
+            self._report(self._failure(None, "INVALID_MISSION", f"get_plan: {reason}",
+                                       request_id(request.goal.header.stamp)))
+            return response
+        late = self._departure_check(mission, "start")
+        if late is not None:
+            self._report(late)
             return response
         job = Job(mission, "service", done=threading.Event())
         self._submit(job)
@@ -305,6 +382,7 @@ class PlannerNode(LifecycleNode):
                     return
                 job = self._queue.popleft()
                 wind, params, active = self._wind, dict(self._params), self._active
+                from_topic, received_s = self._wind_from_topic, self._wind_received_s
             if job.kind == "warmup":
                 wind = paper_wind(params["default_wind"])
             elif not active:
@@ -321,6 +399,8 @@ class PlannerNode(LifecycleNode):
                                       max_wall_time_s=params["solve_time_limit_s"])
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
                 result = self._failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind)
+            if job.kind != "warmup":
+                result = self._with_wind_age(result, wind, from_topic, received_s, params, job.mission)
             try:
                 self._finish(job, result, wind)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
@@ -329,6 +409,26 @@ class PlannerNode(LifecycleNode):
                 if self._stop or not self.context.ok():
                     return
                 self.get_logger().error(f"request {job.mission.request_id}: could not publish: {e}")
+
+    def _with_wind_age(self, result: PlanResult, wind, from_topic: bool, received_s: float, params: dict,
+                       mission: Mission) -> PlanResult:
+        """The result with ``wind_age_s`` (and a 'stale wind' warning: level WARN) when the wind came from the topic.
+
+        Age: departure time minus the field's valid time; for a field without a stamp, the time since it
+        arrived (at the later of now and the departure)."""
+        stamped = bool(getattr(wind, "valid_time_s", None))
+        at = mission.departure_time_s if stamped else max(mission.departure_time_s, self._now_s())
+        age, basis = self._wind_age(wind, from_topic, received_s, at)
+        if age is None:
+            return result
+        details = {**result.details, "wind_age_s": age}
+        message = result.message
+        limit = params["max_wind_age_s"]
+        if limit > 0 and age > limit:
+            warning = f"stale wind: {wind.describe()} is {age:.1f} s old ({basis}); max_wind_age_s {limit:g} s"
+            details["warnings"] = [*details.get("warnings", []), warning]
+            message = f"{message}; WARN {warning}"
+        return dataclasses.replace(result, message=message, details=details)
 
     def _finish(self, job: Job, result: PlanResult, wind=None):
         """Publish (topic requests that planned OK), report, and wake a waiting service call."""
@@ -380,6 +480,7 @@ class PlannerNode(LifecycleNode):
         with self._cv:
             last, counts, n_queue = self._last, dict(self._counts), len(self._queue)
             wind, from_topic, state = self._wind, self._wind_from_topic, self._state
+            wind_error, received_s, n_rejected = self._wind_error, self._wind_received_s, self._wind_rejected
         level = DiagnosticStatus.OK if state == "active" else DiagnosticStatus.WARN
         kv = lambda k, v: KeyValue(key=k, value=str(v))  # noqa: E731
         planner = DiagnosticStatus(
@@ -392,25 +493,45 @@ class PlannerNode(LifecycleNode):
                     kv("last status", last.status if last else ""),
                     kv("last energy (MJ)", f"{last.summary.energy_MJ:.3f}" if last and last.summary else ""),
                     kv("last solve time (ms)", f"{last.summary.solve_time_ms:.1f}" if last and last.summary else "")])
+        now = self._now_s()
+        age, _ = self._wind_age(wind, from_topic, received_s, now)
+        since = now - received_s if from_topic else None
+        limit = self._params["max_wind_age_s"]
+        stale = limit > 0 and age is not None and age > limit
+        text = "from wind_field" if from_topic else "embedded default"
+        if stale:
+            text += f"; stale wind: {age:.1f} s old (max_wind_age_s {limit:g} s)"
+        if wind_error:
+            text = f"{wind_error}; using {text}"
         wind_status = DiagnosticStatus(
-            level=DiagnosticStatus.ERROR if self._wind_error else DiagnosticStatus.OK,
-            name=f"{self.get_name()}: wind field", hardware_id=self.get_name(),
-            message=self._wind_error or ("from wind_field" if from_topic else "embedded default"),
-            values=[kv("wind source", wind.describe()), kv("from topic", from_topic)])
+            level=DiagnosticStatus.ERROR if wind_error else DiagnosticStatus.WARN if stale else DiagnosticStatus.OK,
+            name=f"{self.get_name()}: wind field", hardware_id=self.get_name(), message=text,
+            values=[kv("wind source", wind.describe()), kv("from topic", from_topic),
+                    kv("wind age (s)", f"{age:.1f}" if age is not None else ""),
+                    kv("received (s ago)", f"{since:.1f}" if since is not None else ""),
+                    kv("clouds rejected", n_rejected)])
         self._diag_pub.publish(report_array([planner, wind_status], self._now_s()))
 
 
 def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_optimal") -> int:
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except Exception as e:  # noqa: BLE001 - e.g. an unreadable or malformed --params-file: one line, no traceback
+        print(f"{node_name}: cannot start: {type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}",
+              file=sys.stderr)
+        return 2
     node = None
     try:
         try:
             node = PlannerNode(node_name, mode)
-        except ValueError as e:  # a parameter file with a bad value
+        except Exception as e:  # noqa: BLE001 - a parameter file with a bad value or type
             print(f"{node_name}: {e}", file=sys.stderr)
             return 2
         if node.get_parameter("autostart").value:
-            node.trigger_configure()
+            if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                # a malformed config file (ConfigError names file, key and reason) or a failed warm-up
+                print(f"{node_name}: configure failed: {node.config_error}", file=sys.stderr)
+                return 1
             node.trigger_activate()
         executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)

@@ -100,12 +100,18 @@ class WindFieldNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except Exception as e:  # noqa: BLE001 - e.g. an unreadable or malformed --params-file: one line, no traceback
+        text = str(e).strip()
+        print(f"wind_field_source: cannot start: {type(e).__name__}: {text.splitlines()[0] if text else ''}",
+              file=sys.stderr)
+        return 2
     node = None
     try:
         try:
             node = WindFieldNode()
-        except (WindError, AdapterError) as e:
+        except Exception as e:  # noqa: BLE001 - WindError/AdapterError, or a parameter of the wrong type
             print(f"wind_field_source: {e}", file=sys.stderr)
             return 2
         executor = SingleThreadedExecutor()

@@ -37,6 +37,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 KEEP = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 REQ = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 DEPARTURE_S = 1_700_000_000.0
+# the missions here depart at a fixed epoch in the past (reproducible stamps): no departure-lag limit
+NODE_PARAMS = {name: {"max_departure_lag_s": 0.0} for name in ("planner_node", "great_circle_node")}
 
 
 def _rid(sec):
