@@ -162,6 +162,7 @@ class PlannerNode(LifecycleNode):
         self._wind_received_s = math.nan     # node clock (epoch s) when the current wind_field arrived
         self._wind_rejected = 0
         self.config_error = ""               # why the last configure failed (main prints it at start-up)
+        self.quiet_config_errors = False     # main's autostart prints the reason itself, in one line
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         io = MutuallyExclusiveCallbackGroup()
@@ -199,7 +200,8 @@ class PlannerNode(LifecycleNode):
             self._config = load_config(self._params["aircraft_config"] or None, self._params["planner_config"] or None)
         except ConfigError as e:
             self.config_error = str(e)
-            self.get_logger().error(f"configure: {e}")
+            if not self.quiet_config_errors:
+                self.get_logger().error(f"configure: {e}")
             return TransitionCallbackReturn.FAILURE
         self.config_error = ""
         self._stop = False
@@ -502,7 +504,7 @@ class PlannerNode(LifecycleNode):
         if stale:
             text += f"; stale wind: {age:.1f} s old (max_wind_age_s {limit:g} s)"
         if wind_error:
-            text = f"{wind_error}; using {text}"
+            text = f"{wind_error}; keeping the previous field ({text})"
         wind_status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR if wind_error else DiagnosticStatus.WARN if stale else DiagnosticStatus.OK,
             name=f"{self.get_name()}: wind field", hardware_id=self.get_name(), message=text,
@@ -528,7 +530,10 @@ def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_o
             print(f"{node_name}: {e}", file=sys.stderr)
             return 2
         if node.get_parameter("autostart").value:
-            if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+            node.quiet_config_errors = True
+            configured = node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+            node.quiet_config_errors = False
+            if not configured:
                 # a malformed config file (ConfigError names file, key and reason) or a failed warm-up
                 print(f"{node_name}: configure failed: {node.config_error}", file=sys.stderr)
                 return 1

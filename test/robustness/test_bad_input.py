@@ -1,0 +1,319 @@
+"""Bad input never crashes the planner node and is answered precisely (issue 6, "Bad input").
+
+Against an in-process PlannerNode with its real worker thread: every malformed mission request gets exactly
+one ERROR report on ``~/plan_report`` whose message names the field and the value; every malformed wind
+field is rejected with the reason (on ``/diagnostics`` and in the log) while the last good field stays in use;
+coverage, wind-at-the-airspeed-bound and stale winds are reported; the node keeps serving afterwards.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticStatus
+from nav_msgs.srv import GetPlan
+from sensor_msgs.msg import PointCloud2, PointField
+
+from evtol_wind_planner.nodes.wind_grid import DEFAULT_CENTER_DEG, sample_field
+from msg_adapters.report import status_values
+from msg_adapters.stamps import s_to_time
+from msg_adapters.wind_cloud import grid_to_cloud, pack_points
+
+from conftest import now_s, ny_path
+
+ERROR, WARN, OK = DiagnosticStatus.ERROR, DiagnosticStatus.WARN, DiagnosticStatus.OK
+NY = DEFAULT_CENTER_DEG["ny"]
+_next = iter(range(1000, 100000))
+
+
+def rid():
+    return f"{next(_next)}.000000000"
+
+
+# -- mission requests --------------------------------------------------------------------------------
+def _set(path, k, **xyz):
+    for axis, v in xyz.items():
+        setattr(path.poses[k].pose.position, axis, v)
+    return path
+
+
+def _stamp(path, t):
+    path.poses[0].header.stamp = s_to_time(t)
+    return path
+
+
+def _north(path, dlat):
+    path.poses[-1].pose.position.x = path.poses[0].pose.position.x
+    path.poses[-1].pose.position.y = path.poses[0].pose.position.y + dlat
+    return path
+
+
+MISSION_CASES = {
+    # name: (mutation, status, regexes the message must match: the field and the value)
+    "no poses": (lambda p: setattr(p, "poses", []) or p, "INVALID_MISSION", [r"poses: 0 pose\(s\)"]),
+    "one pose": (lambda p: setattr(p, "poses", p.poses[:1]) or p, "INVALID_MISSION", [r"poses: 1 pose\(s\)"]),
+    "wrong frame": (lambda p: setattr(p.header, "frame_id", "map") or p, "INVALID_MISSION",
+                    [r"header\.frame_id: 'map'"]),
+    "wrong pose frame": (lambda p: setattr(p.poses[0].header, "frame_id", "odom") or p, "INVALID_MISSION",
+                         [r"poses\[0\]\.header\.frame_id: 'odom'"]),
+    "latitude 91": (lambda p: _set(p, 0, y=91.0), "INVALID_MISSION",
+                    [r"poses\[0\]\.pose\.position\.y \(latitude deg\): 91\.0 outside \[-90, 90\]"]),
+    "latitude -90.5": (lambda p: _set(p, -1, y=-90.5), "INVALID_MISSION",
+                       [r"poses\[-1\]\.pose\.position\.y \(latitude deg\): -90\.5 outside"]),
+    "longitude 181": (lambda p: _set(p, -1, x=181.0), "INVALID_MISSION",
+                      [r"poses\[-1\]\.pose\.position\.x \(longitude deg\): 181\.0 outside \[-180, 180\]"]),
+    "longitude -200": (lambda p: _set(p, 0, x=-200.0), "INVALID_MISSION",
+                       [r"poses\[0\]\.pose\.position\.x \(longitude deg\): -200\.0"]),
+    "latitude NaN": (lambda p: _set(p, 0, y=math.nan), "INVALID_MISSION",
+                     [r"poses\[0\]\.pose\.position\.y \(latitude deg\): nan is not finite"]),
+    "longitude inf": (lambda p: _set(p, -1, x=math.inf), "INVALID_MISSION",
+                      [r"poses\[-1\]\.pose\.position\.x \(longitude deg\): inf is not finite"]),
+    "altitude -inf": (lambda p: _set(p, 0, z=-math.inf), "INVALID_MISSION",
+                      [r"poses\[0\]\.pose\.position\.z \(altitude m\): -inf is not finite"]),
+    "identical end points": (lambda p: _north(p, 0.0), "INVALID_MISSION",
+                             [r"identical end points \(40\.703869, -74\.176071\) deg"]),
+    "near-identical end points (50 m)": (lambda p: _north(p, 0.00045), "INVALID_MISSION",
+                                         [r"end points 5\d\.\d m apart", r"minimum 100 m"]),
+    "route longer than 100 nm": (lambda p: _north(p, 2.0), "INVALID_MISSION",
+                                 [r"route length 120\.\d nm exceeds the maximum 100\.0 nm"]),
+    "departure 1000 s in the past": (lambda p: _stamp(p, now_s() - 1000.0), "DEPARTURE_IN_PAST",
+                                     [r"poses\[0\]\.header\.stamp \(departure time\): \d+\.\d{3} s is 10\d\d\.\d s "
+                                      r"in the past", r"max_departure_lag_s 300 s"]),
+    "departure in 2001": (lambda p: _stamp(p, 1e9), "DEPARTURE_IN_PAST",
+                          [r"departure time\): 1000000000\.000 s"]),
+}
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("case", list(MISSION_CASES))
+def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, case):
+    mutate, status, patterns = MISSION_CASES[case]
+    r = rid()
+    n_paths = live.node._counts["published"]
+    live.node._on_mission(mutate(ny_path(r)))
+    rep = live.wait_report(r)
+    v = status_values(rep)
+    assert v["status"] == status, rep.message
+    assert rep.level == ERROR
+    assert rep.message.startswith(f"{status}: ")
+    for pat in patterns:
+        assert re.search(pat, rep.message), (pat, rep.message)
+    assert v["iterations"] == "" and v["energy_MJ"] == ""          # refused before any solve
+    live.wait_idle()
+    assert len(live.statuses(r)) == 1                               # exactly one report
+    assert live.node._counts["published"] == n_paths                # nothing published
+
+
+@pytest.mark.timeout(300)
+def test_departures_within_the_tolerance_and_in_the_future_are_planned(live):
+    for t in (now_s() - 10.0, now_s() + 3600.0, 0.0):
+        r = rid()
+        live.node._on_mission(_stamp(ny_path(r), t) if t else ny_path(r))
+        rep = live.wait_report(r)
+        assert status_values(rep)["status"] == "OK" and rep.level == OK, rep.message
+
+
+@pytest.mark.timeout(120)
+def test_malformed_get_plan_is_answered_empty_with_a_report(live):
+    req = GetPlan.Request()
+    p = ny_path("0.000000000")
+    req.start, req.goal = p.poses[0], p.poses[-1]
+    req.start.pose.position.y = 123.0
+    r = rid()
+    req.goal.header.stamp = s_to_time(float(r.split(".")[0]))
+    resp = live.node._on_get_plan(req, GetPlan.Response())
+    assert len(resp.plan.poses) == 0
+    rep = live.wait_report(r)
+    assert status_values(rep)["status"] == "INVALID_MISSION" and rep.level == ERROR
+    assert "start.pose.position.y (latitude deg): 123.0 outside" in rep.message
+
+
+# -- wind fields -------------------------------------------------------------------------------------
+def _grid(wn=3.0, we=-4.0, valid=None, center=NY, extent=120_000.0):
+    return sample_field("uniform", center, 10_000.0, extent, wn, we, valid)
+
+
+def _columns(g):
+    lat, lon = np.meshgrid(g.lat_deg, g.lon_deg, indexing="ij")
+    return {"latitude": lat, "longitude": lon, "wind_north": g.wind_north_mps[0].copy(),
+            "wind_east": g.wind_east_mps[0].copy()}
+
+
+def _packed(mutate_cols=None, datatype="float64"):
+    cols = _columns(_grid())
+    if mutate_cols:
+        mutate_cols(cols)
+    return pack_points(cols, datatype)
+
+
+def _cloud(mutate):
+    m = grid_to_cloud(_grid(), altitude_m=487.68)
+    return mutate(m) or m
+
+
+def _drop(name):
+    return lambda m: setattr(m, "fields", [f for f in m.fields if f.name != name])
+
+
+def _field(name, **kw):
+    def f(m):
+        for x in m.fields:
+            if x.name == name:
+                for k, v in kw.items():
+                    setattr(x, k, v)
+    return f
+
+
+def _put(name, i, j, value):
+    def f(cols):
+        cols[name][i, j] = value
+    return f
+
+
+def _irregular(cols):
+    cols["longitude"][:, 4] += 0.02
+
+
+def _duplicate(cols):
+    cols["longitude"][:, 5] = cols["longitude"][:, 4]
+
+
+def _skew(cols):
+    cols["latitude"][2, 7] += 0.01
+
+
+WIND_CASES = {
+    "empty cloud": (lambda: PointCloud2(header=grid_to_cloud(_grid()).header), [r"empty cloud: height 0 x width 0"]),
+    "missing wind_north": (lambda: _cloud(_drop("wind_north")), [r"fields: missing field 'wind_north'"]),
+    "missing wind_east": (lambda: _cloud(_drop("wind_east")), [r"fields: missing field 'wind_east'"]),
+    "missing latitude": (lambda: _cloud(_drop("latitude")), [r"fields: missing field 'latitude'"]),
+    "missing longitude": (lambda: _cloud(_drop("longitude")), [r"fields: missing field 'longitude'"]),
+    "INT32 latitude": (lambda: _cloud(_field("latitude", datatype=PointField.INT32)),
+                       [r"fields\.latitude\.datatype: 5 unsupported"]),
+    "UINT8 wind_east": (lambda: _cloud(_field("wind_east", datatype=PointField.UINT8)),
+                        [r"fields\.wind_east\.datatype: 2 unsupported"]),
+    "count 3": (lambda: _cloud(_field("wind_north", count=3)), [r"fields\.wind_north\.count: 3"]),
+    "point_step too small": (lambda: _cloud(lambda m: setattr(m, "point_step", 16)),
+                             [r"fields\.wind_north\.offset: 16 \+ 8 bytes exceeds point_step 16"]),
+    "row_step below width x point_step": (lambda: _cloud(lambda m: setattr(m, "row_step", m.row_step - 8)),
+                                          [r"row_step: 512 < width 13 x point_step 40"]),
+    "row_step beyond the data": (lambda: _cloud(lambda m: setattr(m, "row_step", m.row_step + 8)),
+                                 [r"data: 6760 bytes, expected height 13 x row_step 528 = 6864"]),
+    "data truncated": (lambda: _cloud(lambda m: setattr(m, "data", bytes(m.data)[:-40])),
+                       [r"data: 6720 bytes, expected height 13 x row_step 520 = 6760"]),
+    "data too long": (lambda: _cloud(lambda m: setattr(m, "data", bytes(m.data) + bytes(8))),
+                      [r"data: 6768 bytes, expected .* = 6760"]),
+    "height larger than the data": (lambda: _cloud(lambda m: setattr(m, "height", 14)),
+                                    [r"data: 6760 bytes, expected height 14 x row_step 520 = 7280"]),
+    "NaN wind_north": (lambda: _packed(_put("wind_north", 3, 4, math.nan)),
+                       [r"wind_north: value nan at row 3, column 4 is not finite"]),
+    "+inf latitude": (lambda: _packed(_put("latitude", 0, 1, math.inf)),
+                      [r"latitude: value inf at row 0, column 1 is not finite"]),
+    "-inf wind_east (float32)": (lambda: _packed(_put("wind_east", 12, 12, -math.inf), "float32"),
+                                 [r"wind_east: value -inf at row 12, column 12 is not finite"]),
+    "unsorted latitudes": (lambda: _packed(lambda c: c.update(latitude=c["latitude"][::-1].copy())),
+                           [r"latitude: not a grid: .* must increase strictly along the rows"]),
+    "duplicated longitudes": (lambda: _packed(_duplicate),
+                              [r"longitude: not a grid: (-?\d+\.\d+) then \1 at index 5"]),
+    "irregular longitudes": (lambda: _packed(_irregular), [r"longitude: not a regular grid: .* at index 4"]),
+    "latitude varies along a row": (lambda: _packed(_skew),
+                                    [r"latitude: not a grid: value .* at row 2, column 7 differs"]),
+    "wrong frame": (lambda: _cloud(lambda m: setattr(m.header, "frame_id", "map")), [r"header\.frame_id: 'map'"]),
+    "latitude out of range": (lambda: _packed(lambda c: c.update(latitude=c["latitude"] + 50.0)),
+                              [r"latitude: 9\d\.\d+ deg outside \[-90, 90\]"]),
+}
+
+
+@pytest.mark.timeout(300)
+def test_malformed_wind_fields_are_rejected_with_the_reason_and_the_last_good_field_is_kept(live):
+    good = grid_to_cloud(_grid(valid=now_s()))
+    live.node._on_wind(good)
+    kept = live.node._wind
+    assert kept.name.startswith("wind_field@")
+    d = live.diagnostics()["wind field"]
+    assert d.level == OK and d.message == "from wind_field"
+    n0 = live.node._wind_rejected
+    for k, (make, patterns) in enumerate(WIND_CASES.items()):
+        name, (build, pats) = make, patterns
+        live.node._on_wind(build())
+        assert live.node._wind is kept, name                     # the last good field stays in use
+        assert live.node._wind_rejected == n0 + k + 1, name
+        d = live.diagnostics()["wind field"]
+        assert d.level == ERROR, name
+        assert d.message.startswith("last wind_field rejected: "), (name, d.message)
+        for pat in pats:
+            assert re.search(pat, d.message), (name, pat, d.message)
+        assert {kv.key: kv.value for kv in d.values}["wind source"] == kept.describe()
+    # ... and the node keeps serving with it
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    v = status_values(rep)
+    assert v["status"] == "OK" and v["wind_source"] == kept.describe(), rep.message
+    live.node._on_wind(good)                                    # a good field clears the error
+    assert live.diagnostics()["wind field"].level == OK
+
+
+@pytest.mark.timeout(300)
+def test_grid_not_covering_the_mission_names_the_end_point_outside(live):
+    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    for which, k in (("destination", -1), ("origin", 0)):
+        r = rid()
+        p = ny_path(r)
+        p.poses[k].pose.position.x += 1.0 if which == "destination" else -1.0   # ~84 km: outside the 60 km half-side
+        live.node._on_mission(p)
+        rep = live.wait_report(r)
+        v = status_values(rep)
+        assert v["status"] == "WIND_COVERAGE" and rep.level == ERROR, rep.message
+        lon = p.poses[k].pose.position.x
+        assert re.search(rf"{which} \(40\.70\d+, {lon:.5f}\) deg lies outside the wind field wind_field@", rep.message), \
+            rep.message
+        assert v["iterations"] == ""
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("wind_east", [50.41, 60.0])
+def test_wind_at_or_above_the_airspeed_bound_is_infeasible_before_solving(live, wind_east):
+    live.node._on_wind(grid_to_cloud(_grid(wn=0.0, we=wind_east, valid=now_s())))
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    v = status_values(rep)
+    assert v["status"] == "WIND_INFEASIBLE" and rep.level == ERROR, rep.message
+    assert re.search(rf"wind speed {wind_east:.1f} m/s at \(.*\) deg on the route is at or above the airspeed "
+                     r"bound 50\.4 m/s", rep.message), rep.message
+    assert v["iterations"] == "" and v["solve_time_ms"] == ""    # said before solving
+
+
+@pytest.mark.timeout(300)
+def test_a_stale_wind_field_gives_a_warn_report_saying_how_old(live):
+    t = now_s()
+    live.node._on_wind(grid_to_cloud(_grid(valid=t - 7200.0)))
+    d = live.diagnostics()["wind field"]
+    assert d.level == WARN and "stale wind" in d.message, d.message
+    age_diag = float({kv.key: kv.value for kv in d.values}["wind age (s)"])
+    assert 7200.0 <= age_diag < 7200.0 + 600
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    v = status_values(rep)
+    assert v["status"] == "OK" and rep.level == WARN, rep.message       # planned, but flagged
+    assert 7200.0 <= v["wind_age_s"] < 7200.0 + 600
+    assert re.search(r"WARN stale wind: wind_field@\d+\.\d+ .* is 72\d\d\.\d s old .* max_wind_age_s 3600 s",
+                     rep.message), rep.message
+    # a fresh field: level OK again, a small age
+    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    v = status_values(rep)
+    assert v["status"] == "OK" and rep.level == OK and 0 <= v["wind_age_s"] < 600 and "stale" not in rep.message
+    # an unstamped field: its age is the time since it arrived
+    live.node._on_wind(grid_to_cloud(_grid()))
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    v = status_values(live.wait_report(r))
+    assert v["status"] == "OK" and 0 <= v["wind_age_s"] < 600
