@@ -165,11 +165,12 @@ def bench_study(n_routes=200, jobs=2):
 
 
 def bench_node_latency(repeat):
+    """(latencies ms, the planner's reported IPOPT times ms), or None without the ROS shell."""
     try:
-        from evtol_wind_planner.nodes.bench import node_latency_ms  # provided by the ROS shell
+        from evtol_wind_planner.nodes.bench import node_latency  # the ROS shell
     except ImportError:
         return None
-    return node_latency_ms(repeat)
+    return node_latency(repeat)
 
 
 def main(argv=None) -> int:
@@ -228,11 +229,16 @@ def main(argv=None) -> int:
         study = rate
         log(f"study throughput, 200 random 20-60 nm NY routes, 2 processes: {rate:.1f} plans/s ({ok}/200 OK)")
 
-    latency = None if args.skip_node else bench_node_latency(args.repeat)
-    if latency is None:
-        log("node latency: not measured (the ROS shell's bench hook is not installed)")
+    node = None if args.skip_node else bench_node_latency(args.repeat)
+    latency = None
+    if node is None:
+        log("node latency: not measured (the ROS shell is not installed, or --skip-node)")
     else:
-        log(f"node latency (request published -> path received): {fmt(stats(np.asarray(latency) / 1e3))}")
+        latency, ipopt_ms = node
+        log(f"node latency (request published -> path received): {fmt(stats(np.asarray(latency) / 1e3))}; "
+            f"in-process cached plan {stats(fixed[0])['median']:.2f} ms, so transport + adapters + queue "
+            f"{np.median(latency) - stats(fixed[0])['median']:.2f} ms (IPOPT inside the node: "
+            f"{np.median(ipopt_ms):.2f} ms)")
 
     if args.json:
         print(json.dumps({

@@ -453,11 +453,13 @@ class PlannerNode(LifecycleNode):
         origin = enu_origin(result, h)
         enu = result_to_enu_path(result, origin, h)
         geo = result_to_geodetic_path(result, h)
-        markers = plan_markers(result, wind, origin, h, stamp_s=self._now_s())
         with self._pub_lock:
             self._origin_pub.publish(origin_to_navsatfix(origin, self._now_s()))
             self._path_pub.publish(enu)
             self._geo_pub.publish(geo)
+        # the markers (121 wind arrows, ~6 ms to build) are for people: after the paths, off the latency path
+        markers = plan_markers(result, wind, origin, h, stamp_s=self._now_s())
+        with self._pub_lock:
             self._marker_pub.publish(markers)
 
     def _failure(self, mission: Mission | None, status: str, message: str, rid: str = "", wind=None) -> PlanResult:
