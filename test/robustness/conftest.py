@@ -30,10 +30,15 @@ class Recorder:
 
     def __init__(self, pub, cv):
         self.pub, self.cv, self.msgs = pub, cv, []
+        self.by_id: dict[str, list] = {}     # request_id -> statuses (reports only)
 
     def publish(self, msg):
         with self.cv:
             self.msgs.append(msg)
+            for s in getattr(msg, "status", []):
+                rid = next((kv.value for kv in s.values if kv.key == "request_id"), None)
+                if rid is not None:
+                    self.by_id.setdefault(rid, []).append(s)
             self.cv.notify_all()
         self.pub.publish(msg)
 
@@ -60,14 +65,15 @@ class LiveNode:
 
     def statuses(self, rid=None):
         with self.cv:
-            out = [s for m in self.reports.msgs for s in m.status]
-        return [s for s in out if rid is None or status_values(s)["request_id"] == rid]
+            if rid is not None:
+                return list(self.reports.by_id.get(rid, []))
+            return [s for m in self.reports.msgs for s in m.status]
 
     def wait_report(self, rid: str, timeout_s: float = 120.0):
         deadline = time.monotonic() + timeout_s
         with self.cv:
             while True:
-                got = [s for m in self.reports.msgs for s in m.status if status_values(s)["request_id"] == rid]
+                got = self.reports.by_id.get(rid)
                 if got:
                     return got[-1]
                 left = deadline - time.monotonic()
