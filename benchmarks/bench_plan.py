@@ -153,7 +153,8 @@ def random_ny_routes(n, seed=7):
     return out
 
 
-def bench_study(n_routes=200, jobs=2):
+def bench_pool(n_routes=200, jobs=2):
+    """Plans/s of bare worker processes (solvers built before the clock starts)."""
     routes = random_ny_routes(n_routes)
     with ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker) as ex:
         list(ex.map(_plan_route, routes[:jobs * 2]))  # every worker built its solver
@@ -162,6 +163,31 @@ def bench_study(n_routes=200, jobs=2):
         dt = time.perf_counter() - t
     ok = sum(s in ("OK", "OK_RETRIED") for s in statuses)
     return n_routes / dt, ok
+
+
+def bench_study(config, n_routes=200, jobs=2, n_small=20):
+    """Plans/s of ``evtol-wind-planner study`` itself (``run_study``, figures off; a CSV row and a
+    trajectory file per plan). Returns (end-to-end rate of the n_routes study, its start-up included;
+    steady rate from the difference with an n_small study; number OK)."""
+    import tempfile
+
+    from evtol_wind_planner.studies.runner import run_study
+    from evtol_wind_planner.studies.spec import spec_from_mapping
+
+    def run(n):
+        spec = spec_from_mapping({
+            "name": "bench", "title": f"{n} random NY routes", "wind": {"paper": "ny"},
+            "routes": [{"generate": "random", "vertiport": [40.703869, -74.176071], "n": n,
+                        "length_nm": [20, 60], "radius_nm": 5, "seed": 7}],
+            "modes": ["wind_optimal"], "speeds": ["fixed"]})
+        with tempfile.TemporaryDirectory() as out:
+            t = time.perf_counter()
+            rows = run_study(spec, out, config, jobs=jobs, figures=False, progress=False)
+            return time.perf_counter() - t, sum(r["status"] in ("OK", "OK_RETRIED") for r in rows)
+
+    t_small, _ = run(n_small)
+    t_big, ok = run(n_routes)
+    return n_routes / t_big, (n_routes - n_small) / (t_big - t_small), ok
 
 
 def bench_node_latency(repeat):
@@ -225,9 +251,12 @@ def main(argv=None) -> int:
 
     study = None
     if not args.skip_study:
-        rate, ok = bench_study()
-        study = rate
-        log(f"study throughput, 200 random 20-60 nm NY routes, 2 processes: {rate:.1f} plans/s ({ok}/200 OK)")
+        rate, steady, ok = bench_study(config)
+        study = steady
+        log(f"study throughput, `study --jobs 2`, 200 random 20-60 nm NY routes: {steady:.1f} plans/s once the "
+            f"workers run; {rate:.1f} plans/s end to end with their start-up (imports, NLP builds) ({ok}/200 OK)")
+        rate, ok = bench_pool()
+        log(f"  bare worker pool, 2 processes, solvers built: {rate:.1f} plans/s ({ok}/200 OK)")
 
     node = None if args.skip_node else bench_node_latency(args.repeat)
     latency = None

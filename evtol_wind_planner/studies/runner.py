@@ -94,8 +94,9 @@ def run_study(spec: StudySpec, out, config, jobs: int = 1, scheduler: str | None
             with open(out / "trajectories" / f"{_safe(row['key'])}.json", "w") as tf:
                 json.dump(res["trajectory"], tf)
         w.writerow(row)
+        # flushed, the row survives the study being interrupted or killed (the OS holds it); an fsync
+        # per row would guard against a power cut too, at 1.8 ms a row - half the time of a plan
         fh.flush()
-        os.fsync(fh.fileno())
         done[row["key"]] = row
         bar.update(1)
 
@@ -112,6 +113,8 @@ def run_study(spec: StudySpec, out, config, jobs: int = 1, scheduler: str | None
                 record(worker.solve_task(t, payload, config))
     finally:
         bar.close()
+        fh.flush()
+        os.fsync(fh.fileno())
         fh.close()
     rows = [done[t["key"]] for t in tasks]
     for r in rows:  # normalise types of freshly computed rows to what the CSV holds
