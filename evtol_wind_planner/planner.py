@@ -24,7 +24,7 @@ from .baseline import fly_great_circle, geodesic_samples
 from .config import Config, load_config
 from .mission import MODES, SPEEDS, Mission
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P_REF_W, OcpSpec
-from .result import PlanResult, Summary, Trajectory
+from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import Resimulator
 from .solver import RawSolution, SolverCache
 from .wind import WindField
@@ -35,7 +35,6 @@ class Planner:
         self.config = config or load_config()
         self.solvers = SolverCache(self.config)
         self._resims: dict = {}
-        self._outputs: dict = {}
 
     # -- checks -------------------------------------------------------------------------------------
     def check(self, mission: Mission, wind: WindField, mode: str, speed: str) -> PlanResult | None:
@@ -188,16 +187,12 @@ class Planner:
     def _assemble(self, solver, raw: RawSolution, mission: Mission, wind: WindField, mode: str, speed: str,
                   yardstick: PlanResult, retried: bool, t_start: float) -> PlanResult:
         X, U, z = solver.unpack(raw.w)
-        n = X.shape[0]
-        out_f = self._outputs.get(id(solver))
-        if out_f is None:
-            out_f = self._outputs[id(solver)] = solver.ocp.outputs.map(n)
-        out = np.asarray(out_f(X.T, U.T, z, raw.p, solver.sample_s[None, :]))
+        out = np.asarray(solver.outputs(X.T, U.T, z, raw.p, solver.sample_s[None, :]))
         names = solver.ocp.OUTPUT_NAMES
         o = {k: out[i] for i, k in enumerate(names)}
         vn = o["V"] * np.cos(o["psi"]) + o["wn"]
         ve = o["V"] * np.sin(o["psi"]) + o["we"]
-        traj = Trajectory(t_s=o["t"], lat_rad=o["lat"], lon_rad=o["lon"], airspeed_mps=o["V"] + 0 * o["t"],
+        traj = Trajectory(t_s=o["t"], lat_rad=o["lat"], lon_rad=o["lon"], airspeed_mps=o["V"],
                           heading_rad=o["psi"], course_rad=np.arctan2(ve, vn), ground_speed_mps=np.hypot(vn, ve),
                           wind_north_mps=o["wn"], wind_east_mps=o["we"], thrust_N=o["thrust"], pitch_rad=o["pitch"],
                           roll_rad=o["roll"], power_induced_W=o["p_induced"], power_parasite_W=o["p_parasite"],
@@ -211,7 +206,7 @@ class Planner:
         if raw.status == "OK":
             resim = self._resimulator(solver, wind).run(
                 o["thrust"], o["pitch"], o["roll"], mission.departure_time_s, duration, mission.origin_lat,
-                mission.origin_lon, float(o["V"][0] if np.ndim(o["V"]) else o["V"]), float(o["psi"][0]), wind,
+                mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), wind,
                 mission.destination_lat, mission.destination_lon, energy)
             tol_m = self.config.planner.checks.max_resim_miss_fraction * route
             if not math.isfinite(resim.miss_m) or resim.miss_m > tol_m:
@@ -232,8 +227,8 @@ class Planner:
                    "baseline_energy_MJ": ys.energy_MJ if ys else float("nan"),
                    "baseline_duration_s": ys.duration_s if ys else float("nan"),
                    "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status}
-        from .result import track_length_m
+        # a failed solve keeps its last iterate for diagnosis; ``ok`` is False, so nothing publishes it
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
-                          summary=summary, trajectory=traj if raw.status == "OK" else traj,
+                          summary=summary, trajectory=traj,
                           request_id=mission.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h), details=details)

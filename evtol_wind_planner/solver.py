@@ -81,6 +81,8 @@ class CollocationSolver:
                                   "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
                                   "mu_init": 1e-6}}
         self.nlpsol_warm = ca.nlpsol("evtol_cruise_warm", "ipopt", nlp, warm)
+        # physical quantities at every sample in one call (result assembly)
+        self.outputs = self.ocp.outputs.map(self.tr.sample_s.size)
         self.build_time_s = time.perf_counter() - t_build
         self.nw = self.tr.w.shape[0]
 
