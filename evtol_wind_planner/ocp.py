@@ -53,8 +53,11 @@ OMEGA_REF_RADPS = 0.01   # turn-rate scale
 ACCEL_REF_MPS2 = 0.1     # acceleration scale
 P_REF_W = 1.0e5          # power scale (the cruise needs ~1.6e5 W)
 
-# parameter vector layout (before the wind's own parameters)
+# parameter vector layout (before the wind's own parameters): origin and destination (rad), the route's
+# central angle L (rad), departure epoch t0 (s), the time and airspeed scales, the unit normal of the
+# route's great-circle plane
 P_FIELDS = ("lat_o", "lon_o", "lat_d", "lon_d", "L", "t0", "t_ref", "V_ref", "n_x", "n_y", "n_z")
+P = {name: i for i, name in enumerate(P_FIELDS)}
 NP_MISSION = len(P_FIELDS)
 
 
@@ -93,7 +96,7 @@ class CruiseOcp:
     def physical(self, x, u, z, p):
         """Physical quantities at one point (CasADi SX): a dict of expressions."""
         ac, lim = self.config.aircraft, self.config.planner.limits
-        lat_o, lon_o, L, t_ref, V_ref = p[0], p[1], p[4], p[6], p[7]
+        lat_o, lon_o, L, t_ref, V_ref = p[P["lat_o"]], p[P["lon_o"]], p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
         lat = lat_o + L * x[0]
         lon = lon_o + L * x[1] / ca.cos(lat_o)
         psi = x[2]
@@ -108,7 +111,7 @@ class CruiseOcp:
         q = self.physical(x, u, z, p)
         ac = q["ac"]
         lat, lon, psi, omega, V, tf = q["lat"], q["lon"], q["psi"], q["omega"], q["V"], q["tf"]
-        t = p[5] + tf * s
+        t = p[P["t0"]] + tf * s
         pw = p[NP_MISSION:]
         wind = self.wind_template.function(lat, lon, t, pw)
         wn, we = wind[0], wind[1]
@@ -123,24 +126,24 @@ class CruiseOcp:
             along = dwn * ca.cos(psi) + dwe * ca.sin(psi)
             across = dwn * ca.sin(psi) - dwe * ca.cos(psi)
         terms, trim = cruise_power_W(V, omega, self.rho, ac, CASADI, along, across, q["accel"])
-        P = terms.total_W
-        L, t_ref = p[4], p[6]
-        dx = [tf * lat_dot / L, tf * lon_dot * ca.cos(p[0]) / L, tf * omega]
+        power_W = terms.total_W
+        L, t_ref, V_ref = p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
+        dx = [tf * lat_dot / L, tf * lon_dot * ca.cos(p[P["lat_o"]]) / L, tf * omega]
         if self.nx == 4:
-            dx.append(tf * q["accel"] / p[7])
+            dx.append(tf * q["accel"] / V_ref)
         dx = ca.vertcat(*dx)
-        dJ = tf * P / (P_REF_W * t_ref)
-        g = [P / ac.max_power_W, trim.roll_rad / q["lim"].max_bank_rad]
+        dJ = tf * power_W / (P_REF_W * t_ref)
+        g = [power_W / ac.max_power_W, trim.roll_rad / q["lim"].max_bank_rad]
         if self.spec.mode == "great_circle":
             # eq. 23 in tangent form: ground velocity parallel to n x p (see module docstring)
-            n = ca.vertcat(p[8], p[9], p[10])
+            n = ca.vertcat(p[P["n_x"]], p[P["n_y"]], p[P["n_z"]])
             pos = ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
             tang = ca.cross(n, pos)
             e_n = ca.vertcat(-ca.sin(lat) * ca.cos(lon), -ca.sin(lat) * ca.sin(lon), ca.cos(lat))
             e_e = ca.vertcat(-ca.sin(lon), ca.cos(lon), 0)
             tn, te = ca.dot(tang, e_n), ca.dot(tang, e_e)
-            g += [(ve * tn - vn * te) / p[7],
-                  (vn * tn + ve * te - q["lim"].min_along_track_speed_mps) / p[7]]
+            g += [(ve * tn - vn * te) / V_ref,
+                  (vn * tn + ve * te - q["lim"].min_along_track_speed_mps) / V_ref]
         outputs = ca.vertcat(lat, lon, V, psi, omega, wn, we, trim.thrust_N, trim.pitch_rad, trim.roll_rad,
                              terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), outputs

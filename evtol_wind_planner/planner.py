@@ -23,7 +23,7 @@ from . import geodesy
 from .baseline import fly_great_circle, geodesic_samples
 from .config import Config, load_config
 from .mission import MODES, SPEEDS, Mission
-from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P_REF_W, OcpSpec
+from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import Resimulator
 from .solver import RawSolution, SolverCache
@@ -127,11 +127,11 @@ class Planner:
         return raw if raw is not None and raw.w.size == solver.nw else None
 
     def _energy_J(self, raw: RawSolution) -> float:
-        return raw.objective * P_REF_W * raw.p[6]
+        return raw.objective * P_REF_W * raw.p[P["t_ref"]]
 
     def _bounds(self, solver, mission: Mission, wind: WindField, p):
         xi = solver.ocp.scale_position(mission, mission.destination_lat, mission.destination_lon)
-        lbx, ubx = solver.bounds((float(xi[0]), float(xi[1])), float(p[7]))
+        lbx, ubx = solver.bounds((float(xi[0]), float(xi[1])), float(p[P["V_ref"]]))
         b = wind.bounds_rad()
         if b is not None:  # keep the path inside the wind grid
             lo = solver.ocp.scale_position(mission, np.array([b[0]]), np.array([b[2]]))
@@ -149,7 +149,7 @@ class Planner:
         """Cold from ``base`` (the baseline trajectory), or warm from a previous solution with multipliers."""
         V_ref = mission.airspeed_mps or self.config.aircraft.cruise_airspeed_mps
         # t_ref only scales t_f; a warm start keeps the previous one so that its z stays valid
-        t_ref = warm.p[6] if warm is not None else base.summary.duration_s
+        t_ref = warm.p[P["t_ref"]] if warm is not None else base.summary.duration_s
         p = solver.ocp.parameters(mission, wind, t_ref, V_ref)
         lbx, ubx = self._bounds(solver, mission, wind, p)
         if warm is not None:
