@@ -21,7 +21,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from evtol_wind_planner.nodes.harness import Probe, start_nodes, stop_nodes
 from msg_adapters.report import status_values
 
-from conftest import domain_for, now_s, ny_path
+from robust_helpers import domain_for, now_s, ny_path
 
 pytestmark = [pytest.mark.slow, pytest.mark.ros]
 

@@ -1,4 +1,4 @@
-"""10,000 randomly malformed messages of both input types (seeded generator, :mod:`fuzz`): no crash, no hang,
+"""10,000 randomly malformed messages of both input types (seeded generator, :mod:`robust_fuzz`): no crash, no hang,
 every mission request answered exactly once (issue 6, "Load and faults").
 
 The bulk (8,000) goes straight into the callbacks of an in-process PlannerNode with its real worker thread;
@@ -20,8 +20,8 @@ from evtol_wind_planner.nodes.harness import Probe, start_nodes, stop_nodes
 from evtol_wind_planner.result import STATUS_CODES
 from msg_adapters.report import status_values
 
-import fuzz
-from conftest import LiveNode, domain_for, ny_path
+import robust_fuzz as fuzz
+from robust_helpers import LiveNode, domain_for, ny_path
 
 pytestmark = [pytest.mark.slow]
 

@@ -17,7 +17,7 @@ from evtol_wind_planner.config import config_dir
 from evtol_wind_planner.nodes.harness import executable, node_env
 from evtol_wind_planner.nodes.planner_node import PlannerNode
 
-from conftest import domain_for
+from robust_helpers import domain_for
 
 BAD = {
     "queue_size": [0, -5, 1001],

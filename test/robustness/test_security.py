@@ -10,7 +10,7 @@ import pytest
 
 from evtol_wind_planner.nodes.harness import executable, node_env
 
-from conftest import domain_for
+from robust_helpers import domain_for
 
 FILES = ("identity_ca.cert.pem", "cert.pem", "key.pem", "permissions_ca.cert.pem", "governance.p7s",
          "permissions.p7s")
