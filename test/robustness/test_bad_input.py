@@ -317,3 +317,37 @@ def test_a_stale_wind_field_gives_a_warn_report_saying_how_old(live):
     live.node._on_mission(ny_path(r))
     v = status_values(live.wait_report(r))
     assert v["status"] == "OK" and 0 <= v["wind_age_s"] < 600
+
+
+# -- solver outcomes: the last iterate is never published ----------------------------------------------
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("status", ["INFEASIBLE", "MAX_ITERATIONS", "TIMEOUT", "SOLVER_ERROR", "RESIM_MISS"])
+def test_a_failed_solve_with_a_last_iterate_is_reported_and_never_published(live, monkeypatch, status):
+    import dataclasses
+
+    from evtol_wind_planner.planner import Planner
+    from robust_helpers import Recorder
+
+    real = Planner.plan
+
+    def failing(self, mission, wind, mode="wind_optimal", speed="fixed", **kw):
+        r = real(self, mission, wind, mode, speed, **kw)
+        assert r.trajectory is not None                    # a full "last iterate" comes with the failure
+        return dataclasses.replace(r, status=status, message=f"injected {status} (last iterate attached)")
+    monkeypatch.setattr(Planner, "plan", failing)
+    paths = Recorder(live.node._geo_pub, live.cv)
+    monkeypatch.setattr(live.node, "_geo_pub", paths)
+    enu = Recorder(live.node._path_pub, live.cv)
+    monkeypatch.setattr(live.node, "_path_pub", enu)
+    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    v = status_values(rep)
+    assert v["status"] == status and rep.level == ERROR and rep.message == f"{status}: injected {status} (last iterate attached)"
+    live.wait_idle()
+    assert paths.msgs == [] and enu.msgs == []            # nothing on ~/path_geodetic or ~/path
+    monkeypatch.undo()
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    assert status_values(live.wait_report(r))["status"] == "OK"
