@@ -375,7 +375,10 @@ class PlannerNode(LifecycleNode):
     # -- the worker ---------------------------------------------------------------------------------
     def _work(self):
         from evtol_wind_planner.planner import Planner  # built here: the worker owns the solver
-        planner = Planner(self._config)
+        try:
+            planner, broken = Planner(self._config), ""
+        except Exception as e:  # noqa: BLE001 - answer every job (the warm-up first) instead of dying silently
+            planner, broken = None, f"the planner could not be built: {type(e).__name__}: {e}"
         while True:
             with self._cv:
                 while not self._queue and not self._stop:
@@ -397,12 +400,14 @@ class PlannerNode(LifecycleNode):
                                                 wind=wind))
                 continue
             try:
+                if planner is None:
+                    raise RuntimeError(broken)
                 result = planner.plan(job.mission, wind, params["mode"], params["speed"],
                                       max_wall_time_s=params["solve_time_limit_s"])
+                if job.kind != "warmup":
+                    result = self._with_wind_age(result, wind, from_topic, received_s, params, job.mission)
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
                 result = self._failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind)
-            if job.kind != "warmup":
-                result = self._with_wind_age(result, wind, from_topic, received_s, params, job.mission)
             try:
                 self._finish(job, result, wind)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown

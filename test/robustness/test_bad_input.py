@@ -351,3 +351,21 @@ def test_a_failed_solve_with_a_last_iterate_is_reported_and_never_published(live
     r = rid()
     live.node._on_mission(ny_path(r))
     assert status_values(live.wait_report(r))["status"] == "OK"
+
+
+@pytest.mark.timeout(300)
+def test_an_exception_inside_a_solve_is_a_solver_error_and_the_worker_survives(live, monkeypatch):
+    from evtol_wind_planner.planner import Planner
+
+    def boom(self, *a, **kw):
+        raise FloatingPointError("injected failure inside the solve")
+    monkeypatch.setattr(Planner, "plan", boom)
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    assert status_values(rep)["status"] == "SOLVER_ERROR" and rep.level == ERROR
+    assert rep.message == "SOLVER_ERROR: FloatingPointError: injected failure inside the solve"
+    monkeypatch.undo()
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    assert status_values(live.wait_report(r))["status"] == "OK"
