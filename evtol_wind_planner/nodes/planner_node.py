@@ -100,6 +100,10 @@ def _params_spec(mode: str) -> dict:
                                                  "stamp) is reported at level WARN 'stale wind'; 0 = no limit",
                                      floating_point_range=[FloatingPointRange(from_value=0.0,
                                                                               to_value=31_536_000.0)])),
+        "max_wind_grid_points": (40401, d(description="a wind_field cloud with more than height x width points is "
+                                                       "rejected (the NLP carries one coefficient per point; "
+                                                       "40401 = 201 x 201)",
+                                           integer_range=[IntegerRange(from_value=4, to_value=1_000_000, step=1)])),
         "planner_config": ("", d(description="path of the core's planner.yaml; empty = the installed config/ "
                                              "(or $EVTOL_WIND_PLANNER_CONFIG_DIR); read at configure")),
         "aircraft_config": ("", d(description="path of the core's aircraft.yaml; empty = the installed config/ "
@@ -125,6 +129,8 @@ def _check(name: str, value) -> str | None:
         return f"solve_time_limit_s: {value!r} must be in (0, 3600]"
     if name in ("max_departure_lag_s", "max_wind_age_s") and not (math.isfinite(value) and 0 <= value <= 31_536_000):
         return f"{name}: {value!r} must be in [0, 31536000] (0 = no limit)"
+    if name == "max_wind_grid_points" and not 4 <= value <= 1_000_000:
+        return f"max_wind_grid_points: {value!r} outside [4, 1000000]"
     if name == "max_request_age_s" and value > 86400:
         return f"max_request_age_s: {value!r} must be in [0, 86400] (0 = no limit)"
     if name in ("planner_config", "aircraft_config") and value:
@@ -269,6 +275,10 @@ class PlannerNode(LifecycleNode):
 
     def _on_wind(self, msg: PointCloud2):
         try:
+            limit = self._params["max_wind_grid_points"]
+            if msg.height * msg.width > limit:   # before unpacking: a huge grid would stall the worker's NLP build
+                raise AdapterError(f"height x width: {msg.height} x {msg.width} = {msg.height * msg.width} points "
+                                   f"exceeds max_wind_grid_points {limit}")
             stamp = msg.header.stamp
             grid = cloud_to_grid(msg, name="wind_field" + (f"@{request_id(stamp)}" if time_to_s(stamp) > 0 else ""))
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything a malformed cloud provokes: never fatal

@@ -369,3 +369,18 @@ def test_an_exception_inside_a_solve_is_a_solver_error_and_the_worker_survives(l
     r = rid()
     live.node._on_mission(ny_path(r))
     assert status_values(live.wait_report(r))["status"] == "OK"
+
+
+@pytest.mark.timeout(120)
+def test_a_wind_grid_larger_than_max_wind_grid_points_is_rejected_before_unpacking(live):
+    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    kept = live.node._wind
+    big = _grid(extent=2_020_000.0)                   # 10 km spacing over 2020 km: 203 x 203 points
+    m = grid_to_cloud(big)
+    n = m.height * m.width
+    assert n > 40401
+    live.node._on_wind(m)
+    assert live.node._wind is kept
+    d = live.diagnostics()["wind field"]
+    assert d.level == ERROR
+    assert f"height x width: {m.height} x {m.width} = {n} points exceeds max_wind_grid_points 40401" in d.message

@@ -25,6 +25,7 @@ BAD = {
     "solve_time_limit_s": [0.0, -1.0, math.nan, 1e5],
     "max_departure_lag_s": [-1.0, math.nan, 1e9],
     "max_wind_age_s": [-5.0, math.inf],
+    "max_wind_grid_points": [3, 2_000_000],
     "mode": ["hover", ""],
     "speed": ["warp"],
     "default_wind": ["mars"],
@@ -50,8 +51,7 @@ def test_out_of_range_parameter_is_rejected_with_a_reason_and_the_old_value_kept
     res = idle.set_parameters([Parameter(name, value=value)])[0]
     assert not res.successful
     assert name in res.reason, res.reason
-    if name not in ("queue_size",) or value <= 1000:        # rclpy's own range check words it differently
-        assert repr(value) in res.reason or str(value) in res.reason, res.reason
+    assert repr(value) in res.reason or str(value) in res.reason, res.reason
     assert idle.get_parameter(name).value == old and idle._params[name] == old
 
 
