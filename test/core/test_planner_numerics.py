@@ -193,6 +193,7 @@ def test_time_varying_wind_rate_terms(config):
         assert r.ok, r.message
         assert r.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-4)
         energies[rates] = r.summary.energy_MJ
-    # extra thrust m dW/dt along the path, dW/dt = 20/3600 m/s^2, over the flight: ~ m a V t
+    # the extra horizontal force m dW/dt (dW/dt = 20/3600 m/s^2) costs parasite-like power m (dW/dt) V
+    # over the flight: 2940 * 0.005556 * 50.41 * 1043.6 s = 0.859 MJ (induced power changes are second order)
     extra = 2940 * (20 / 3600) * 50.41 * r.summary.duration_s / 1e6
-    assert energies[True] - energies[False] == pytest.approx(extra, rel=0.35)
+    assert energies[True] - energies[False] == pytest.approx(extra, rel=0.02)
