@@ -18,7 +18,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 from evtol_wind_planner.config import config_dir
 
@@ -91,7 +91,8 @@ class Probe:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
-        self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
+        # single-threaded: rclpy's MultiThreadedExecutor adds milliseconds to seconds of latency per message
+        self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.cv = threading.Condition()
         self.msgs: dict[str, list] = defaultdict(list)

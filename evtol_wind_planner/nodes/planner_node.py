@@ -4,11 +4,13 @@
 ``great_circle_planner`` (mode ``great_circle``). The node only converts (``msg_adapters``), queues, calls
 the core ``Planner`` and publishes; the interface is documented in ``docs/ros_interface.md``.
 
-Threads: the executor (a MultiThreadedExecutor) runs subscriptions, the ``~/get_plan`` service, parameter
+Threads: the executor (a SingleThreadedExecutor) runs subscriptions, the ``~/get_plan`` service, parameter
 and lifecycle services and the diagnostics timer; ONE worker thread owns the ``Planner`` and runs every solve
 (CasADi: one solver thread per process), taking requests in order from a bounded queue. A ``~/get_plan``
-call is queued like a topic request; its callback (reentrant group) waits for the worker's answer without
-blocking the other callbacks. A wind update replaces the field the worker reads when it *starts* a request.
+call is queued like a topic request; its callback is a coroutine that awaits the worker's answer, so it
+blocks no other callback. (rclpy's MultiThreadedExecutor added 2-250 ms of latency per message on this
+2-core machine - measured with an echo node - against 0.6 ms for the single-threaded one.) A wind update
+replaces the field the worker reads when it *starts* a request.
 """
 
 from __future__ import annotations
@@ -26,8 +28,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -74,6 +76,17 @@ class Job:
     received_s: float = field(default_factory=time.monotonic)
     done: threading.Event | None = None
     result: PlanResult | None = None
+    future: Future | None = None       # ~/get_plan: the coroutine awaits it
+    executor: object = None            # ... and this executor must be woken when it completes
+
+    def complete(self) -> None:
+        """Wake whoever waits for this job (configure's warm-up, a ~/get_plan coroutine)."""
+        if self.done is not None:
+            self.done.set()
+        if self.future is not None and not self.future.done():
+            self.future.set_result(self.result)
+            if self.executor is not None:
+                self.executor.wake()
 
 
 def _params_spec(mode: str) -> dict:
@@ -171,18 +184,16 @@ class PlannerNode(LifecycleNode):
         self.quiet_config_errors = False     # main's autostart prints the reason itself, in one line
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        io = MutuallyExclusiveCallbackGroup()
-        self._srv_group = ReentrantCallbackGroup()
         self._path_pub = self.create_publisher(Path, "~/path", LATCHED)
         self._geo_pub = self.create_publisher(Path, "~/path_geodetic", LATCHED)
         self._origin_pub = self.create_publisher(NavSatFix, "~/enu_origin", LATCHED)
         self._marker_pub = self.create_publisher(MarkerArray, "~/markers", LATCHED)
         self._report_pub = self.create_publisher(DiagnosticArray, "~/plan_report", REQUEST_BUFFER)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(PointCloud2, "wind_field", self._on_wind, LATCHED, callback_group=io)
-        self.create_subscription(Path, "mission_request", self._on_mission, REQUEST_BUFFER, callback_group=io)
-        self.create_service(GetPlan, "~/get_plan", self._on_get_plan, callback_group=self._srv_group)
-        self.create_timer(1.0, self._publish_diagnostics, callback_group=io)
+        self.create_subscription(PointCloud2, "wind_field", self._on_wind, LATCHED)
+        self.create_subscription(Path, "mission_request", self._on_mission, REQUEST_BUFFER)
+        self.create_service(GetPlan, "~/get_plan", self._on_get_plan)
+        self.create_timer(1.0, self._publish_diagnostics)
 
     # -- parameters ---------------------------------------------------------------------------------
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -334,7 +345,7 @@ class PlannerNode(LifecycleNode):
             return
         self._submit(Job(mission, "topic"))
 
-    def _on_get_plan(self, request, response):
+    async def _on_get_plan(self, request, response):
         response.plan = Path(header=Header(frame_id=GEODETIC_FRAME))
         try:
             mission = get_plan_to_mission(request.start, request.goal, self._now_s())
@@ -347,11 +358,9 @@ class PlannerNode(LifecycleNode):
         if late is not None:
             self._report(late)
             return response
-        job = Job(mission, "service", done=threading.Event())
+        job = Job(mission, "service", future=Future(), executor=self.executor)
         self._submit(job)
-        while not job.done.wait(timeout=0.5):
-            if not self.context.ok():
-                return response
+        await job.future  # the worker completes it and wakes the executor; other callbacks run meanwhile
         if job.result is not None and job.result.ok:
             response.plan = result_to_geodetic_path(job.result, self._config.aircraft.cruise_altitude_m)
         return response
@@ -421,8 +430,7 @@ class PlannerNode(LifecycleNode):
             try:
                 self._finish(job, result, wind)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
-                if job.done is not None:
-                    job.done.set()
+                job.complete()
                 if self._stop or not self.context.ok():
                     return
                 self.get_logger().error(f"request {job.mission.request_id}: could not publish: {e}")
@@ -451,7 +459,7 @@ class PlannerNode(LifecycleNode):
         """Publish (topic requests that planned OK), report, and wake a waiting service call."""
         job.result = result
         if job.kind == "warmup":
-            job.done.set()
+            job.complete()
             return
         if job.kind == "topic" and result.ok:
             try:
@@ -460,8 +468,7 @@ class PlannerNode(LifecycleNode):
                 result = self._failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {e}", wind=wind)
                 job.result = result
         self._report(result)
-        if job.done is not None:
-            job.done.set()
+        job.complete()
 
     def _publish_plan(self, result: PlanResult, wind):
         h = self._config.aircraft.cruise_altitude_m
@@ -555,7 +562,7 @@ def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_o
                 print(f"{node_name}: configure failed: {node.config_error}", file=sys.stderr)
                 return 1
             node.trigger_activate()
-        executor = MultiThreadedExecutor(num_threads=4)
+        executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -124,7 +124,10 @@ def test_malformed_get_plan_is_answered_empty_with_a_report(live):
     req.start.pose.position.y = 123.0
     r = rid()
     req.goal.header.stamp = s_to_time(float(r.split(".")[0]))
-    resp = live.node._on_get_plan(req, GetPlan.Response())
+    coro = live.node._on_get_plan(req, GetPlan.Response())  # an async service callback
+    with pytest.raises(StopIteration) as done:  # a malformed request is answered without awaiting the worker
+        coro.send(None)
+    resp = done.value.value
     assert len(resp.plan.poses) == 0
     rep = live.wait_report(r)
     assert status_values(rep)["status"] == "INVALID_MISSION" and rep.level == ERROR
