@@ -2,7 +2,7 @@
 
 ``planner_node`` runs it as ``wind_optimal_planner`` (mode ``wind_optimal``), ``great_circle_node`` as
 ``great_circle_planner`` (mode ``great_circle``). The node only converts (``msg_adapters``), queues, calls
-the core ``Planner`` and publishes; the interface is documented in ``docs/ros_interface.md``.
+the core ``Planner`` and publishes; the interface is documented in README.md, "ROS 2 interface".
 
 Threads: the executor (a SingleThreadedExecutor) runs subscriptions, the ``~/get_plan`` service, parameter
 and lifecycle services and the diagnostics timer; ONE worker thread owns the ``Planner`` and runs every solve

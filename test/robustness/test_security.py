@@ -1,6 +1,6 @@
 """What the PyPI ROS 2 wheels used here cannot do: DDS security. The rmw_fastrtps wheel's Fast DDS is built
 without the security plugins (HAVE_SECURITY 0), so with ``ROS_SECURITY_STRATEGY=Enforce`` a node refuses to
-start instead of silently running unprotected (see docs/failure_modes.md for SROS2 on a full ROS install)."""
+start instead of silently running unprotected (see README.md, "DDS security (SROS2)", for a full ROS install)."""
 
 from __future__ import annotations
 
