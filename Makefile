@@ -5,7 +5,7 @@ PYTHON  := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 SOURCES := $(shell git ls-files 2>/dev/null | grep -E '\.(py|yaml|xml|cfg)$$')
 
-.PHONY: install demo test test-fast bench clean
+.PHONY: install demo lint test test-fast bench clean
 
 $(PYTHON):
 	$(PY) -m venv $(VENV)
@@ -21,7 +21,11 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(PYTHON) -m evtol_wind_planner.demo
 
-test: $(STAMP)
+# pyflakes-level checks (unused imports and names, syntax) first: cheap, and they catch dead code
+lint: $(STAMP)
+	$(VENV)/bin/ruff check --select F,E9 evtol_wind_planner msg_adapters test benchmarks launch
+
+test: lint
 	cd test && ../$(PYTHON) -m pytest -q -ra $(PYTEST_ARGS) ..
 
 test-fast: $(STAMP)

@@ -23,16 +23,14 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.task import Future
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 from sensor_msgs.msg import NavSatFix, PointCloud2
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
@@ -49,6 +47,8 @@ from msg_adapters.path import enu_origin, origin_to_navsatfix, result_to_enu_pat
 from msg_adapters.report import report_array, result_to_status
 from msg_adapters.stamps import request_id, time_to_s
 from msg_adapters.wind_cloud import cloud_to_grid
+
+from .process import StartupError, run_node
 
 PLANNER_MODES = ("wind_optimal", "great_circle")
 SPEEDS = ("fixed", "free")
@@ -540,45 +540,25 @@ class PlannerNode(LifecycleNode):
 
 
 def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_optimal") -> int:
-    try:
-        rclpy.init(args=args)
-    except Exception as e:  # noqa: BLE001 - e.g. an unreadable or malformed --params-file: one line, no traceback
-        print(f"{node_name}: cannot start: {type(e).__name__}: {str(e).strip().splitlines()[0] if str(e).strip() else ''}",
-              file=sys.stderr)
-        return 2
-    node = None
-    try:
-        try:
-            node = PlannerNode(node_name, mode)
-        except Exception as e:  # noqa: BLE001 - a parameter file with a bad value or type
-            print(f"{node_name}: {e}", file=sys.stderr)
-            return 2
+    def build():
+        node = PlannerNode(node_name, mode)
         if node.get_parameter("autostart").value:
             node.quiet_config_errors = True
             configured = node.trigger_configure() == TransitionCallbackReturn.SUCCESS
             node.quiet_config_errors = False
             if not configured:
                 # a malformed config file (ConfigError names file, key and reason) or a failed warm-up
-                print(f"{node_name}: configure failed: {node.config_error}", file=sys.stderr)
-                return 1
+                node.destroy_node()
+                raise StartupError(f"configure failed: {node.config_error}", 1)
             node.trigger_activate()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: BLE001
-        if rclpy.ok():
-            raise
-        # a signal shut the context down while the executor was building its wait set: a clean exit too
-    finally:
-        if node is not None:
-            with node._cv:
-                node._stop = True
-                node._cv.notify_all()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        return node
+
+    def stop_worker(node):
+        with node._cv:
+            node._stop = True
+            node._cv.notify_all()
+
+    return run_node(node_name, build, stop_worker, args)
 
 
 if __name__ == "__main__":

@@ -12,9 +12,7 @@ from __future__ import annotations
 import math
 import sys
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
@@ -23,6 +21,7 @@ from msg_adapters import AdapterError
 from msg_adapters.wind_cloud import grid_to_cloud
 
 from .planner_node import LATCHED
+from .process import run_node
 from .wind_grid import DEFAULT_CENTER_DEG, DEFAULT_EXTENT_M, DEFAULT_SPACING_M, FIELDS, sample_field
 
 PARAMS = {
@@ -100,34 +99,7 @@ class WindFieldNode(Node):
 
 
 def main(args=None) -> int:
-    try:
-        rclpy.init(args=args)
-    except Exception as e:  # noqa: BLE001 - e.g. an unreadable or malformed --params-file: one line, no traceback
-        text = str(e).strip()
-        print(f"wind_field_source: cannot start: {type(e).__name__}: {text.splitlines()[0] if text else ''}",
-              file=sys.stderr)
-        return 2
-    node = None
-    try:
-        try:
-            node = WindFieldNode()
-        except Exception as e:  # noqa: BLE001 - WindError/AdapterError, or a parameter of the wrong type
-            print(f"wind_field_source: {e}", file=sys.stderr)
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: BLE001
-        if rclpy.ok():
-            raise
-        # a signal shut the context down while the executor was building its wait set: a clean exit too
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node("wind_field_source", WindFieldNode, args=args)
 
 
 if __name__ == "__main__":

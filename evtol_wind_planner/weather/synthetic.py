@@ -103,7 +103,7 @@ def make_synthetic(spec: SyntheticSpec = SyntheticSpec()) -> Synthetic:
     lat, lon = proj.inverse(X, Y)
     times = parse_iso(spec.start_iso) + spec.step_s * np.arange(spec.n_epochs)
     rng = np.random.default_rng(spec.seed)
-    nt, nl = spec.n_epochs, len(spec.levels_hPa)
+    nt = spec.n_epochs
     # geopotential heights: standard atmosphere + a spatial wave + a drift per epoch
     wave = 25.0 * np.sin((X - cx) / 150e3) * np.cos((Y - cy) / 200e3)
     gh = (standard_height_m(spec.levels_hPa)[None, :, None, None] + wave[None, None]

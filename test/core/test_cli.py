@@ -1,7 +1,6 @@
 """The command-line entry point, run as a user would (the installed console script)."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path

@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 
 from evtol_wind_planner import geodesy
 from evtol_wind_planner.baseline import fly_great_circle
-from evtol_wind_planner.config import TranscriptionConfig
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import KEWR, routes
 from evtol_wind_planner.planner import Planner

@@ -2,7 +2,6 @@
 
 import dataclasses
 
-import pytest
 
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes

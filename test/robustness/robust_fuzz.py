@@ -6,9 +6,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from builtin_interfaces.msg import Time
-from sensor_msgs.msg import PointCloud2, PointField
 
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.nodes.wind_grid import DEFAULT_CENTER_DEG, sample_field

@@ -17,7 +17,6 @@ from rclpy.parameter import Parameter
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from msg_adapters.mission import mission_to_path
-from msg_adapters.report import status_values
 
 ALT = 487.68
 
