@@ -100,7 +100,7 @@ def solve_task(task: dict, payload: dict, config) -> dict:
             for k in ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "resim_miss_m", "solve_time_ms"):
                 row[k] = _f(getattr(s, k)) if s is not None else math.nan
             row["iterations"] = int(s.iterations) if s is not None else -1
-            if res.trajectory is not None:
+            if res.ok:  # a failed solve's last iterate is not a trajectory to plot or compare
                 tr = res.trajectory
                 traj = {k: np.asarray(getattr(tr, k)).tolist() for k in TRAJ_KEYS}
                 traj["power_W"] = tr.power_W.tolist()
