@@ -17,6 +17,7 @@ limits:
 ipopt:
   tol: 1.0e-9
   acceptable_tol: 1.0e-6
+  acceptable_constr_viol_tol: 1.0e-8 # an "acceptable" point must still satisfy the dynamics, P_max, bank (IPOPT's default: 1e-2)
   max_iter: 200
   mu_strategy: adaptive
   print_level: 0
@@ -25,6 +26,7 @@ checks:
   resim_rtol: 1.0e-9                # CVODES (Adams) tolerances of the independent re-simulation
   resim_atol: 1.0e-10
   max_resim_miss_fraction: 1.0e-3   # miss distance / route length above this: the plan is rejected
+  max_resim_energy_rel: 1.0e-3      # |re-simulated - planned energy| / planned above this: rejected too
   local_optimum_tolerance: 1.0e-6   # wind_optimal worse than the baseline by more than this (relative): retry
   baseline_samples: 401             # quadrature points along the geodesic for the optimizer-free baseline
 model:

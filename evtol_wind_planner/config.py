@@ -172,6 +172,7 @@ class LimitsConfig:
 class IpoptConfig:
     tol: float = _spec(default=1e-9)
     acceptable_tol: float = _spec(default=1e-6)
+    acceptable_constr_viol_tol: float = _spec(default=1e-8)
     max_iter: int = _spec(default=200)
     mu_strategy: str = field(default="adaptive", metadata={"choices": ("adaptive", "monotone")})
     print_level: int = _spec(lambda v: 0 <= v <= 12, "an integer in [0, 12]", default=0)
@@ -183,6 +184,7 @@ class ChecksConfig:
     resim_rtol: float = _spec(default=1e-9)
     resim_atol: float = _spec(default=1e-10)
     max_resim_miss_fraction: float = _spec(default=1e-3)
+    max_resim_energy_rel: float = _spec(default=1e-3)
     local_optimum_tolerance: float = _spec(_nonnegative, ">= 0", default=1e-6)
     baseline_samples: int = _spec(lambda v: v >= 11, "an integer >= 11", default=401)
 

@@ -170,7 +170,8 @@ class CruiseOcp:
             lbg += [0.0, 0.0]
             ubg += [0.0, np.inf]
         self.path_lbg, self.path_ubg = np.array(lbg, float), np.array(ubg, float)
-        self.path_node_only = np.array([False, False] + [True, True] * (self.spec.mode == "great_circle"))
+        # eq. 23 (an equality in the one node control) holds at the nodes only; the inequalities everywhere
+        self.path_node_only = np.array([False, False] + [True, False] * (self.spec.mode == "great_circle"))
 
     def control_bounds(self):
         lim = self.lim

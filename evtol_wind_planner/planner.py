@@ -88,7 +88,7 @@ class Planner:
         yardstick = fly_great_circle(mission, wind, self.config, "fixed")
         spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms)
         solver = self.solvers.get(spec, wind, max_wall_time_s)
-        warm = self._usable_warm_start(warm_start, solver)
+        warm = self._usable_warm_start(warm_start, self.solvers.structure(spec))
         guess_base = None
 
         def guess():  # the baseline at the plan's own speed policy; only needed for a cold start
@@ -119,12 +119,12 @@ class Planner:
         return self._assemble(solver, raw, mission, wind, mode, speed, yardstick, retried, t_start)
 
     @staticmethod
-    def _usable_warm_start(warm_start: PlanResult | None, solver) -> RawSolution | None:
-        """The previous solution, if it came from this very NLP."""
-        if warm_start is None or warm_start.details.get("spec") != solver.spec:
+    def _usable_warm_start(warm_start: PlanResult | None, structure: tuple) -> RawSolution | None:
+        """The previous solution, if it was a valid plan of an NLP of the same structure (problem, mesh,
+        scheme); a failed solve's last iterate and multipliers are no starting point."""
+        if warm_start is None or not warm_start.ok or warm_start.details.get("structure") != structure:
             return None
-        raw = warm_start.details.get("raw")
-        return raw if raw is not None and raw.w.size == solver.nw else None
+        return warm_start.details.get("raw")
 
     def _energy_J(self, raw: RawSolution) -> float:
         return raw.objective * P_REF_W * raw.p[P["t_ref"]]
@@ -208,11 +208,16 @@ class Planner:
                 o["thrust"], o["pitch"], o["roll"], mission.departure_time_s, duration, mission.origin_lat,
                 mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), wind,
                 mission.destination_lat, mission.destination_lon, energy)
-            tol_m = self.config.planner.checks.max_resim_miss_fraction * route
+            checks = self.config.planner.checks
+            tol_m = checks.max_resim_miss_fraction * route
             if not math.isfinite(resim.miss_m) or resim.miss_m > tol_m:
                 status = "RESIM_MISS"
                 message = (f"re-simulation misses the destination by {resim.miss_m:.1f} m "
                            f"(tolerance {tol_m:.1f} m); plan rejected")
+            elif not math.isfinite(resim.energy_rel) or abs(resim.energy_rel) > checks.max_resim_energy_rel:
+                status = "RESIM_MISS"
+                message = (f"re-simulation energy differs from the plan's by {100 * resim.energy_rel:+.3f} % "
+                           f"(tolerance {100 * checks.max_resim_energy_rel:g} %); plan rejected")
             else:
                 status = "OK_RETRIED" if retried else "OK"
                 message = (f"{mode}/{speed}: {energy / 1e6:.2f} MJ in {duration:.1f} s; re-simulation miss "
@@ -223,7 +228,7 @@ class Planner:
                           resim_miss_m=resim.miss_m if resim else float("nan"),
                           resim_energy_rel=resim.energy_rel if resim else float("nan"))
         ys = yardstick.summary
-        details = {"raw": raw, "spec": solver.spec,
+        details = {"raw": raw, "spec": solver.spec, "structure": self.solvers.structure(solver.spec),
                    "baseline_energy_MJ": ys.energy_MJ if ys else float("nan"),
                    "baseline_duration_s": ys.duration_s if ys else float("nan"),
                    "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status}

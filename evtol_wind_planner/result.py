@@ -20,7 +20,7 @@ STATUS_CODES = {
     "MAX_ITERATIONS": "IPOPT stopped at its iteration limit; the last iterate is not a plan",
     "TIMEOUT": "the solve hit its wall-time limit; nothing is published",
     "SOLVER_ERROR": "IPOPT failed for another reason (restoration failure, evaluation error, ...)",
-    "RESIM_MISS": "the independent re-simulation misses the destination by more than the tolerance",
+    "RESIM_MISS": "the independent re-simulation misses the destination, or its energy, by more than the tolerance",
     "INVALID_MISSION": "the mission is malformed or outside the configured limits",
     "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
     "WIND_COVERAGE": "an end point lies outside the wind grid",

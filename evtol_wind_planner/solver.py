@@ -66,6 +66,7 @@ class CollocationSolver:
             "ipopt": {
                 "tol": ip.tol,
                 "acceptable_tol": ip.acceptable_tol,
+                "acceptable_constr_viol_tol": ip.acceptable_constr_viol_tol,
                 "max_iter": ip.max_iter,
                 "mu_strategy": ip.mu_strategy,
                 "print_level": ip.print_level,
@@ -148,12 +149,15 @@ class SolverCache:
         self._solvers: dict = {}
 
     def get(self, spec: OcpSpec, wind_template, max_wall_time_s: float | None = None) -> CollocationSolver:
-        tc = self.config.planner.transcription
-        key = (spec, tc, max_wall_time_s)
+        key = (self.structure(spec), max_wall_time_s)
         s = self._solvers.get(key)
         if s is None:
             s = self._solvers[key] = CollocationSolver(spec, wind_template, self.config, max_wall_time_s)
         return s
+
+    def structure(self, spec: OcpSpec) -> tuple:
+        """What fixes the decision vector's layout: the problem and the transcription (mesh, scheme)."""
+        return (spec, self.config.planner.transcription)
 
     def __len__(self) -> int:
         return len(self._solvers)

@@ -132,18 +132,19 @@ class RadauCollocation:
         tau = np.asarray(ca.collocation_points(self.d, "radau"))
         self.tau = np.concatenate([[0.0], tau])
         d = self.d
-        # Lagrange basis on tau: C[j, r] = dl_j/dtau at tau_r; B[j] = int_0^1 l_j
+        # state polynomial: Lagrange basis on all d+1 points; C[j, r] = dl_j/dtau at tau_r
         self.C = np.zeros((d + 1, d + 1))
-        self.B = np.zeros(d + 1)
         for j in range(d + 1):
-            poly = np.poly1d([1.0])
-            for r in range(d + 1):
-                if r != j:
-                    poly *= np.poly1d([1.0, -self.tau[r]]) / (self.tau[j] - self.tau[r])
-            dp = np.polyder(poly)
+            dp = np.polyder(_lagrange(self.tau, j))
             for r in range(d + 1):
                 self.C[j, r] = dp(self.tau[r])
-            self.B[j] = np.polyint(poly)(1.0)
+        # quadrature of the running cost from its values at the d collocation points only (the Radau
+        # weights): B[j] = int_0^1 of the Lagrange basis on tau_1..tau_d. (Integrating the basis on all
+        # d+1 points and dropping tau_0 is only right where that weight vanishes, d >= 2; for d = 1 it
+        # halved the energy.)
+        self.B = np.zeros(d + 1)
+        for j in range(1, d + 1):
+            self.B[j] = np.polyint(_lagrange(self.tau[1:], j - 1))(1.0)
 
     def sample_s(self) -> np.ndarray:
         e = self.edges
@@ -199,6 +200,15 @@ class RadauCollocation:
         return Transcribed(w=w, p=p, f=J, g=ca.vertcat(*rows), lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
                            sample_s=s, x_index=x_index, u_index=u_index, u_samples=u_samples, z_index=nw - 1,
                            first_x=x_index[0], last_x=x_index[-1], defect_rows=np.concatenate(defect_rows))
+
+
+def _lagrange(nodes, j) -> np.poly1d:
+    """The Lagrange basis polynomial of node j on ``nodes``."""
+    poly = np.poly1d([1.0])
+    for r, t in enumerate(nodes):
+        if r != j:
+            poly *= np.poly1d([1.0, -t]) / (nodes[j] - t)
+    return poly
 
 
 def mesh_edges(segments: int, clustering: float) -> np.ndarray:

@@ -311,6 +311,11 @@ class GridWind(WindField):
         return np.ascontiguousarray(c).ravel()
 
     def parameter_vector(self) -> np.ndarray:
+        return self._parameters
+
+    @cached_property
+    def _parameters(self) -> np.ndarray:
+        """Grid origin and steps (rad, s) and the spline coefficients: fitted once per field."""
         lat, lon = np.radians(self.lat_deg), np.radians(self.lon_deg)
         head = [lat[0], lat[1] - lat[0], lon[0], lon[1] - lon[0]]
         if self.n_time > 1:
@@ -334,8 +339,11 @@ class GridWind(WindField):
     def symbolic(self, lat, lon, t, p):
         n_t, n_lat, n_lon = self.shape
         m = n_lat * n_lon
-        i = (lat - p[0]) / p[1]
-        j = (lon - p[2]) / p[3]
+        # fractional grid indices, clamped: CasADi's bspline is 0 outside its knots, so without the clamp
+        # the top row (index n-1 + 1e-13 after rounding) and any iterate a hair outside would see no wind;
+        # clamped, the field is held constant beyond the edges (continuous; plans stay inside the grid)
+        i = ca.fmin(ca.fmax((lat - p[0]) / p[1], 0), n_lat - 1)
+        j = ca.fmin(ca.fmax((lon - p[2]) / p[3], 0), n_lon - 1)
         x = ca.vertcat(i, j)
         f = self._spline
         off = 6

@@ -82,6 +82,15 @@ def test_grid_interpolation_reproduces_a_plane_and_its_derivatives():
     np.testing.assert_allclose(ev[2], -691.3, rtol=1e-7)      # dW_N/dlat
     np.testing.assert_allclose(ev[3], 539.4, rtol=1e-7)       # dW_N/dlon
     assert g.contains(R(40.7), R(-74.0)) and not g.contains(R(39.0), R(-74.0))
+    # edges and corners too (CasADi's bspline is zero outside its knots; rounding put the top row there)
+    edge_la = R(np.array([41.2, 41.2, 40.2, 40.2, 41.2, 40.7, 40.7]))
+    edge_lo = R(np.array([-74.8, -73.4, -74.8, -73.4, -74.1, -74.8, -73.4]))
+    np.testing.assert_allclose(g.wind_mps(edge_la, edge_lo)[0], lin.wind_mps(edge_la, edge_lo)[0], atol=1e-8)
+    la_all, lo_all = np.meshgrid(R(lat), R(lon), indexing="ij")
+    np.testing.assert_allclose(g.wind_mps(la_all, lo_all)[0], g.wind_north_mps[0], atol=1e-8)
+    # a hair outside: held at the edge value, not dropped to zero
+    wn_out = float(g.wind_mps(R(41.2) + 1e-12, R(-74.1))[0])
+    assert wn_out == pytest.approx(float(lin.wind_mps(R(41.2), R(-74.1))[0]), abs=1e-6)
 
 
 def test_grid_time_axis_blends_linearly():

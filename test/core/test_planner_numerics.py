@@ -40,13 +40,20 @@ def test_mesh_refinement_changes_energy_by_less_than_0_1_percent(config, route, 
     assert abs(e[2] - e[0]) / e[2] < 1e-3
 
 
-def test_radau_and_hermite_simpson_agree(config, planner):
-    radau = with_mesh(config, scheme="radau", segments=24, radau_degree=3)
+@pytest.mark.parametrize("degree, segments", [(1, 200), (2, 40), (3, 24)])
+def test_radau_and_hermite_simpson_agree(config, planner, degree, segments):
+    """Every Radau degree integrates the energy with its own quadrature weights (degree 1 once got
+    half the energy from weights meant for d+1 points)."""
+    radau = with_mesh(config, scheme="radau", segments=segments, radau_degree=degree)
     for route in (NY_HEAD, T7):
         a = planner.plan(mission_of(route), paper_wind(route.wind), "wind_optimal", "fixed")
         b = radau.plan(mission_of(route), paper_wind(route.wind), "wind_optimal", "fixed")
-        assert a.ok and b.summary.solver_status in ("OK", "RESIM_MISS")
-        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-4)
+        assert a.ok
+        # degree 1 is implicit Euler, first order: even 200 intervals miss the destination by ~290 m
+        # in re-simulation and are rejected, but its energy must be the right one
+        assert b.ok or (degree == 1 and b.status == "RESIM_MISS"), b.message
+        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=2e-3 if degree == 1 else 1e-4)
+        assert abs(b.summary.resim_energy_rel) < 1e-3
 
 
 def test_resimulation_reproduces_the_plan(planner):
@@ -77,6 +84,31 @@ def test_free_speed_never_costs_more_than_fixed_and_respects_pmax(planner, confi
     assert lim.min_airspeed_mps + 1 < tr.airspeed_mps.min() and tr.airspeed_mps.max() < lim.max_airspeed_mps - 1
     if route is NY_HEAD:
         assert np.median(tr.airspeed_mps) > 60.0
+
+
+def test_grid_edge_end_points_plan_like_the_analytic_field(planner):
+    """End points on the grid's edge and corner (where the spline once returned no wind)."""
+    from evtol_wind_planner.wind import GridWind, uniform
+
+    w = uniform(-8.0, 6.0)
+    g = GridWind.sample(w, np.linspace(40.0, 40.6, 7), np.linspace(-74.4, -73.6, 9))
+    for dest in ((40.55, -73.7), (40.6, -73.7), (40.6, -73.6)):
+        m = Mission.from_degrees((40.1, -74.3), dest)
+        a, b = planner.plan(m, w), planner.plan(m, g)
+        assert a.ok and b.ok, (dest, b.message)
+        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-6)
+
+
+def test_warm_start_only_from_a_valid_plan_of_the_same_structure(config):
+    p = Planner(config)
+    m, w = mission_of(NY_HEAD), paper_wind("ny")
+    good = p.plan(m, w)
+    failed = Planner(config.with_planner(ipopt=dataclasses.replace(config.planner.ipopt, max_iter=1))).plan(m, w)
+    assert failed.status == "MAX_ITERATIONS"
+    assert p._usable_warm_start(failed, p.solvers.structure(good.details["spec"])) is None
+    other_mesh = with_mesh(config, segments=config.planner.transcription.segments + 1)
+    assert other_mesh._usable_warm_start(good, other_mesh.solvers.structure(good.details["spec"])) is None
+    assert p._usable_warm_start(good, p.solvers.structure(good.details["spec"])) is good.details["raw"]
 
 
 def test_cached_and_warm_plans_equal_cold_plans(config):

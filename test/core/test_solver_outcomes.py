@@ -43,3 +43,10 @@ def test_every_status_is_documented():
     assert set(STATUS_CODES) >= {"OK", "OK_RETRIED", "INFEASIBLE", "MAX_ITERATIONS", "TIMEOUT", "SOLVER_ERROR",
                                  "RESIM_MISS", "INVALID_MISSION", "WIND_INFEASIBLE", "WIND_COVERAGE"}
     assert all(isinstance(v, str) and len(v) > 10 for v in STATUS_CODES.values())
+
+
+def test_resimulated_energy_mismatch_rejects_the_plan(config):
+    checks = dataclasses.replace(config.planner.checks, max_resim_energy_rel=1e-15)
+    r = Planner(config.with_planner(checks=checks)).plan(M, paper_wind("ny"))
+    assert r.status == "RESIM_MISS" and not r.ok
+    assert "re-simulation energy differs" in r.message
