@@ -27,6 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -162,7 +163,7 @@ class PlannerNode(LifecycleNode):
         self._active = False
         self._state = "unconfigured"
         self._worker: threading.Thread | None = None
-        self._stop = False
+        self._worker_stop = threading.Event()   # each worker has its own: a late one can never be revived
         self._config = None
         self._counts = {"received": 0, "published": 0, "failed": 0}
         self._last: PlanResult | None = None
@@ -192,7 +193,9 @@ class PlannerNode(LifecycleNode):
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PointCloud2, "wind_field", self._on_wind, LATCHED)
         self.create_subscription(Path, "mission_request", self._on_mission, REQUEST_BUFFER)
-        self.create_service(GetPlan, "~/get_plan", self._on_get_plan)
+        # its own group: a coroutine holds its callback group until it returns, and in the node's default
+        # (mutually exclusive) group a pending ~/get_plan would hold back every other callback
+        self.create_service(GetPlan, "~/get_plan", self._on_get_plan, callback_group=ReentrantCallbackGroup())
         self.create_timer(1.0, self._publish_diagnostics)
 
     # -- parameters ---------------------------------------------------------------------------------
@@ -221,8 +224,15 @@ class PlannerNode(LifecycleNode):
                 self.get_logger().error(f"configure: {e}")
             return TransitionCallbackReturn.FAILURE
         self.config_error = ""
-        self._stop = False
-        self._worker = threading.Thread(target=self._work, name=f"{self.get_name()}-solver", daemon=True)
+        if self._worker is not None and self._worker.is_alive():
+            # a previous worker did not finish its last solve within the join: a second one would solve
+            # in parallel with it (CasADi: one solver thread per process)
+            self.config_error = "the previous worker is still finishing a solve; configure again later"
+            self.get_logger().error(f"configure: {self.config_error}")
+            return TransitionCallbackReturn.FAILURE
+        self._worker_stop = threading.Event()
+        self._worker = threading.Thread(target=self._work, args=(self._worker_stop,),
+                                        name=f"{self.get_name()}-solver", daemon=True)
         self._worker.start()
         # warm-up: build the NLP for the embedded wind kind (one plan, on the worker thread)
         r = routes("ny")[0]
@@ -273,12 +283,16 @@ class PlannerNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _stop_worker(self, join: bool = True):
+        """Stop the worker; the thread is kept (``self._worker``) until it has really ended, so that
+        configure cannot start a second one beside a worker still inside a solve."""
         with self._cv:
-            self._stop = True
+            self._worker_stop.set()
             self._cv.notify_all()
-        w, self._worker = self._worker, None
+        w = self._worker
         if join and w is not None and w is not threading.current_thread():
             w.join(timeout=float(self._params["solve_time_limit_s"]) + 10.0)
+        if w is not None and not w.is_alive():
+            self._worker = None
 
     # -- inputs (executor threads) ------------------------------------------------------------------
     def _now_s(self) -> float:
@@ -392,7 +406,7 @@ class PlannerNode(LifecycleNode):
             self._finish(job, rejected)
 
     # -- the worker ---------------------------------------------------------------------------------
-    def _work(self):
+    def _work(self, stop: threading.Event):
         from evtol_wind_planner.planner import Planner  # built here: the worker owns the solver
         try:
             planner, broken = Planner(self._config), ""
@@ -400,9 +414,9 @@ class PlannerNode(LifecycleNode):
             planner, broken = None, f"the planner could not be built: {type(e).__name__}: {e}"
         while True:
             with self._cv:
-                while not self._queue and not self._stop:
+                while not self._queue and not stop.is_set():
                     self._cv.wait()
-                if self._stop:
+                if stop.is_set():
                     return
                 job = self._queue.popleft()
                 wind, params, active = self._wind, dict(self._params), self._active
@@ -410,13 +424,14 @@ class PlannerNode(LifecycleNode):
             if job.kind == "warmup":
                 wind = paper_wind(params["default_wind"])
             elif not active:
-                self._finish(job, self._failure(job.mission, "INACTIVE", f"the planner is {self._state}"))
+                self._finish(job, self._failure(job.mission, "INACTIVE", f"the planner is {self._state}",
+                                                params=params))
                 continue
             age = time.monotonic() - job.received_s
             if job.kind != "warmup" and params["max_request_age_s"] > 0 and age > params["max_request_age_s"]:
                 self._finish(job, self._failure(job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, "
                                                 f"more than max_request_age_s {params['max_request_age_s']:g} s",
-                                                wind=wind))
+                                                wind=wind, params=params))
                 continue
             try:
                 if planner is None:
@@ -426,12 +441,13 @@ class PlannerNode(LifecycleNode):
                 if job.kind != "warmup":
                     result = self._with_wind_age(result, wind, from_topic, received_s, params, job.mission)
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
-                result = self._failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind)
+                result = self._failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind,
+                                       params=params)
             try:
                 self._finish(job, result, wind)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
                 job.complete()
-                if self._stop or not self.context.ok():
+                if stop.is_set() or not self.context.ok():
                     return
                 self.get_logger().error(f"request {job.mission.request_id}: could not publish: {e}")
 
@@ -461,14 +477,17 @@ class PlannerNode(LifecycleNode):
         if job.kind == "warmup":
             job.complete()
             return
-        if job.kind == "topic" and result.ok:
-            try:
-                self._publish_plan(result, wind)
-            except AdapterError as e:  # e.g. a stamp a Time cannot hold
-                result = self._failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {e}", wind=wind)
-                job.result = result
-        self._report(result)
-        job.complete()
+        try:
+            if job.kind == "topic" and result.ok:
+                try:
+                    self._publish_plan(result, wind)
+                except Exception as e:  # noqa: BLE001 - AdapterError (a stamp a Time cannot hold), or any bug
+                    reason = str(e) if isinstance(e, AdapterError) else f"{type(e).__name__}: {e}"
+                    result = self._failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {reason}", wind=wind)
+                    job.result = result
+        finally:  # every request gets its report, whatever publishing did
+            self._report(result)
+            job.complete()
 
     def _publish_plan(self, result: PlanResult, wind):
         h = self._config.aircraft.cruise_altitude_m
@@ -479,13 +498,20 @@ class PlannerNode(LifecycleNode):
             self._origin_pub.publish(origin_to_navsatfix(origin, self._now_s()))
             self._path_pub.publish(enu)
             self._geo_pub.publish(geo)
-        # the markers (121 wind arrows, ~6 ms to build) are for people: after the paths, off the latency path
-        markers = plan_markers(result, wind, origin, h, stamp_s=self._now_s())
-        with self._pub_lock:
-            self._marker_pub.publish(markers)
+        # the markers (121 wind arrows, ~6 ms to build) are for people: after the paths, off the latency
+        # path; the paths are out, so a failure here is logged and does not change the plan's status
+        try:
+            markers = plan_markers(result, wind, origin, h, stamp_s=self._now_s())
+            with self._pub_lock:
+                self._marker_pub.publish(markers)
+        except Exception as e:  # noqa: BLE001
+            self.get_logger().error(f"request {result.request_id}: markers not published: {type(e).__name__}: {e}")
 
-    def _failure(self, mission: Mission | None, status: str, message: str, rid: str = "", wind=None) -> PlanResult:
-        p = self._params
+    def _failure(self, mission: Mission | None, status: str, message: str, rid: str = "", wind=None,
+                 params: dict | None = None) -> PlanResult:
+        """A failure result; ``params`` is the worker's snapshot for a request it took (mode and speed as
+        planned, not as the parameters may have changed since)."""
+        p = params or self._params
         return PlanResult.failure(status, message, p["mode"], p["speed"], (wind or self._wind).describe(),
                                   request_id=mission.request_id if mission is not None else rid)
 
@@ -553,12 +579,7 @@ def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_o
             node.trigger_activate()
         return node
 
-    def stop_worker(node):
-        with node._cv:
-            node._stop = True
-            node._cv.notify_all()
-
-    return run_node(node_name, build, stop_worker, args)
+    return run_node(node_name, build, lambda node: node._stop_worker(join=False), args)
 
 
 if __name__ == "__main__":

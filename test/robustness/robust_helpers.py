@@ -99,9 +99,7 @@ class LiveNode:
         return {s.name.split(": ", 1)[1]: s for s in self.diag.msgs[n].status}
 
     def close(self):
-        with self.node._cv:
-            self.node._stop = True
-            self.node._cv.notify_all()
+        self.node._stop_worker(join=False)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
 
