@@ -98,7 +98,10 @@ class Resimulator:
         edges = [float(self.sample_s[g[-1]]) for g in groups]
         self.integrator = ca.integrator("resim", "cvodes", dae, 0.0, edges,
                                         {"reltol": rtol, "abstol": atol, "max_num_steps": 100000,
-                                         "linear_multistep_method": "adams"})  # non-stiff: Adams
+                                         # the cruise dynamics are not stiff (slowest mode: airspeed,
+                                         # ~35 s): Adams with fixed-point iteration, no Newton/Jacobian
+                                         "linear_multistep_method": "adams",
+                                         "nonlinear_solver_iteration": "functional"})
         self.R = R
 
     def run(self, thrust_N, pitch_rad, roll_rad, t0_s, duration_s, lat0, lon0, V0, psi0,
