@@ -270,14 +270,6 @@ def load_planner(path: str | os.PathLike | None = None) -> PlannerConfig:
     return _load(PlannerConfig, Path(path) if path else config_dir() / "planner.yaml", empty_ok=True)
 
 
-def aircraft_from_mapping(data: Mapping, where: str = "aircraft") -> AircraftConfig:
-    return _from_mapping(AircraftConfig, data, where)
-
-
-def planner_from_mapping(data: Mapping, where: str = "planner") -> PlannerConfig:
-    return _from_mapping(PlannerConfig, data, where)
-
-
 def load_config(aircraft_path: str | os.PathLike | None = None,
                 planner_path: str | os.PathLike | None = None) -> Config:
     """Load both files (defaults: the installed ``config/``)."""

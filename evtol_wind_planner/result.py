@@ -60,10 +60,6 @@ class Trajectory:
     def power_W(self) -> np.ndarray:
         return self.power_induced_W + self.power_parasite_W + self.power_profile_W
 
-    @property
-    def elapsed_s(self) -> np.ndarray:
-        return self.t_s - self.t_s[0]
-
     def energy_J(self) -> float:
         """Trapezoidal energy of the samples (the solver's own quadrature is in the summary)."""
         return float(np.trapezoid(self.power_W, self.t_s))

@@ -33,26 +33,15 @@ def _iso(name):
     return parse
 
 
-def _positive_int(name):
+def _positive(convert, what: str):
+    """An argparse type: ``convert(text)`` (int or float), finite and > 0."""
     def parse(text):
         try:
-            v = int(text)
+            v = convert(text)
         except ValueError:
             v = 0
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-        return v
-    return parse
-
-
-def _positive_float(name):
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            v = float("nan")
         if not (math.isfinite(v) and v > 0):
-            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
         return v
     return parse
 
@@ -63,7 +52,7 @@ def add_subcommands(sub) -> None:
     p.add_argument("--start", type=_iso("--start"), metavar="ISO", help="window start (ISO 8601, UTC if no zone)")
     p.add_argument("--end", type=_iso("--end"), metavar="ISO", help="window end (inclusive)")
     p.add_argument("--region", type=parse_region, metavar="LAT0,LAT1,LON0,LON1", help="crop (degrees)")
-    p.add_argument("--resolution-km", type=_positive_float("--resolution-km"), default=10.0,
+    p.add_argument("--resolution-km", type=_positive(float, "a positive number"), default=10.0,
                    help="regular grid spacing (default 10 km, as the paper)")
     p.add_argument("--std-threshold", type=float, default=None, metavar="MPS",
                    help="uniform model when both components' std <= this (default 1.0 m/s)")
@@ -74,7 +63,7 @@ def add_subcommands(sub) -> None:
     p = sub.add_parser("study", help="run a study spec (YAML): routes x modes x speed policies")
     p.add_argument("spec", metavar="SPEC.yaml")
     p.add_argument("--out", metavar="DIR", help="output folder (default: study_<name>)")
-    p.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="worker processes (default 1)")
+    p.add_argument("--jobs", type=_positive(int, "a positive integer"), default=1, help="worker processes (default 1)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address (tcp://host:8786)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-resume", action="store_true", help="start over even if the output folder has rows")
@@ -82,7 +71,7 @@ def add_subcommands(sub) -> None:
 
     p = sub.add_parser("reproduce", help="run the paper's four case studies and compare with Tables 6 and 7")
     p.add_argument("--out", metavar="DIR", default="reproduce", help="output folder (default ./reproduce)")
-    p.add_argument("--jobs", type=_positive_int("--jobs"), default=1, help="worker processes (default 1)")
+    p.add_argument("--jobs", type=_positive(int, "a positive integer"), default=1, help="worker processes (default 1)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--json", action="store_true", help="print the comparison rows as JSON instead of a table")
