@@ -23,8 +23,8 @@ ipopt:
   print_level: 0
   linear_solver: mumps
 checks:
-  resim_rtol: 1.0e-9                # CVODES (Adams) tolerances of the independent re-simulation
-  resim_atol: 1.0e-10
+  resim_rtol: 1.0e-7                # CVODES (Adams) tolerances of the independent re-simulation: its own error
+  resim_atol: 1.0e-8                #   (~0.2 m on 30 nm) stays 200x below the miss it checks (0.1 % of the route)
   max_resim_miss_fraction: 1.0e-3   # miss distance / route length above this: the plan is rejected
   max_resim_energy_rel: 1.0e-3      # |re-simulated - planned energy| / planned above this: rejected too
   local_optimum_tolerance: 1.0e-6   # wind_optimal worse than the baseline by more than this (relative): retry

@@ -181,8 +181,8 @@ class IpoptConfig:
 
 @dataclass(frozen=True)
 class ChecksConfig:
-    resim_rtol: float = _spec(default=1e-9)
-    resim_atol: float = _spec(default=1e-10)
+    resim_rtol: float = _spec(default=1e-7)
+    resim_atol: float = _spec(default=1e-8)
     max_resim_miss_fraction: float = _spec(default=1e-3)
     max_resim_energy_rel: float = _spec(default=1e-3)
     local_optimum_tolerance: float = _spec(_nonnegative, ">= 0", default=1e-6)

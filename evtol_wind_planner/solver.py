@@ -63,6 +63,7 @@ class CollocationSolver:
             "expand": True,
             "print_time": False,
             "error_on_fail": False,
+            "calc_lam_p": False,  # parameter multipliers: never used, one more derivative evaluation a solve
             "ipopt": {
                 "tol": ip.tol,
                 "acceptable_tol": ip.acceptable_tol,
