@@ -263,11 +263,16 @@ def main(argv=None) -> int:
     if node is None:
         log("node latency: not measured (the ROS shell is not installed, or --skip-node)")
     else:
-        latency, ipopt_ms = node
-        log(f"node latency (request published -> path received): {fmt(stats(np.asarray(latency) / 1e3))}; "
-            f"in-process cached plan {stats(fixed[0])['median']:.2f} ms, so transport + adapters + queue "
-            f"{np.median(latency) - stats(fixed[0])['median']:.2f} ms (IPOPT inside the node: "
-            f"{np.median(ipopt_ms):.2f} ms)")
+        latency, fig = node
+        med = {k: float(np.median(v)) for k, v in fig.items()}
+        over = np.asarray(latency) - np.asarray(fig["plan_time_ms"])
+        log(f"node latency (request published -> ~/path received): {fmt(stats(np.asarray(latency) / 1e3))}; "
+            f"~/path_geodetic {med['geodetic_ms']:.2f} ms")
+        log(f"  of which, from the planner's reports: plan {med['plan_time_ms']:.2f} ms (IPOPT "
+            f"{med['solve_time_ms']:.2f}), queue wait {med['queue_wait_ms']:.2f} ms, path conversion and "
+            f"publish {med['publish_ms']:.2f} ms; latency - plan: median {np.median(over):.2f} ms "
+            f"[{np.percentile(over, 10):.2f} - {np.percentile(over, 90):.2f}] "
+            f"(in-process cached plan {stats(fixed[0])['median']:.2f} ms)")
 
     if args.json:
         print(json.dumps({

@@ -21,6 +21,7 @@ from std_msgs.msg import Header
 from evtol_wind_planner import geodesy
 from evtol_wind_planner.result import PlanResult
 
+from .cdr import path_cdr
 from .errors import ENU_FRAME, GEODETIC_FRAME, AdapterError
 from .stamps import s_to_time, stamp_from_request_id, time_to_s
 
@@ -67,19 +68,15 @@ def navsatfix_to_origin(fix: NavSatFix) -> tuple[float, float, float]:
     return math.radians(fix.latitude), math.radians(fix.longitude), fix.altitude
 
 
-def result_to_geodetic_path(result: PlanResult, altitude_m: float) -> Path:
+def _geodetic_samples(result: PlanResult, altitude_m: float):
+    """(t_s, x = lon_deg, y = lat_deg, z = altitude_m, yaw_rad) of the ``wgs84`` path."""
     tr = _trajectory(result)
-    msg = Path(header=_header(result, GEODETIC_FRAME))
     yaw = math.pi / 2 - np.asarray(tr.heading_rad, float)
-    for t, la, lo, y in zip(tr.t_s, tr.lat_rad, tr.lon_rad, yaw):
-        p = PoseStamped(header=Header(stamp=s_to_time(float(t)), frame_id=GEODETIC_FRAME))
-        p.pose.position.x, p.pose.position.y, p.pose.position.z = math.degrees(lo), math.degrees(la), float(altitude_m)
-        p.pose.orientation = yaw_quaternion(float(y))
-        msg.poses.append(p)
-    return msg
+    return tr.t_s, np.degrees(tr.lon_rad), np.degrees(tr.lat_rad), np.full(yaw.shape, float(altitude_m)), yaw
 
 
-def result_to_enu_path(result: PlanResult, origin: tuple[float, float, float], altitude_m: float) -> Path:
+def _enu_samples(result: PlanResult, origin: tuple[float, float, float], altitude_m: float):
+    """(t_s, east_m, north_m, up_m, yaw_rad) of the ``map`` path."""
     tr = _trajectory(result)
     lat0, lon0, alt0 = origin
     e, n, u = geodesy.enu_from_geodetic(tr.lat_rad, tr.lon_rad, np.full(tr.lat_rad.shape, float(altitude_m)),
@@ -89,14 +86,58 @@ def result_to_enu_path(result: PlanResult, origin: tuple[float, float, float], a
     psi = np.asarray(tr.heading_rad, float)[:, None]
     d = np.cos(psi) * north_i + np.sin(psi) * east_i
     north0, east0 = geodesy.north_east_basis(lat0, lon0)
-    yaw = np.arctan2(d @ north0, d @ east0)
-    msg = Path(header=_header(result, ENU_FRAME))
-    for t, x, y, z, w in zip(tr.t_s, e, n, u, yaw):
-        p = PoseStamped(header=Header(stamp=s_to_time(float(t)), frame_id=ENU_FRAME))
+    return tr.t_s, e, n, u, np.arctan2(d @ north0, d @ east0)
+
+
+def _path_message(result: PlanResult, frame: str, samples) -> Path:
+    msg = Path(header=_header(result, frame))
+    for t, x, y, z, w in zip(*samples):
+        p = PoseStamped(header=Header(stamp=s_to_time(float(t)), frame_id=frame))
         p.pose.position.x, p.pose.position.y, p.pose.position.z = float(x), float(y), float(z)
         p.pose.orientation = yaw_quaternion(float(w))
         msg.poses.append(p)
     return msg
+
+
+def _stamps(t_s) -> tuple[np.ndarray, np.ndarray]:
+    """(sec, nanosec) arrays of epoch seconds, rounded as :func:`s_to_time` rounds them (and refused where
+    it refuses them)."""
+    t = np.asarray(t_s, float)
+    bad = ~np.isfinite(t) | (t < 0) | (t >= 2 ** 31)
+    if bad.any():
+        s_to_time(float(t[bad][0]))  # raises the AdapterError that names the value
+    sec = np.floor(t)
+    nsec = np.round((t - sec) * 1e9).astype(np.int64)
+    carry = nsec >= 1_000_000_000
+    return (sec + carry).astype(np.int64), np.where(carry, nsec - 1_000_000_000, nsec)
+
+
+def _path_cdr(result: PlanResult, frame: str, samples) -> bytes:
+    t, x, y, z, yaw = samples
+    h = _header(result, frame)
+    sec, nsec = _stamps(t)
+    half = 0.5 * np.asarray(yaw, float)
+    zeros = np.zeros(half.shape)
+    return path_cdr(frame, (h.stamp.sec, h.stamp.nanosec), sec, nsec, np.column_stack([x, y, z]),
+                    np.column_stack([zeros, zeros, np.sin(half), np.cos(half)]))
+
+
+def result_to_geodetic_path(result: PlanResult, altitude_m: float) -> Path:
+    return _path_message(result, GEODETIC_FRAME, _geodetic_samples(result, altitude_m))
+
+
+def result_to_enu_path(result: PlanResult, origin: tuple[float, float, float], altitude_m: float) -> Path:
+    return _path_message(result, ENU_FRAME, _enu_samples(result, origin, altitude_m))
+
+
+def result_to_geodetic_path_cdr(result: PlanResult, altitude_m: float) -> bytes:
+    """:func:`result_to_geodetic_path`, serialised (for ``Publisher.publish``; see :mod:`msg_adapters.cdr`)."""
+    return _path_cdr(result, GEODETIC_FRAME, _geodetic_samples(result, altitude_m))
+
+
+def result_to_enu_path_cdr(result: PlanResult, origin: tuple[float, float, float], altitude_m: float) -> bytes:
+    """:func:`result_to_enu_path`, serialised (for ``Publisher.publish``; see :mod:`msg_adapters.cdr`)."""
+    return _path_cdr(result, ENU_FRAME, _enu_samples(result, origin, altitude_m))
 
 
 def geodetic_path_arrays(msg: Path) -> dict:

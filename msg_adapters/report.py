@@ -3,7 +3,8 @@
 One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED, or an OK plan
 whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
 ``message`` ``"<STATUS>: <readable reason>"``; ``hardware_id`` the node name; key-values :data:`REPORT_KEYS`
-(numbers with 17 significant digits; absent values as empty strings).
+(numbers with 17 significant digits; absent values as empty strings), among them the latency breakdown
+:data:`TIMING_KEYS`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,11 @@ from .errors import AdapterError
 from .stamps import s_to_time
 
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
-               "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s")
+               "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
+               "plan_time_ms", "queue_wait_ms", "publish_ms")
+# where a request's latency went (ms), as far as the node can see it: waiting in the queue, the core's plan
+# (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
+TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
 _WARN = ("SUPERSEDED",)
 
 
@@ -41,7 +46,8 @@ def _fmt(v) -> str:
 
 def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
-              "wind_source": result.wind_source, "wind_age_s": result.details.get("wind_age_s")}
+              "wind_source": result.wind_source,
+              **{k: result.details.get(k) for k in ("wind_age_s", *TIMING_KEYS)}}
     level = level_of(result.status)
     if level == DiagnosticStatus.OK and result.details.get("warnings"):
         level = DiagnosticStatus.WARN      # e.g. a plan made with a stale wind field

@@ -2,14 +2,16 @@
 
 Starts one ``planner_node`` process (default wind ``ny``, no wind_field publisher: the analytic field, as
 the other benchmark figures) on a private domain, waits until it is active and matched, then publishes
-the NY headwind mission with jittered end points one at a time and times the arrival of ``~/path_geodetic``.
-Each request's ``plan_time_ms`` (from the planner's own report) is returned beside it, so the figure reads
-as "transport and adapters on top of the plan".
+the NY headwind mission with jittered end points one at a time and times the arrival of ``~/path`` (and of
+``~/path_geodetic``). Each request's own latency breakdown from the planner's report (queue wait, plan,
+path conversion and publishing) is returned beside it, so the figure reads as "transport and adapters on
+top of the plan".
 """
 
 from __future__ import annotations
 
 import os
+import struct
 import tempfile
 import time
 from pathlib import Path as FsPath
@@ -28,40 +30,56 @@ from .harness import Probe, start_nodes, stop_nodes
 ORIGIN, DEST = (40.703869, -74.176071), (40.203523, -74.176071)
 
 
-def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float], list[float]]:
-    """(latencies_ms, planner-reported solve_time_ms) over ``repeat`` requests."""
+def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float], dict[str, list[float]]]:
+    """(latencies_ms to ``~/path``, per-request figures in ms: the planner's own report keys
+    ``solve_time_ms``, ``plan_time_ms``, ``queue_wait_ms``, ``publish_ms``, and ``geodetic_ms``, the
+    latency to ``~/path_geodetic``) over ``repeat`` requests."""
     domain = 150 + os.getpid() % 50
     procs = start_nodes(domain, FsPath(tempfile.mkdtemp(prefix="evtol_bench_")),
                         {"planner_node": {"default_wind": "ny"}}, names=("planner_node",))
     probe = Probe(domain, name="evtol_bench")
+    keys = ("solve_time_ms", "plan_time_ms", "queue_wait_ms", "publish_ms")
     try:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        arrivals: dict[str, float] = {}
-        solve_ms: dict[str, float] = {}
+        arrivals: dict[str, dict[str, float]] = {"path": {}, "path_geodetic": {}}
+        reported: dict[str, dict] = {}
 
-        def on_path(msg):
-            with probe.cv:
-                arrivals[f"{msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d}"] = time.perf_counter()
-                probe.cv.notify_all()
+        def on_path(topic):
+            def cb(msg):
+                t = time.perf_counter()
+                if isinstance(msg, bytes):  # serialised: header.stamp right after the encapsulation header
+                    sec, nsec = struct.unpack_from("<iI", msg, 4)
+                else:
+                    sec, nsec = msg.header.stamp.sec, msg.header.stamp.nanosec
+                with probe.cv:
+                    arrivals[topic][f"{sec}.{nsec:09d}"] = t
+                    probe.cv.notify_all()
+            return cb
 
         def on_report(msg):
             with probe.cv:
                 for s in msg.status:
                     v = status_values(s)
-                    if v.get("solve_time_ms"):
-                        solve_ms[v["request_id"]] = float(v["solve_time_ms"])
+                    if v.get("solve_time_ms") != "":
+                        reported[v["request_id"]] = v
                 probe.cv.notify_all()
 
-        probe.node.create_subscription(Path, "/wind_optimal_planner/path_geodetic", on_path, latched)
+        # ~/path is taken serialised (raw): the figure is the planner's and the transport's, not this Python
+        # probe's deserialisation of 33 poses (~0.7 ms; a C++ consumer pays microseconds). ~/path_geodetic
+        # is deserialised, as a Python consumer would see it.
+        for topic in arrivals:
+            probe.node.create_subscription(Path, f"/wind_optimal_planner/{topic}", on_path(topic), latched,
+                                           raw=topic == "path")
         probe.node.create_subscription(DiagnosticArray, "/wind_optimal_planner/plan_report", on_report,
                                        QoSProfile(depth=50))
         pub = probe.node.create_publisher(Path, "mission_request", QoSProfile(depth=10,
                                                                               reliability=ReliabilityPolicy.RELIABLE))
         probe.wait_matched(pub, 1, timeout_s, "the planner on mission_request")
-        probe.wait(lambda: probe.node.count_publishers("/wind_optimal_planner/path_geodetic") >= 1, timeout_s,
-                   "the planner's path publisher")
+        for topic in arrivals:
+            probe.wait(lambda t=topic: probe.node.count_publishers(f"/wind_optimal_planner/{t}") >= 1, timeout_s,
+                       f"the planner's {topic} publisher")
         rng = np.random.default_rng(1)
-        latencies = []
+        latencies, figures = [], {k: [] for k in (*keys, "geodetic_ms")}
         for k in range(repeat + 2):  # the first two warm up the DDS path
             rid = f"{k + 1}.000000000"
             m = Mission.from_degrees((ORIGIN[0] + rng.uniform(-0.01, 0.01), ORIGIN[1]),
@@ -69,11 +87,14 @@ def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float
             msg = mission_to_path(m, 487.68)
             t = time.perf_counter()
             pub.publish(msg)
-            probe.wait(lambda r=rid: r in arrivals and r in solve_ms, timeout_s, f"the path of request {rid}")
+            probe.wait(lambda r=rid: all(r in a for a in arrivals.values()) and r in reported, timeout_s,
+                       f"the paths and the report of request {rid}")
             if k >= 2:
-                latencies.append((arrivals[rid] - t) * 1e3)
-        ids = [f"{k + 1}.000000000" for k in range(2, repeat + 2)]
-        return latencies, [solve_ms[i] for i in ids]
+                latencies.append((arrivals["path"][rid] - t) * 1e3)
+                figures["geodetic_ms"].append((arrivals["path_geodetic"][rid] - t) * 1e3)
+                for key in keys:
+                    figures[key].append(float(reported[rid][key]))
+        return latencies, figures
     finally:
         probe.close()
         stop_nodes(procs)

@@ -44,7 +44,8 @@ from evtol_wind_planner.wind import paper_wind
 from msg_adapters import GEODETIC_FRAME, AdapterError
 from msg_adapters.markers import plan_markers
 from msg_adapters.mission import get_plan_to_mission, path_to_mission
-from msg_adapters.path import enu_origin, origin_to_navsatfix, result_to_enu_path, result_to_geodetic_path
+from msg_adapters.path import (enu_origin, origin_to_navsatfix, result_to_enu_path_cdr, result_to_geodetic_path,
+                               result_to_geodetic_path_cdr)
 from msg_adapters.report import report_array, result_to_status
 from msg_adapters.stamps import request_id, time_to_s
 from msg_adapters.wind_cloud import cloud_to_grid
@@ -77,6 +78,7 @@ class Job:
     received_s: float = field(default_factory=time.monotonic)
     done: threading.Event | None = None
     result: PlanResult | None = None
+    started_s: float = math.nan        # when the worker took it (time.monotonic, as received_s)
     future: Future | None = None       # ~/get_plan: the coroutine awaits it
     executor: object = None            # ... and this executor must be woken when it completes
 
@@ -419,6 +421,7 @@ class PlannerNode(LifecycleNode):
                 if stop.is_set():
                     return
                 job = self._queue.popleft()
+                job.started_s = time.monotonic()
                 wind, params, active = self._wind, dict(self._params), self._active
                 from_topic, received_s = self._wind_from_topic, self._wind_received_s
             if job.kind == "warmup":
@@ -473,6 +476,9 @@ class PlannerNode(LifecycleNode):
 
     def _finish(self, job: Job, result: PlanResult, wind=None):
         """Publish (topic requests that planned OK), report, and wake a waiting service call."""
+        if math.isfinite(job.started_s):  # the latency breakdown of the report (msg_adapters.report.TIMING_KEYS)
+            result = dataclasses.replace(result, details={
+                **result.details, "queue_wait_ms": (job.started_s - job.received_s) * 1e3})
         job.result = result
         if job.kind == "warmup":
             job.complete()
@@ -480,7 +486,11 @@ class PlannerNode(LifecycleNode):
         try:
             if job.kind == "topic" and result.ok:
                 try:
-                    self._publish_plan(result, wind)
+                    t = time.monotonic()
+                    paths_out = self._publish_plan(result, wind)
+                    result = dataclasses.replace(result, details={**result.details,
+                                                                  "publish_ms": (paths_out - t) * 1e3})
+                    job.result = result
                 except Exception as e:  # noqa: BLE001 - AdapterError (a stamp a Time cannot hold), or any bug
                     reason = str(e) if isinstance(e, AdapterError) else f"{type(e).__name__}: {e}"
                     result = self._failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {reason}", wind=wind)
@@ -489,15 +499,21 @@ class PlannerNode(LifecycleNode):
             self._report(result)
             job.complete()
 
-    def _publish_plan(self, result: PlanResult, wind):
+    def _publish_plan(self, result: PlanResult, wind) -> float:
+        """Publish the paths, then the markers; returns when the paths were out (time.monotonic)."""
         h = self._config.aircraft.cruise_altitude_m
         origin = enu_origin(result, h)
-        enu = result_to_enu_path(result, origin, h)
-        geo = result_to_geodetic_path(result, h)
+        # serialised straight from the arrays (msg_adapters.cdr): no Python message object per pose. ~/path
+        # goes out first (DDS orders nothing across topics, so publishing the latched origin before it
+        # would promise nothing); the geodetic path has the same stamps, so if ~/path converted, it does too
+        enu = result_to_enu_path_cdr(result, origin, h)
+        with self._pub_lock:
+            self._path_pub.publish(enu)
+        geo = result_to_geodetic_path_cdr(result, h)
         with self._pub_lock:
             self._origin_pub.publish(origin_to_navsatfix(origin, self._now_s()))
-            self._path_pub.publish(enu)
             self._geo_pub.publish(geo)
+        paths_out = time.monotonic()
         # the markers (121 wind arrows, ~6 ms to build) are for people: after the paths, off the latency
         # path; the paths are out, so a failure here is logged and does not change the plan's status
         try:
@@ -506,6 +522,7 @@ class PlannerNode(LifecycleNode):
                 self._marker_pub.publish(markers)
         except Exception as e:  # noqa: BLE001
             self.get_logger().error(f"request {result.request_id}: markers not published: {type(e).__name__}: {e}")
+        return paths_out
 
     def _failure(self, mission: Mission | None, status: str, message: str, rid: str = "", wind=None,
                  params: dict | None = None) -> PlanResult:

@@ -20,7 +20,7 @@ from msg_adapters.markers import plan_markers
 from msg_adapters.mission import get_plan_to_mission, mission_to_path, path_to_mission
 from msg_adapters.path import (enu_origin, enu_path_arrays, geodetic_path_arrays, navsatfix_to_origin,
                                origin_to_navsatfix, quaternion_yaw, result_to_enu_path, result_to_geodetic_path)
-from msg_adapters.report import REPORT_KEYS, result_to_status, status_values
+from msg_adapters.report import REPORT_KEYS, TIMING_KEYS, result_to_status, status_values
 from msg_adapters.stamps import request_id, s_to_time
 
 ALT = 487.68
@@ -185,6 +185,11 @@ def test_report_of_a_plan_has_every_key_at_full_precision():
         assert k in v
     assert v["energy_MJ"] == 100.123456789012 and v["request_id"] == "17.000000042"
     assert v["wind_source"] == "calm" and v["iterations"] == 7
+    assert all(v[k] == "" for k in TIMING_KEYS)  # not set: a result the core made, not yet through a node
+    timed = PlanResult(**{**_result().__dict__, "details": {"plan_time_ms": 9.5, "queue_wait_ms": 0.25,
+                                                            "publish_ms": 0.125}})
+    t = status_values(result_to_status(timed, "wind_optimal_planner"))
+    assert (t["plan_time_ms"], t["queue_wait_ms"], t["publish_ms"]) == (9.5, 0.25, 0.125)
 
 
 @pytest.mark.parametrize("status", sorted(STATUS_CODES))

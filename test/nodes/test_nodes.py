@@ -128,6 +128,8 @@ def test_ny_missions_plan_on_both_planners_and_match_the_core(probe, io, core_pl
             assert v["energy_MJ"] == pytest.approx(ref.summary.energy_MJ, rel=1e-6)
             assert v["duration_s"] == pytest.approx(ref.summary.duration_s, rel=1e-6)
             energy[mode] = v["energy_MJ"]
+            # the report's latency breakdown (ms): the plan contains the solve; waiting and publishing took time
+            assert v["plan_time_ms"] >= v["solve_time_ms"] > 0 and v["queue_wait_ms"] >= 0 and v["publish_ms"] > 0
             # geodetic path: begins at the origin, ends within 50 m of the destination, increasing stamps
             g = geodetic_path_arrays(path_for(probe, mode, ids[k]))
             la, lo = np.radians(g["lat_deg"]), np.radians(g["lon_deg"])
