@@ -31,7 +31,8 @@ from .power import NUMPY, cruise_power_W
 from .result import PlanResult, Summary, Trajectory
 from .wind import WindField
 
-GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+COARSE_STEP_MPS = 5.0  # the best-airspeed search: first grid over [V_min, V_max] ...
+REFINE = 4             # ... then grids of 2 REFINE + 1 points across the last one's +-1 step
 
 
 class BaselineInfeasible(ValueError):
@@ -71,16 +72,20 @@ def _triangle(V, wn, we, course):
 
 
 def _best_airspeed(wn, we, course, rho, config: Config, tolerance_mps: float = 1e-4):
-    """Per point: the airspeed minimising P/V_GS in [V_min, V_max] with P <= P_max (golden section).
+    """Per point: the airspeed minimising P/V_GS in [V_min, V_max] with P <= P_max.
 
-    The bracket shrinks by 0.618 per evaluation until it is narrower than ``tolerance_mps``; the energy
-    is flat at the optimum, so 1e-4 m/s leaves an O(1e-10) relative energy error.
+    Nested grids, each one vectorised evaluation over all points: ``COARSE_STEP_MPS`` steps over the whole
+    range, then ``2 REFINE + 1`` points across the +-1 step around the best so far (the step shrinks by
+    ``REFINE``), until the step is below ``tolerance_mps``. The minimum found is within one final step of
+    the true one (the cost is unimodal in V where it is feasible); the energy is flat there, so 1e-4 m/s
+    leaves an O(1e-10) relative error. A golden-section search takes ~30 sequential evaluations for the
+    same bracket; the grids take 5-9, which halves the search at the 17 points of an initial guess.
     """
     ac, lim = config.aircraft, config.planner.limits
     w_cross = -wn * np.sin(course) + we * np.cos(course)
     w_along = wn * np.cos(course) + we * np.sin(course)
 
-    def cost(V):
+    def cost(V):  # V: (m, n) candidate airspeeds for the n points
         with np.errstate(invalid="ignore", divide="ignore"):
             vgs = np.sqrt(np.maximum(V ** 2 - w_cross ** 2, 0.0)) + w_along
             p = cruise_power_W(V, 0.0, rho, ac, NUMPY)[0].total_W
@@ -88,20 +93,15 @@ def _best_airspeed(wn, we, course, rho, config: Config, tolerance_mps: float = 1
         bad = (vgs <= 0) | (np.abs(w_cross) >= V) | (p > ac.max_power_W)
         return np.where(bad, np.inf, c)
 
-    a = np.full_like(wn, lim.min_airspeed_mps)
-    b = np.full_like(wn, lim.max_airspeed_mps)
-    c, d = b - GOLDEN * (b - a), a + GOLDEN * (b - a)
-    fc, fd = cost(c), cost(d)
-    n = int(np.ceil(np.log(tolerance_mps / (lim.max_airspeed_mps - lim.min_airspeed_mps)) / np.log(GOLDEN)))
-    for _ in range(max(n, 1)):
-        left = fc <= fd  # the minimum lies in [a, d]: d becomes b, c becomes d; else c becomes a, d becomes c
-        b = np.where(left, d, b)
-        a = np.where(left, a, c)
-        new = np.where(left, b - GOLDEN * (b - a), a + GOLDEN * (b - a))  # the one new point
-        f_new = cost(new)
-        c, d, fc, fd = (np.where(left, new, d), np.where(left, c, new),
-                        np.where(left, f_new, fd), np.where(left, fc, f_new))
-    return 0.5 * (a + b)
+    lo, hi = lim.min_airspeed_mps, lim.max_airspeed_mps
+    step = min(COARSE_STEP_MPS, hi - lo)
+    grid = np.linspace(lo, hi, int(np.ceil((hi - lo) / step)) + 1)[:, None] + np.zeros_like(wn)
+    while True:
+        best = grid[np.argmin(cost(grid), axis=0), np.arange(grid.shape[1])]
+        if step <= tolerance_mps * (1 + 1e-9):
+            return best
+        grid = np.clip(best + step * np.linspace(-1.0, 1.0, 2 * REFINE + 1)[:, None], lo, hi)
+        step /= REFINE
 
 
 def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: str = "fixed",
