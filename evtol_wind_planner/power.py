@@ -18,7 +18,8 @@ Induced velocity (eq. 10) is the root of the quartic
     v_i^4 + 2 V sin(alpha) v_i^3 + V^2 v_i^2 - v_h^4 = 0
 that is real, positive and below v_h. :func:`induced_velocity_exact` finds it with ``numpy.roots``;
 :func:`induced_velocity` is a differentiable form (the closed-form alpha = 0 root refined by a fixed
-number of Newton steps, unrolled so CasADi can differentiate it) that agrees to < 1e-9 m/s.
+number of Newton steps, unrolled so CasADi can differentiate it) that agrees to < 1e-13 m/s in the
+planner's envelope (:data:`NEWTON_STEPS`).
 """
 
 from __future__ import annotations
@@ -36,7 +37,10 @@ from .config import AircraftConfig
 NUMPY = SimpleNamespace(sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, name="numpy")
 CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, name="casadi")
 
-NEWTON_STEPS = 4  # from the alpha = 0 root: < 2e-13 m/s on V 0-90 m/s, alpha 0-0.5 rad, v_h 5-10 m/s (3 give 1e-6)
+# Newton steps from the alpha = 0 root. Over the planner's envelope (trim at V 15-95 m/s, |dV/dt| <= 1 m/s^2,
+# turn rates to 0.2 rad/s: pitch -0.1..0.3 rad) 3 steps are exact to < 1e-13 m/s (test_power); each step
+# is ~20 % of the NLP's Hessian. Far outside it (alpha 0.5 rad at low V) 3 give 1e-6 m/s, 4 give 2e-13.
+NEWTON_STEPS = 3
 
 
 def drag_N(airspeed_mps, rho_kgpm3: float, ac: AircraftConfig):

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from evtol_wind_planner import atmosphere, power
+from evtol_wind_planner.config import load_config
 from evtol_wind_planner.power import CASADI, NUMPY
 
 # Hand calculation, level unaccelerated flight at V = 50.41 m/s, ISA 487.68 m:
@@ -72,7 +73,23 @@ def test_quartic_root_exact_and_differentiable_agree(alpha):
         assert 0 < exact <= vh * (1 + 1e-12)
         # exact is a root of eq. 10
         assert exact == pytest.approx(vh ** 2 / math.hypot(V * math.cos(alpha), V * math.sin(alpha) + exact), abs=1e-12)
-        assert abs(power.induced_velocity(V, alpha, vh) - exact) < 1e-9
+        assert abs(power.induced_velocity(V, alpha, vh, steps=4) - exact) < 1e-12
+
+
+@pytest.mark.parametrize("accel", [-1.0, -0.3, 0.0, 0.5, 1.0])
+def test_default_newton_steps_are_exact_over_the_planners_envelope(ac, rho, accel):
+    # trimmed flight at every airspeed the NLP allows, accelerating and decelerating (negative pitch), turning
+    lim = load_config().planner.limits
+    assert (lim.min_airspeed_mps, lim.max_acceleration_mps2, lim.max_turn_rate_radps) == (15.0, 1.0, 0.2), \
+        "the envelope changed: check power.NEWTON_STEPS against it"
+    for V in np.linspace(lim.min_airspeed_mps, lim.max_airspeed_mps, 81):
+        for omega in (0.0, 0.05, lim.max_turn_rate_radps):
+            tr = power.quasi_steady_trim(V, omega, rho, ac, acceleration_mps2=accel)
+            vh = float(power.hover_induced_velocity_mps(tr.thrust_N, rho, ac))
+            ref = float(power.induced_velocity(V, tr.pitch_rad, vh, steps=40))
+            s = math.sin(tr.pitch_rad)
+            assert abs(ref ** 4 + 2 * V * s * ref ** 3 + V * V * ref ** 2 - vh ** 4) < 1e-9 * vh ** 4   # a root of eq. 10
+            assert abs(power.induced_velocity(V, tr.pitch_rad, vh) - ref) < 1e-12
 
 
 def test_numpy_and_casadi_evaluations_agree(ac, rho):
