@@ -259,7 +259,7 @@ def main(argv=None) -> int:
         log(f"  bare worker pool, 2 processes, solvers built: {rate:.1f} plans/s ({ok}/200 OK)")
 
     node = None if args.skip_node else bench_node_latency(args.repeat)
-    latency = None
+    latency = breakdown = None
     if node is None:
         log("node latency: not measured (the ROS shell is not installed, or --skip-node)")
     else:
@@ -273,6 +273,9 @@ def main(argv=None) -> int:
             f"publish {med['publish_ms']:.2f} ms; latency - plan: median {np.median(over):.2f} ms "
             f"[{np.percentile(over, 10):.2f} - {np.percentile(over, 90):.2f}] "
             f"(in-process cached plan {stats(fixed[0])['median']:.2f} ms)")
+        breakdown = {"plan": med["plan_time_ms"], "solve": med["solve_time_ms"], "queue_wait": med["queue_wait_ms"],
+                     "publish": med["publish_ms"], "latency_minus_plan": float(np.median(over)),
+                     "path_geodetic": med["geodetic_ms"]}
 
     if args.json:
         print(json.dumps({
@@ -285,6 +288,8 @@ def main(argv=None) -> int:
             "scaling_exponent": slope,
             "study_plans_per_s": study,
             "node_latency_ms": float(np.median(latency)) if latency is not None else None,
+            # medians (ms) of the planner's own report for the same requests: where the latency went
+            "node_latency_breakdown_ms": breakdown,
             "iterations": {"cached": float(np.median(fixed[3])), "warm": float(np.median(fixed[4])),
                            "cached_free": float(np.median(free[3])), "warm_free": float(np.median(free[4]))},
             "energy_error_rel": e,
