@@ -10,6 +10,7 @@ top of the plan".
 
 from __future__ import annotations
 
+import math
 import os
 import struct
 import tempfile
@@ -92,8 +93,9 @@ def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float
             if k >= 2:
                 latencies.append((arrivals["path"][rid] - t) * 1e3)
                 figures["geodetic_ms"].append((arrivals["path_geodetic"][rid] - t) * 1e3)
-                for key in keys:
-                    figures[key].append(float(reported[rid][key]))
+                for key in keys:  # a value the planner did not set (e.g. baseline mode has no plan_time_ms)
+                    v = reported[rid].get(key, "")
+                    figures[key].append(float(v) if v != "" else math.nan)
         return latencies, figures
     finally:
         probe.close()

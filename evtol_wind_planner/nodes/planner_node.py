@@ -46,7 +46,7 @@ from msg_adapters.markers import plan_markers
 from msg_adapters.mission import get_plan_to_mission, path_to_mission
 from msg_adapters.path import (enu_origin, origin_to_navsatfix, result_to_enu_path_cdr, result_to_geodetic_path,
                                result_to_geodetic_path_cdr)
-from msg_adapters.report import report_array, result_to_status
+from msg_adapters.report import TIMING_KEYS, report_array, result_to_status
 from msg_adapters.stamps import request_id, time_to_s
 from msg_adapters.wind_cloud import cloud_to_grid
 
@@ -493,7 +493,9 @@ class PlannerNode(LifecycleNode):
                     job.result = result
                 except Exception as e:  # noqa: BLE001 - AdapterError (a stamp a Time cannot hold), or any bug
                     reason = str(e) if isinstance(e, AdapterError) else f"{type(e).__name__}: {e}"
-                    result = self._failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {reason}", wind=wind)
+                    failed = self._failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {reason}", wind=wind)
+                    timing = {k: result.details[k] for k in TIMING_KEYS if k in result.details}
+                    result = dataclasses.replace(failed, details={**failed.details, **timing})
                     job.result = result
         finally:  # every request gets its report, whatever publishing did
             self._report(result)
@@ -503,15 +505,16 @@ class PlannerNode(LifecycleNode):
         """Publish the paths, then the markers; returns when the paths were out (time.monotonic)."""
         h = self._config.aircraft.cruise_altitude_m
         origin = enu_origin(result, h)
-        # serialised straight from the arrays (msg_adapters.cdr): no Python message object per pose. ~/path
-        # goes out first (DDS orders nothing across topics, so publishing the latched origin before it
-        # would promise nothing); the geodetic path has the same stamps, so if ~/path converted, it does too
+        # serialised straight from the arrays (msg_adapters.cdr): no Python message object per pose. All
+        # three are built before any goes out, so a conversion error publishes nothing; then the origin
+        # (small, so a consumer usually has it when ~/path lands; DDS orders nothing across topics) and
+        # ~/path, the latency path, before the geodetic copy
+        fix = origin_to_navsatfix(origin, self._now_s())
         enu = result_to_enu_path_cdr(result, origin, h)
-        with self._pub_lock:
-            self._path_pub.publish(enu)
         geo = result_to_geodetic_path_cdr(result, h)
         with self._pub_lock:
-            self._origin_pub.publish(origin_to_navsatfix(origin, self._now_s()))
+            self._origin_pub.publish(fix)
+            self._path_pub.publish(enu)
             self._geo_pub.publish(geo)
         paths_out = time.monotonic()
         # the markers (121 wind arrows, ~6 ms to build) are for people: after the paths, off the latency

@@ -26,7 +26,9 @@ def _same(raw: bytes, msg: Path):
 
 
 @settings(max_examples=40, deadline=None)
-@given(frame=st.text(alphabet="abcdefghij_/", min_size=0, max_size=11), path_frame=st.text("xyz", max_size=9),
+# frame ids: ASCII of every length 0..11 (all paddings) and multi-byte UTF-8 (the length is in bytes)
+@given(frame=st.text(alphabet="abcdefghij_/\u00e9\u65e5\U0001f642", min_size=0, max_size=11),
+       path_frame=st.text("xyz\u00e9", max_size=9),
        n=st.integers(0, 5), sec=st.integers(0, 2 ** 31 - 1), nsec=st.integers(0, 999_999_999),
        seed=st.integers(0, 2 ** 16))
 def test_any_frame_length_and_pose_count_serialises_like_rclpy(frame, path_frame, n, sec, nsec, seed):
@@ -43,8 +45,10 @@ def test_any_frame_length_and_pose_count_serialises_like_rclpy(frame, path_frame
         msg.poses.append(p)
     # the poses' frame is the path's in the adapters; here they differ, to catch a mix-up
     raw = path_cdr(path_frame, (sec, nsec), secs, nsecs, pos, quat)
-    assert deserialize_message(raw, Path).header == msg.header
-    if n:
+    if n == 0:
+        _same(raw, msg)
+    else:
+        assert deserialize_message(raw, Path).header == msg.header
         msg.header.frame_id = frame
         _same(path_cdr(frame, (sec, nsec), secs, nsecs, pos, quat), msg)
 
