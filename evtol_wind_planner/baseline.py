@@ -33,6 +33,7 @@ from .wind import WindField
 
 COARSE_STEP_MPS = 5.0  # the best-airspeed search: first grid over [V_min, V_max] ...
 REFINE = 4             # ... then grids of 2 REFINE + 1 points across the last one's +-1 step
+BASELINE_TIME_RTOL = 1e-10  # time-varying winds: the flight time as an ODE in s; the guard compares to 1e-6
 
 
 class BaselineInfeasible(ValueError):
@@ -78,7 +79,7 @@ def _best_airspeed(wn, we, course, rho, config: Config, tolerance_mps: float = 1
     range, then ``2 REFINE + 1`` points across the +-1 step around the best so far (the step shrinks by
     ``REFINE``), until the step is below ``tolerance_mps``. The minimum found is within one final step of
     the true one (the cost is unimodal in V where it is feasible); the energy is flat there, so 1e-4 m/s
-    leaves an O(1e-10) relative error. A golden-section search takes ~30 sequential evaluations for the
+    leaves an O(1e-10) relative error (O(1e-7) where P_max bounds the airspeed). A golden-section search takes ~30 sequential evaluations for the
     same bracket; the grids take 5-9, which halves the search at the 17 points of an initial guess.
     """
     ac, lim = config.aircraft, config.planner.limits
@@ -90,7 +91,7 @@ def _best_airspeed(wn, we, course, rho, config: Config, tolerance_mps: float = 1
             vgs = np.sqrt(np.maximum(V ** 2 - w_cross ** 2, 0.0)) + w_along
             p = cruise_power_W(V, 0.0, rho, ac, NUMPY)[0].total_W
             c = p / vgs
-        bad = (vgs <= 0) | (np.abs(w_cross) >= V) | (p > ac.max_power_W)
+        bad = (vgs <= 0) | (np.abs(w_cross) >= V) | ~(p <= ac.max_power_W) | ~np.isfinite(c)
         return np.where(bad, np.inf, c)
 
     lo, hi = lim.min_airspeed_mps, lim.max_airspeed_mps
@@ -131,14 +132,15 @@ def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: s
                 la, lo = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon,
                                                     mission.destination_lat, mission.destination_lon, fi)
                 chi = np.interp(fi, f, np.unwrap(course))
-                wn, we = wind.wind_mps(la, lo, y[0])
+                wn, we = wind.wind_mps(la, lo, t0 + y[0])
                 Vs = _best_airspeed(np.atleast_1d(wn), np.atleast_1d(we), np.atleast_1d(chi), rho, config,
                                     speed_tolerance_mps) if speed == "free" else V0
                 _, vg = _triangle(Vs, wn, we, chi)
                 return [1.0 / float(np.ravel(vg)[0])]
 
-            sol = solve_ivp(rhs, (0.0, L), [t0], t_eval=s, rtol=checks.resim_rtol, atol=1e-6)
-            t = sol.y[0]
+            # the elapsed time, not the epoch: rtol on ~1.7e9 s would allow minutes of error per step
+            sol = solve_ivp(rhs, (0.0, L), [0.0], t_eval=s, rtol=BASELINE_TIME_RTOL, atol=1e-6)
+            t = t0 + sol.y[0]
         else:
             t = None
         wn, we = wind.wind_mps(lat, lon, t0 if t is None else t)

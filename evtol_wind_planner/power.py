@@ -37,9 +37,10 @@ from .config import AircraftConfig
 NUMPY = SimpleNamespace(sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, name="numpy")
 CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, name="casadi")
 
-# Newton steps from the alpha = 0 root. Over the planner's envelope (trim at V 15-95 m/s, |dV/dt| <= 1 m/s^2,
+# Newton steps from the alpha = 0 root. Over the planner's default envelope (trim at V 15-95 m/s, |dV/dt| <= 1 m/s^2,
 # turn rates to 0.2 rad/s: pitch -0.1..0.3 rad) 3 steps are exact to < 1e-13 m/s (test_power); each step
-# is ~20 % of the NLP's Hessian. Far outside it (alpha 0.5 rad at low V) 3 give 1e-6 m/s, 4 give 2e-13.
+# is ~20 % of the NLP's Hessian. Outside it they are less exact: 1e-10 m/s at V 15 with an effective
+# |dV/dt| of 3 (wind-rate terms add to it), 4e-5 m/s at V 5-10 decelerating, 1e-6 at alpha 0.5 rad.
 NEWTON_STEPS = 3
 
 

@@ -228,3 +228,26 @@ def test_time_varying_wind_rate_terms(config):
     # over the flight: 2940 * 0.005556 * 50.41 * 1043.6 s = 0.859 MJ (induced power changes are second order)
     extra = 2940 * (20 / 3600) * 50.41 * r.summary.duration_s / 1e6
     assert energies[True] - energies[False] == pytest.approx(extra, rel=0.02)
+
+
+def test_time_varying_baseline_does_not_depend_on_the_epoch(config):
+    """The baseline integrates the elapsed flight time: the same field and flight shifted to a 2026 epoch
+    give the same energy and duration (integrating the epoch itself, a relative tolerance on 1.7e9 s
+    allowed minutes of error per step: 3 % in energy here)."""
+    from evtol_wind_planner.wind import GridWind
+
+    lat, lon = np.linspace(40.0, 41.4, 8), np.linspace(-74.6, -73.4, 8)
+    # a wind that turns from -20 to +20 m/s and back within the flight, varying across the route too
+    ripple = 5.0 * np.sin(np.linspace(0, 3 * np.pi, 8))[:, None] * np.ones((8, 8))
+    wn = np.stack([ripple + v for v in (-20.0, 20.0, -20.0, 20.0)])
+    m0 = mission_of({r.scenario: r for r in routes("ny")}["headwind"])
+    out = []
+    for t0 in (0.0, 1.7e9):
+        field = GridWind(lat, lon, wn, np.zeros_like(wn), times_s=t0 + np.array([0.0, 400.0, 800.0, 1200.0]))
+        m = dataclasses.replace(m0, departure_time_s=t0)
+        b = fly_great_circle(m, field, config, "fixed")
+        assert b.ok, b.message
+        out.append((b.summary.energy_MJ, b.summary.duration_s, b.trajectory.t_s[0] - t0))
+    assert out[1][0] == pytest.approx(out[0][0], rel=1e-6)   # the guard's tolerance; integrating the epoch: 3e-2
+    assert out[1][1] == pytest.approx(out[0][1], abs=1e-3)
+    assert out[1][2] == out[0][2] == 0.0
