@@ -190,6 +190,26 @@ def bench_study(config, n_routes=200, jobs=2, n_small=20):
     return n_routes / t_big, (n_routes - n_small) / (t_big - t_small), ok
 
 
+def bench_idle_gaps(planner, repeat, gaps_s=(0.0, 0.02, 0.1)):
+    """Median in-process cached plan (ms) when plans follow each other after ``gaps_s`` of idle time (a
+    node's requests arrive after idle time; caches and the virtual CPU go cold meanwhile)."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    missions = jittered_missions(repeat, np.random.default_rng(5))
+    out = {}
+    for gap in gaps_s:
+        ts = []
+        for m in missions:
+            if gap:
+                time.sleep(gap)
+            t = time.perf_counter()
+            planner.plan(m, ny, "wind_optimal", "fixed")
+            ts.append(time.perf_counter() - t)
+        out[gap] = float(np.median(ts)) * 1e3
+    return out
+
+
 def bench_node_latency(repeat):
     """(latencies ms, the planner's reported IPOPT times ms), or None without the ROS shell."""
     try:
@@ -273,6 +293,9 @@ def main(argv=None) -> int:
             f"publish {med['publish_ms']:.2f} ms; latency - plan: median {np.median(over):.2f} ms "
             f"[{np.percentile(over, 10):.2f} - {np.percentile(over, 90):.2f}] "
             f"(in-process cached plan {stats(fixed[0])['median']:.2f} ms)")
+        gaps = bench_idle_gaps(planner, args.repeat)
+        log("  in-process cached plan after idle time: " + ", ".join(f"{g * 1e3:.0f} ms idle: {v:.2f} ms"
+                                                             for g, v in gaps.items()))
         breakdown = {"plan": med["plan_time_ms"], "solve": med["solve_time_ms"], "queue_wait": med["queue_wait_ms"],
                      "publish": med["publish_ms"], "latency_minus_plan": float(np.median(over)),
                      "path_geodetic": med["geodetic_ms"]}
