@@ -79,8 +79,9 @@ def _best_airspeed(wn, we, course, rho, config: Config, tolerance_mps: float = 1
     range, then ``2 REFINE + 1`` points across the +-1 step around the best so far (the step shrinks by
     ``REFINE``), until the step is below ``tolerance_mps``. The minimum found is within one final step of
     the true one (the cost is unimodal in V where it is feasible); the energy is flat there, so 1e-4 m/s
-    leaves an O(1e-10) relative error (O(1e-7) where P_max bounds the airspeed). A golden-section search takes ~30 sequential evaluations for the
-    same bracket; the grids take 5-9, which halves the search at the 17 points of an initial guess.
+    leaves an O(1e-10) relative error (O(1e-7) where P_max bounds the airspeed). A golden-section search
+    takes ~30 sequential evaluations for the same bracket; the grids take 5-9, which halves the search at
+    the 17 points of an initial guess.
     """
     ac, lim = config.aircraft, config.planner.limits
     w_cross = -wn * np.sin(course) + we * np.cos(course)
