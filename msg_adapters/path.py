@@ -23,7 +23,7 @@ from evtol_wind_planner.result import PlanResult
 
 from .cdr import path_cdr
 from .errors import ENU_FRAME, GEODETIC_FRAME, AdapterError
-from .stamps import s_to_time, stamp_from_request_id, time_to_s
+from .stamps import s_to_time, seconds_to_stamps, stamp_from_request_id, time_to_s
 
 
 def yaw_quaternion(yaw_rad: float) -> Quaternion:
@@ -99,23 +99,10 @@ def _path_message(result: PlanResult, frame: str, samples) -> Path:
     return msg
 
 
-def _stamps(t_s) -> tuple[np.ndarray, np.ndarray]:
-    """(sec, nanosec) arrays of epoch seconds, rounded as :func:`s_to_time` rounds them (and refused where
-    it refuses them)."""
-    t = np.asarray(t_s, float)
-    bad = ~np.isfinite(t) | (t < 0) | (t >= 2 ** 31)
-    if bad.any():
-        s_to_time(float(t[bad][0]))  # raises the AdapterError that names the value
-    sec = np.floor(t)
-    nsec = np.round((t - sec) * 1e9).astype(np.int64)
-    carry = nsec >= 1_000_000_000
-    return (sec + carry).astype(np.int64), np.where(carry, nsec - 1_000_000_000, nsec)
-
-
 def _path_cdr(result: PlanResult, frame: str, samples) -> bytes:
     t, x, y, z, yaw = samples
     h = _header(result, frame)
-    sec, nsec = _stamps(t)
+    sec, nsec = seconds_to_stamps(t)
     half = 0.5 * np.asarray(yaw, float)
     zeros = np.zeros(half.shape)
     return path_cdr(frame, (h.stamp.sec, h.stamp.nanosec), sec, nsec, np.column_stack([x, y, z]),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from builtin_interfaces.msg import Time
 
 from .errors import AdapterError
@@ -22,6 +23,19 @@ def s_to_time(t_s: float) -> Time:
     if nanosec >= 1_000_000_000:
         sec, nanosec = sec + 1, nanosec - 1_000_000_000
     return Time(sec=int(sec), nanosec=nanosec)
+
+
+def seconds_to_stamps(t_s) -> tuple[np.ndarray, np.ndarray]:
+    """(sec, nanosec) arrays of epoch seconds: :func:`s_to_time` for many at once, rounding as it rounds
+    and refusing (with its AdapterError, naming the first bad value) what it refuses."""
+    t = np.asarray(t_s, float)
+    bad = ~np.isfinite(t) | (t < 0) | (t >= 2 ** 31)
+    if bad.any():
+        s_to_time(float(t[bad][0]))
+    sec = np.floor(t)
+    nsec = np.round((t - sec) * 1e9).astype(np.int64)
+    carry = nsec >= 1_000_000_000
+    return (sec + carry).astype(np.int64), np.where(carry, nsec - 1_000_000_000, nsec)
 
 
 def request_id(stamp: Time) -> str:
