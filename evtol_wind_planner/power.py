@@ -5,9 +5,16 @@ arrays for tests and the independent checks, and CasADi expressions for the opti
 
 Conventions
 -----------
-* The rotor angle of attack alpha of eqs. 10 and 14 is the tip-path-plane pitch theta (positive nose
-  down, tilting the thrust forward). In level cruise the free stream is horizontal, so the angle between
-  the air stream and the tip-path plane *is* the plane's pitch.
+* The rotor angle of attack alpha of eqs. 10 and 14 is, as the paper's nomenclature defines it, the angle
+  of the air stream relative to the rotor tip-path plane (eq. 10: "angle of attack (alpha) between the
+  air-stream and the rotor disk"). The functions take sin(alpha): the free stream's component along the
+  thrust axis (the disk's normal) divided by V, positive when the disk is tilted into the free stream.
+  In level flight the free stream is -V along the heading and the thrust axis is
+  (cos phi sin theta, sin phi, cos phi cos theta) in (forward, right, up) axes, so
+  sin(alpha) = cos(phi) sin(theta) (:func:`level_flight_sin_alpha`); with eq. 1 at dV/dt = 0 this is
+  D / T, and eq. 14 gives T V sin(alpha) = D V in a turn as in straight flight. (alpha = theta, the
+  tip-path-plane pitch alone, holds only for phi = 0: in a 30 deg bank at V_cruise it overstates the
+  parasite power by 1 / cos(phi), 103.6 kW against 89.7 kW.)
 * ``thrust_N`` is the net thrust T of all rotors (eq. 6: T = n T_rotor, rotors identical).
 * Induced power (eq. 13) sums over the rotors: kappa * n * T_rotor * v_i = kappa T v_i.
 * Profile power is eq. 15/16 exactly as printed: rho A_rotor (Omega R)^3 sigma C_d F_P / 8, a single
@@ -24,7 +31,6 @@ planner's envelope (:data:`NEWTON_STEPS`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 
@@ -38,9 +44,10 @@ NUMPY = SimpleNamespace(sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, 
 CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, name="casadi")
 
 # Newton steps from the alpha = 0 root. Over the planner's default envelope (trim at V 15-95 m/s, |dV/dt| <= 1 m/s^2,
-# turn rates to 0.2 rad/s: pitch -0.1..0.3 rad) 3 steps are exact to < 1e-13 m/s (test_power); each step
-# is ~20 % of the NLP's Hessian. Outside it they are less exact: 1e-10 m/s at V 15 with an effective
-# |dV/dt| of 3 (wind-rate terms add to it), 4e-5 m/s at V 5-10 decelerating, 1e-6 at alpha 0.5 rad.
+# turn rates to 0.2 rad/s: sin(alpha) = cos(phi) sin(theta) in -0.1..0.3) 3 steps are exact to < 1e-13 m/s
+# (test_power; measured 2e-14 m/s); each step is ~20 % of the NLP's Hessian. Outside it they are less exact:
+# 1e-10 m/s at V 15 with an effective |dV/dt| of 3 (wind-rate terms add to it), 4e-5 m/s at V 5-10
+# decelerating, 1e-6 at sin(alpha) 0.5.
 NEWTON_STEPS = 3
 
 
@@ -54,15 +61,21 @@ def hover_induced_velocity_mps(thrust_N, rho_kgpm3: float, ac: AircraftConfig, b
     return be.sqrt(thrust_N / ac.rotor_count / (2.0 * rho_kgpm3 * ac.rotor_disk_area_m2))
 
 
-def induced_velocity(airspeed_mps, alpha_rad, vh_mps, be=NUMPY, steps: int = NEWTON_STEPS):
-    """Forward-flight induced velocity (m/s), differentiable form of eq. 10.
+def level_flight_sin_alpha(pitch_rad, roll_rad, be=NUMPY):
+    """sin(alpha) = cos(phi) sin(theta): the horizontal free stream's component along the thrust axis of a
+    tip-path plane pitched by theta and rolled by phi, over V (see the module docstring)."""
+    return be.cos(roll_rad) * be.sin(pitch_rad)
+
+
+def induced_velocity(airspeed_mps, sin_alpha, vh_mps, be=NUMPY, steps: int = NEWTON_STEPS):
+    """Forward-flight induced velocity (m/s), differentiable form of eq. 10; ``sin_alpha`` = sin(alpha).
 
     In units of v_h (w = v_i/v_h, mu = V/v_h) the quartic is w^4 + 2 mu s w^3 + mu^2 w^2 - 1 = 0 with
     s = sin(alpha). For alpha = 0 its positive root is w0^2 = 2 / (mu^2 + sqrt(mu^4 + 4)) (written without
     cancellation); Newton steps from w0 converge monotonically to the root of eq. 10 for alpha >= 0.
     """
     mu = airspeed_mps / vh_mps
-    s = be.sin(alpha_rad)
+    s = sin_alpha
     w = be.sqrt(2.0 / (mu ** 2 + be.sqrt(mu ** 4 + 4.0)))
     for _ in range(steps):
         g = w ** 4 + 2 * mu * s * w ** 3 + mu ** 2 * w ** 2 - 1.0
@@ -71,14 +84,14 @@ def induced_velocity(airspeed_mps, alpha_rad, vh_mps, be=NUMPY, steps: int = NEW
     return w * vh_mps
 
 
-def induced_velocity_exact(airspeed_mps: float, alpha_rad: float, vh_mps: float) -> float:
+def induced_velocity_exact(airspeed_mps: float, sin_alpha: float, vh_mps: float) -> float:
     """The root of the quartic (eq. 10) that is real, positive and not above v_h, via ``numpy.roots``."""
-    V, s = float(airspeed_mps), math.sin(float(alpha_rad))
+    V, s = float(airspeed_mps), float(sin_alpha)
     roots = np.roots([1.0, 2 * V * s, V * V, 0.0, -vh_mps ** 4])
     real = roots[np.abs(roots.imag) <= 1e-9 * max(1.0, vh_mps)].real
     ok = real[(real > 0) & (real <= vh_mps * (1 + 1e-12))]
     if ok.size != 1:
-        raise ArithmeticError(f"eq. 10 has {ok.size} real roots in (0, v_h] for V={V}, alpha={alpha_rad}: {roots}")
+        raise ArithmeticError(f"eq. 10 has {ok.size} real roots in (0, v_h] for V={V}, sin(alpha)={s}: {roots}")
     return float(ok[0])
 
 
@@ -102,17 +115,20 @@ class PowerTerms:
         return self.induced_W + self.parasite_W + self.profile_W
 
 
-def power_terms(airspeed_mps, thrust_N, pitch_rad, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY) -> PowerTerms:
-    """Power required (eq. 16) for net thrust T, tip-path-plane pitch theta (= alpha) and airspeed V.
+def power_terms(airspeed_mps, thrust_N, sin_alpha, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY) -> PowerTerms:
+    """Power required (eq. 16) for net thrust T, rotor angle of attack sin(alpha) and airspeed V.
+
+    ``sin_alpha``: the free stream's component along the thrust axis over V, positive when the disk is
+    tilted into the free stream (level flight: :func:`level_flight_sin_alpha`).
 
     induced  = kappa T v_i              (eqs. 11, 13)
     parasite = T V sin(alpha)           (eq. 14)
     profile  = eq. 15 (a constant at fixed altitude)
     """
     vh = hover_induced_velocity_mps(thrust_N, rho_kgpm3, ac, be)
-    vi = induced_velocity(airspeed_mps, pitch_rad, vh, be)
+    vi = induced_velocity(airspeed_mps, sin_alpha, vh, be)
     induced = ac.induced_power_factor * thrust_N * vi
-    parasite = thrust_N * airspeed_mps * be.sin(pitch_rad)
+    parasite = thrust_N * airspeed_mps * sin_alpha
     profile = profile_power_W(rho_kgpm3, ac) + 0 * airspeed_mps  # broadcast to the shape of V
     return PowerTerms(induced, parasite, profile, vi)
 
@@ -154,4 +170,5 @@ def cruise_power_W(airspeed_mps, turn_rate_radps, rho_kgpm3: float, ac: Aircraft
     """(PowerTerms, Trim) in level flight at airspeed V turning at dpsi/dt (accelerating at dV/dt)."""
     trim = quasi_steady_trim(airspeed_mps, turn_rate_radps, rho_kgpm3, ac, be,
                              wind_rate_along_mps2, wind_rate_across_mps2, acceleration_mps2)
-    return power_terms(airspeed_mps, trim.thrust_N, trim.pitch_rad, rho_kgpm3, ac, be), trim
+    sin_alpha = level_flight_sin_alpha(trim.pitch_rad, trim.roll_rad, be)
+    return power_terms(airspeed_mps, trim.thrust_N, sin_alpha, rho_kgpm3, ac, be), trim

@@ -5,19 +5,58 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from evtol_wind_planner import atmosphere, power
 from evtol_wind_planner.config import load_config
 from evtol_wind_planner.power import CASADI, NUMPY
 
-# Hand calculation, level unaccelerated flight at V = 50.41 m/s, ISA 487.68 m:
+# Hand calculation, level unaccelerated flight at V = 50.41 m/s, ISA 487.68 m (printed to 4 figures; the
+# tests below redo it in double precision with `momentum_theory`):
 #   T/T0 = (288.15 - 0.0065*487.68)/288.15, rho = 1.225 (T/T0)^4.2559 = 1.1687 kg/m^3
 #   q = rho V^2 / 2 = 1484.9 Pa, D = 1.1984 q = 1779.5 N, parasite = D V = 89.70 kW
 #   T = sqrt((m g)^2 + D^2) = 28886 N; T_rotor = 7221.6 N; v_h = sqrt(T_rotor/(2 rho A)) = 7.840 m/s
-#   alpha = atan(D/(m g)) = 0.06164 rad; fixed point of eq. 10 -> v_i = 1.2174 m/s
+#   sin(alpha) = D/T = 0.06160; root of eq. 10 -> v_i = 1.2174 m/s
 #   induced = kappa T v_i = 1.75 * 28886 * 1.2174 = 61.54 kW
 #   profile = rho A (Omega R)^3 sigma Cd F_P / 8 = 1.1687*50.26*120.48^3*0.055*0.0089*0.97/8 = 6.097 kW
-HAND = {"induced_W": 61.5e3, "parasite_W": 89.7e3, "profile_W": 6.10e3, "total_W": 157.3e3}
+HAND_kW = {"induced_W": 61.54, "parasite_W": 89.70, "profile_W": 6.10, "total_W": 157.34}
+# the reference below is the same arithmetic in double precision; power.py agrees with it to 4.4e-16
+# (measured: 2 ulp, rounding only). 1e-14 is ~20 x that, room for other libm builds, and ~1e-11 of the
+# smallest effect it must catch (dropping eq. 10's 2 V sin(alpha) v_i^3 term moves v_i by 1.5e-3 rel).
+EXACT_REL = 1e-14
+G = atmosphere.STANDARD_GRAVITY_MPS2
+
+
+def eq10_induced_velocity(V, sin_alpha, vh):
+    """Eq. 10 as printed, v_i = v_h^2 / sqrt((V cos a)^2 + (V sin a + v_i)^2), solved by bracketing
+    (scipy.optimize.brentq) - not the quartic power.py solves."""
+    cos_alpha = math.sqrt(1.0 - sin_alpha ** 2)
+    f = lambda v: v - vh ** 2 / math.hypot(V * cos_alpha, V * sin_alpha + v)  # noqa: E731
+    return brentq(f, 1e-12, vh, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
+
+
+def momentum_theory(ac, rho, V, bank_rad):
+    """Level, unaccelerated flight at airspeed V in a coordinated bank phi, from first principles.
+
+    Trim: horizontal force D along the flight path, vertical m g, and the centripetal force of the turn,
+    F_y = tan(phi) sqrt(D^2 + (m g)^2); T = sqrt(D^2 + (m g)^2) / cos(phi). The air stream meets the
+    thrust axis at sin(alpha) = D / T (its component along the axis). P = kappa T v_i + T V sin(alpha)
+    + profile (eqs. 12-16), T V sin(alpha) = D V.
+    """
+    m = ac.mass_kg
+    D = ac.drag_area_m2 * 0.5 * rho * V ** 2
+    horiz = math.hypot(D, m * G)
+    T = horiz / math.cos(bank_rad)
+    sin_alpha = D / T
+    vh = math.sqrt(T / ac.rotor_count / (2.0 * rho * ac.rotor_disk_area_m2))
+    vi = eq10_induced_velocity(V, sin_alpha, vh)
+    omega_R = ac.rotor_speed_radps * ac.rotor_radius_m
+    profile = (rho * ac.rotor_disk_area_m2 * omega_R ** 3 * ac.solidity * ac.mean_blade_drag_coefficient
+               * ac.profile_power_factor / 8.0)
+    out = {"induced_W": ac.induced_power_factor * T * vi, "parasite_W": T * V * sin_alpha, "profile_W": profile}
+    out["total_W"] = sum(out.values())
+    turn_rate = math.tan(bank_rad) * horiz / (m * V)   # F_y = m V dpsi/dt (eq. 2)
+    return out, dict(T=T, sin_alpha=sin_alpha, vh=vh, vi=vi, D=D, turn_rate=turn_rate)
 
 
 @pytest.fixture(scope="module")
@@ -40,18 +79,35 @@ def test_isa_density_matches_the_1976_table():
 
 
 def test_cruise_power_terms_match_hand_calculation(ac, rho):
+    ref, r = momentum_theory(ac, rho, 50.41, 0.0)
+    for name, kW in HAND_kW.items():   # the printed hand calculation, to its 4 figures
+        assert ref[name] / 1e3 == pytest.approx(kW, abs=0.006), name
     terms, trim = power.cruise_power_W(50.41, 0.0, rho, ac)
-    for name, expected in HAND.items():
-        got = getattr(terms, name)
-        assert got == pytest.approx(expected, rel=5e-3), name
+    for name, expected in ref.items():
+        assert getattr(terms, name) == pytest.approx(expected, rel=EXACT_REL), name
+    assert terms.induced_velocity_mps == pytest.approx(r["vi"], rel=EXACT_REL)
     assert trim.roll_rad == 0.0
-    assert trim.thrust_N * math.cos(trim.pitch_rad) == pytest.approx(ac.mass_kg * atmosphere.STANDARD_GRAVITY_MPS2)
+    assert trim.thrust_N == pytest.approx(r["T"], rel=EXACT_REL)
+    assert trim.thrust_N * math.cos(trim.pitch_rad) == pytest.approx(ac.mass_kg * G, rel=EXACT_REL)
 
 
-def test_hover_induced_velocity(ac, rho):
-    # eq. 9 with T_rotor = m g / 4: sqrt(7207.9 / (2 * 1.1687 * 50.26)) = 7.833 m/s (7.840 at cruise thrust)
-    vh = power.hover_induced_velocity_mps(ac.mass_kg * atmosphere.STANDARD_GRAVITY_MPS2, rho, ac)
-    assert vh == pytest.approx(7.84, rel=5e-3)
+@pytest.mark.parametrize("bank_deg, total_kW", [(0.0, 157.34), (15.0, 161.75), (30.0, 177.84)])
+def test_power_in_a_banked_turn_follows_momentum_theory(ac, rho, bank_deg, total_kW):
+    """A level turn at V_cruise: the rotor's angle of attack is that of the air stream on the tilted
+    disk, sin(alpha) = cos(phi) sin(theta) = D/T, so the parasite power stays D V = 89.70 kW in any bank
+    (taking alpha = theta gave D V / cos(phi): 191.7 kW in total at 30 deg)."""
+    V = ac.cruise_airspeed_mps
+    ref, r = momentum_theory(ac, rho, V, math.radians(bank_deg))
+    assert ref["total_W"] / 1e3 == pytest.approx(total_kW, abs=0.006)   # the numbers quoted in the README
+    assert ref["parasite_W"] == pytest.approx(r["D"] * V, rel=1e-15)
+    terms, trim = power.cruise_power_W(V, r["turn_rate"], rho, ac)
+    assert math.degrees(trim.roll_rad) == pytest.approx(bank_deg, abs=1e-12)
+    for name, expected in ref.items():
+        assert getattr(terms, name) == pytest.approx(expected, rel=EXACT_REL), name
+    # the same through the CasADi backend
+    w = ca.SX.sym("w")
+    sym, _ = power.cruise_power_W(V, w, rho, ac, CASADI)
+    assert float(ca.Function("p", [w], [sym.total_W])(r["turn_rate"])) == pytest.approx(ref["total_W"], rel=EXACT_REL)
 
 
 def test_trim_satisfies_eqs_1_2_18(ac, rho):
@@ -67,35 +123,37 @@ def test_trim_satisfies_eqs_1_2_18(ac, rho):
 
 @pytest.mark.parametrize("alpha", [0.0, 0.02, 0.0616, 0.2, 0.5])
 def test_quartic_root_exact_and_differentiable_agree(alpha):
-    vh = 7.84
+    vh, s = 7.84, math.sin(alpha)
     for V in np.linspace(0.0, 90.0, 91):
-        exact = power.induced_velocity_exact(V, alpha, vh)
+        exact = power.induced_velocity_exact(V, s, vh)
         assert 0 < exact <= vh * (1 + 1e-12)
-        # exact is a root of eq. 10
-        assert exact == pytest.approx(vh ** 2 / math.hypot(V * math.cos(alpha), V * math.sin(alpha) + exact), abs=1e-12)
-        assert abs(power.induced_velocity(V, alpha, vh, steps=4) - exact) < 1e-12
+        # exact is the root of eq. 10 as printed
+        assert exact == pytest.approx(eq10_induced_velocity(V, s, vh), rel=1e-14, abs=1e-15)   # measured 1.4e-15
+        assert abs(power.induced_velocity(V, s, vh, steps=4) - exact) < 1e-12
 
 
 @pytest.mark.parametrize("accel", [-1.0, -0.3, 0.0, 0.5, 1.0])
 def test_default_newton_steps_are_exact_over_the_planners_envelope(ac, rho, accel):
-    # trimmed flight at every airspeed the NLP allows, accelerating and decelerating (negative pitch), turning
+    # trimmed flight at every airspeed the NLP allows, accelerating and decelerating (negative pitch), turning;
+    # the rotor sees sin(alpha) = cos(phi) sin(theta), which is smaller in magnitude than sin(theta)
     lim = load_config().planner.limits
     assert (lim.min_airspeed_mps, lim.max_acceleration_mps2, lim.max_turn_rate_radps) == (15.0, 1.0, 0.2), \
         "the envelope changed: check power.NEWTON_STEPS against it"
+    worst = 0.0
     for V in np.linspace(lim.min_airspeed_mps, lim.max_airspeed_mps, 81):
         for omega in (0.0, 0.05, lim.max_turn_rate_radps):
             tr = power.quasi_steady_trim(V, omega, rho, ac, acceleration_mps2=accel)
             vh = float(power.hover_induced_velocity_mps(tr.thrust_N, rho, ac))
-            ref = float(power.induced_velocity(V, tr.pitch_rad, vh, steps=40))
-            s = math.sin(tr.pitch_rad)
-            assert abs(ref ** 4 + 2 * V * s * ref ** 3 + V * V * ref ** 2 - vh ** 4) < 1e-9 * vh ** 4   # a root of eq. 10
-            assert abs(power.induced_velocity(V, tr.pitch_rad, vh) - ref) < 1e-12
+            s = math.cos(tr.roll_rad) * math.sin(tr.pitch_rad)
+            ref = eq10_induced_velocity(V, s, vh)
+            worst = max(worst, abs(power.induced_velocity(V, s, vh) - ref))
+    assert worst < 1e-13   # measured 2.0e-14 m/s (see power.NEWTON_STEPS)
 
 
 def test_numpy_and_casadi_evaluations_agree(ac, rho):
-    V, T, th = ca.SX.sym("V"), ca.SX.sym("T"), ca.SX.sym("th")
-    sym = power.power_terms(V, T, th, rho, ac, CASADI)
-    f = ca.Function("p", [V, T, th], [sym.induced_W, sym.parasite_W, sym.profile_W])
+    V, T, sa = ca.SX.sym("V"), ca.SX.sym("T"), ca.SX.sym("sin_alpha")
+    sym = power.power_terms(V, T, sa, rho, ac, CASADI)
+    f = ca.Function("p", [V, T, sa], [sym.induced_W, sym.parasite_W, sym.profile_W])
     rng = np.random.default_rng(1)
     for _ in range(50):
         v, t, a = rng.uniform(0, 90), rng.uniform(2.5e4, 4e4), rng.uniform(0, 0.4)
@@ -104,13 +162,24 @@ def test_numpy_and_casadi_evaluations_agree(ac, rho):
         assert got == pytest.approx([num.induced_W, num.parasite_W, num.profile_W], rel=1e-12)
 
 
+def test_level_flight_sin_alpha_is_the_air_streams_component_on_the_thrust_axis():
+    # the thrust axis of a disk pitched by theta then rolled by phi, in (forward, right, up) axes, is the
+    # third column of R_x(phi) R_y(theta) applied to "up"; the air stream is -V forward
+    for theta, phi in ((0.06, 0.0), (0.06, math.radians(30)), (-0.2, 0.4), (0.3, -0.7)):
+        ry = np.array([[math.cos(theta), 0, math.sin(theta)], [0, 1, 0], [-math.sin(theta), 0, math.cos(theta)]])
+        rx = np.array([[1, 0, 0], [0, math.cos(phi), -math.sin(phi)], [0, math.sin(phi), math.cos(phi)]])
+        axis = ry @ rx @ np.array([0.0, 0.0, 1.0])
+        assert axis == pytest.approx([math.cos(phi) * math.sin(theta), -math.sin(phi), math.cos(phi) * math.cos(theta)])
+        stream = np.array([-1.0, 0.0, 0.0])
+        assert power.level_flight_sin_alpha(theta, phi) == pytest.approx(-stream @ axis, rel=1e-15, abs=1e-17)
+
+
 def test_differentiable_root_has_the_implicit_derivative():
     # d v_i / dV from the implicit function theorem on the quartic vs CasADi's derivative of the Newton form
-    V, a, vh = ca.SX.sym("V"), 0.06, 7.84
-    dvi = ca.Function("d", [V], [ca.jacobian(power.induced_velocity(V, a, vh, CASADI), V)])
+    V, s, vh = ca.SX.sym("V"), math.sin(0.06), 7.84
+    dvi = ca.Function("d", [V], [ca.jacobian(power.induced_velocity(V, s, vh, CASADI), V)])
     for v in (5.0, 30.0, 50.41, 80.0):
-        u = power.induced_velocity_exact(v, a, vh)
-        s = math.sin(a)
+        u = power.induced_velocity_exact(v, s, vh)
         g_u = 4 * u ** 3 + 6 * v * s * u ** 2 + 2 * v ** 2 * u
         g_v = 2 * s * u ** 3 + 2 * v * u ** 2
         assert float(dvi(v)) == pytest.approx(-g_v / g_u, rel=1e-8)
