@@ -36,8 +36,11 @@ def test_mesh_refinement_changes_energy_by_less_than_0_1_percent(config, route, 
         r = with_mesh(config, segments=n * k).plan(mission_of(route), paper_wind(route.wind), "wind_optimal", speed)
         assert r.ok, r.message
         e.append(r.summary.energy_MJ)
-    assert abs(e[1] - e[0]) / e[2] < 1e-3
-    assert abs(e[2] - e[0]) / e[2] < 1e-3
+    # measured: fixed 2.2e-9 (ny-headwind) / 1.2e-12 (table-7); free 6.4e-4 / 4.2e-4 (its speed transients
+    # at the pinned ends converge slowly); the free bound is the README's 0.1 % claim, 1.6 x the measurement
+    tol = {"fixed": 2e-8, "free": 1e-3}[speed]
+    assert abs(e[1] - e[0]) / e[2] < tol
+    assert abs(e[2] - e[0]) / e[2] < tol
 
 
 @pytest.mark.parametrize("degree, segments", [(1, 200), (2, 40), (3, 24)])
@@ -52,19 +55,23 @@ def test_radau_and_hermite_simpson_agree(config, planner, degree, segments):
         # degree 1 is implicit Euler, first order: even 200 intervals miss the destination by ~290 m
         # in re-simulation and are rejected, but its energy must be the right one
         assert b.ok or (degree == 1 and b.status == "RESIM_MISS"), b.message
-        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=2e-3 if degree == 1 else 1e-4)
-        assert abs(b.summary.resim_energy_rel) < 1e-3
+        # measured: degree 1 8.0e-4, degree 2 3.4e-8, degree 3 1.3e-9 (ny-headwind; table-7 closer)
+        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=2e-3 if degree == 1 else 4e-7)
+        assert abs(b.summary.resim_energy_rel) < 5e-9   # measured 4.4e-10
 
 
 def test_resimulation_reproduces_the_plan(planner):
     for route in (NY_HEAD, T7):
         r = planner.plan(mission_of(route), paper_wind(route.wind), "wind_optimal", "fixed")
-        assert r.summary.resim_miss_m < 1e-3 * mission_of(route).distance_m()
-        assert abs(r.summary.resim_energy_rel) < 1e-4
+        # measured: misses 0.45 m (ny-headwind) and 0.02 m, energy 4.5e-11 and 2e-13; the planner rejects
+        # above 0.1 % of the route (55-93 m) and 1e-3 in energy
+        assert r.summary.resim_miss_m < 5.0
+        assert abs(r.summary.resim_energy_rel) < 5e-10
         # an independent invariant: the along-path integral of ground speed is the track length
+        # (trapezoid over the plan's samples: measured 7.4e-5 and 2.5e-5)
         tr = r.trajectory
         track = np.trapezoid(tr.ground_speed_mps, tr.t_s)
-        assert track == pytest.approx(r.ground_track_distance_m, rel=2e-3)
+        assert track == pytest.approx(r.ground_track_distance_m, rel=7e-4)
 
 
 @pytest.mark.parametrize("route", [NY_HEAD, T7, {r.scenario: r for r in routes("ny")}["tailwind"]],
@@ -166,7 +173,8 @@ def test_random_ny_routes_wind_optimal_never_worse_than_baseline(planner, config
     gc = planner.plan(m, w, "great_circle", "fixed")
     assert wo.ok and gc.ok, (wo.message, gc.message)
     assert wo.summary.energy_MJ <= base.summary.energy_MJ * (1 + 1e-6)
-    assert gc.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=2e-3)
+    # measured over 40 random routes: 9.3e-7 (10 x that)
+    assert gc.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-5)
 
 
 def test_bad_missions_are_reported_not_raised(planner):

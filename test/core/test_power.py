@@ -5,11 +5,12 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 
 from evtol_wind_planner import atmosphere, power
 from evtol_wind_planner.config import load_config
 from evtol_wind_planner.power import CASADI, NUMPY
+
+from independent_flight import eq10_induced_velocity, momentum_theory
 
 # Hand calculation, level unaccelerated flight at V = 50.41 m/s, ISA 487.68 m (printed to 4 figures; the
 # tests below redo it in double precision with `momentum_theory`):
@@ -25,38 +26,6 @@ HAND_kW = {"induced_W": 61.54, "parasite_W": 89.70, "profile_W": 6.10, "total_W"
 # smallest effect it must catch (dropping eq. 10's 2 V sin(alpha) v_i^3 term moves v_i by 1.5e-3 rel).
 EXACT_REL = 1e-14
 G = atmosphere.STANDARD_GRAVITY_MPS2
-
-
-def eq10_induced_velocity(V, sin_alpha, vh):
-    """Eq. 10 as printed, v_i = v_h^2 / sqrt((V cos a)^2 + (V sin a + v_i)^2), solved by bracketing
-    (scipy.optimize.brentq) - not the quartic power.py solves."""
-    cos_alpha = math.sqrt(1.0 - sin_alpha ** 2)
-    f = lambda v: v - vh ** 2 / math.hypot(V * cos_alpha, V * sin_alpha + v)  # noqa: E731
-    return brentq(f, 1e-12, vh, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
-
-
-def momentum_theory(ac, rho, V, bank_rad):
-    """Level, unaccelerated flight at airspeed V in a coordinated bank phi, from first principles.
-
-    Trim: horizontal force D along the flight path, vertical m g, and the centripetal force of the turn,
-    F_y = tan(phi) sqrt(D^2 + (m g)^2); T = sqrt(D^2 + (m g)^2) / cos(phi). The air stream meets the
-    thrust axis at sin(alpha) = D / T (its component along the axis). P = kappa T v_i + T V sin(alpha)
-    + profile (eqs. 12-16), T V sin(alpha) = D V.
-    """
-    m = ac.mass_kg
-    D = ac.drag_area_m2 * 0.5 * rho * V ** 2
-    horiz = math.hypot(D, m * G)
-    T = horiz / math.cos(bank_rad)
-    sin_alpha = D / T
-    vh = math.sqrt(T / ac.rotor_count / (2.0 * rho * ac.rotor_disk_area_m2))
-    vi = eq10_induced_velocity(V, sin_alpha, vh)
-    omega_R = ac.rotor_speed_radps * ac.rotor_radius_m
-    profile = (rho * ac.rotor_disk_area_m2 * omega_R ** 3 * ac.solidity * ac.mean_blade_drag_coefficient
-               * ac.profile_power_factor / 8.0)
-    out = {"induced_W": ac.induced_power_factor * T * vi, "parasite_W": T * V * sin_alpha, "profile_W": profile}
-    out["total_W"] = sum(out.values())
-    turn_rate = math.tan(bank_rad) * horiz / (m * V)   # F_y = m V dpsi/dt (eq. 2)
-    return out, dict(T=T, sin_alpha=sin_alpha, vh=vh, vi=vi, D=D, turn_rate=turn_rate)
 
 
 @pytest.fixture(scope="module")
