@@ -33,6 +33,33 @@ def rid():
     return f"{next(_next)}.000000000"
 
 
+PLAN_TOPICS = {"~/path": "_path_pub", "~/path_geodetic": "_geo_pub", "~/enu_origin": "_origin_pub",
+               "~/markers": "_marker_pub"}
+
+
+class PublishRecorder:
+    """Stands in for one of the node's publishers: keeps every message (or CDR bytes), then publishes it."""
+
+    def __init__(self, pub):
+        self.pub, self.msgs = pub, []
+
+    def publish(self, msg):
+        self.msgs.append(msg)
+        self.pub.publish(msg)
+
+    def __getattr__(self, name):
+        return getattr(self.pub, name)
+
+
+def record_publications(live, monkeypatch) -> dict:
+    """Every message the node publishes on its plan topics from now on (topic -> PublishRecorder)."""
+    recorders = {}
+    for topic, attr in PLAN_TOPICS.items():
+        recorders[topic] = PublishRecorder(getattr(live.node, attr))
+        monkeypatch.setattr(live.node, attr, recorders[topic])
+    return recorders
+
+
 # -- mission requests --------------------------------------------------------------------------------
 def _set(path, k, **xyz):
     for axis, v in xyz.items():
@@ -89,10 +116,10 @@ MISSION_CASES = {
 
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("case", list(MISSION_CASES))
-def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, case):
+def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, monkeypatch, case):
     mutate, status, patterns = MISSION_CASES[case]
     r = rid()
-    n_paths = live.node._counts["published"]
+    published = record_publications(live, monkeypatch)
     live.node._on_mission(mutate(ny_path(r)))
     rep = live.wait_report(r)
     v = status_values(rep)
@@ -104,16 +131,21 @@ def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, ca
     assert v["iterations"] == "" and v["energy_MJ"] == ""          # refused before any solve
     live.wait_idle()
     assert len(live.statuses(r)) == 1                               # exactly one report
-    assert live.node._counts["published"] == n_paths                # nothing published
+    assert {t: rec.msgs for t, rec in published.items()} == {t: [] for t in PLAN_TOPICS}   # nothing published
 
 
 @pytest.mark.timeout(300)
-def test_departures_within_the_tolerance_and_in_the_future_are_planned(live):
-    for t in (now_s() - 10.0, now_s() + 3600.0, 0.0):
+def test_departures_within_the_tolerance_and_in_the_future_are_planned(live, monkeypatch):
+    published = record_publications(live, monkeypatch)
+    for k, t in enumerate((now_s() - 10.0, now_s() + 3600.0, 0.0)):
         r = rid()
         live.node._on_mission(_stamp(ny_path(r), t) if t else ny_path(r))
         rep = live.wait_report(r)
         assert status_values(rep)["status"] == "OK" and rep.level == OK, rep.message
+        live.wait_idle()
+        # each OK topic request publishes its plan once on every plan topic (what the malformed-mission
+        # test counts, so that it can see a publication)
+        assert [len(rec.msgs) for rec in published.values()] == [k + 1] * len(PLAN_TOPICS)
 
 
 @pytest.mark.timeout(120)
@@ -132,6 +164,29 @@ def test_malformed_get_plan_is_answered_empty_with_a_report(live):
     rep = live.wait_report(r)
     assert status_values(rep)["status"] == "INVALID_MISSION" and rep.level == ERROR
     assert "start.pose.position.y (latitude deg): 123.0 outside" in rep.message
+
+
+@pytest.mark.timeout(120)
+def test_a_good_get_plan_is_answered_but_never_published(live, monkeypatch):
+    """~/get_plan answers only its caller: an OK plan, nothing on the plan topics."""
+    import time
+
+    published = record_publications(live, monkeypatch)
+    req = GetPlan.Request()
+    p = ny_path("0.000000000")
+    req.start, req.goal = p.poses[0], p.poses[-1]
+    r = rid()
+    req.goal.header.stamp = s_to_time(float(r.split(".")[0]))
+    coro = live.node._on_get_plan(req, GetPlan.Response())  # drive the coroutine as an executor would
+    deadline = time.monotonic() + 100.0
+    with pytest.raises(StopIteration) as done:
+        while time.monotonic() < deadline:
+            coro.send(None)
+            time.sleep(0.01)  # polling the awaited future with a bound, not a synchronisation sleep
+    assert len(done.value.value.plan.poses) > 10
+    assert status_values(live.wait_report(r))["status"] == "OK"
+    live.wait_idle()
+    assert {t: rec.msgs for t, rec in published.items()} == {t: [] for t in PLAN_TOPICS}
 
 
 # -- wind fields -------------------------------------------------------------------------------------
