@@ -152,3 +152,21 @@ def test_differentiable_root_has_the_implicit_derivative():
         g_u = 4 * u ** 3 + 6 * v * s * u ** 2 + 2 * v ** 2 * u
         g_v = 2 * s * u ** 3 + 2 * v * u ** 2
         assert float(dvi(v)) == pytest.approx(-g_v / g_u, rel=1e-8)
+
+
+@pytest.mark.parametrize("bank_deg", [0.0, 15.0, 30.0])
+def test_resimulation_power_in_a_steady_turn_follows_momentum_theory(config, ac, rho, bank_deg):
+    """The re-simulation (eqs. 1-4 integrated by CVODES) in a steady level turn at V_cruise, controls held
+    at the trim of momentum theory: airspeed constant, energy = P t. A constant integrand is integrated
+    exactly (measured 6e-16), so 1e-12 only allows for rounding over the steps."""
+    from evtol_wind_planner.simulate import Resimulator
+    from evtol_wind_planner.wind import calm
+
+    V, phi, duration_s = ac.cruise_airspeed_mps, math.radians(bank_deg), 120.0
+    ref, r = momentum_theory(ac, rho, V, phi)
+    theta = math.asin(r["sin_alpha"] / math.cos(phi))     # cos(phi) sin(theta) = D / T
+    sim = Resimulator(np.array([0.0, 0.5, 1.0]), [np.array([0, 1, 2])], calm(), config)
+    out = sim.run(np.full(3, r["T"]), np.full(3, theta), np.full(3, phi), 0.0, duration_s, 0.7, -1.3, V, 0.0,
+                  calm(), 0.7, -1.29, 1.0)
+    assert out.final_airspeed_mps == pytest.approx(V, abs=1e-9)
+    assert out.energy_J == pytest.approx(ref["total_W"] * duration_s, rel=1e-12)
