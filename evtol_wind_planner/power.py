@@ -11,10 +11,10 @@ Conventions
   thrust axis (the disk's normal) divided by V, positive when the disk is tilted into the free stream.
   In level flight the free stream is -V along the heading and the thrust axis is
   (cos phi sin theta, sin phi, cos phi cos theta) in (forward, right, up) axes, so
-  sin(alpha) = cos(phi) sin(theta) (:func:`level_flight_sin_alpha`); with eq. 1 at dV/dt = 0 this is
-  D / T, and eq. 14 gives T V sin(alpha) = D V in a turn as in straight flight. (alpha = theta, the
-  tip-path-plane pitch alone, holds only for phi = 0: in a 30 deg bank at V_cruise it overstates the
-  parasite power by 1 / cos(phi), 103.6 kW against 89.7 kW.)
+  sin(alpha) = cos(phi) sin(theta) (:func:`level_flight_sin_alpha`); by eq. 1 at dV/dt = 0 (no wind-rate
+  terms) this is D / T, and eq. 14 gives T V sin(alpha) = D V in a turn as in straight flight.
+  (alpha = theta, the tip-path-plane pitch alone, holds only for phi = 0: in a 30 deg bank at V_cruise it
+  overstates the parasite power by 1 / cos(phi), 103.6 kW against 89.7 kW.)
 * ``thrust_N`` is the net thrust T of all rotors (eq. 6: T = n T_rotor, rotors identical).
 * Induced power (eq. 13) sums over the rotors: kappa * n * T_rotor * v_i = kappa T v_i.
 * Profile power is eq. 15/16 exactly as printed: rho A_rotor (Omega R)^3 sigma C_d F_P / 8, a single
