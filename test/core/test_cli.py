@@ -23,7 +23,7 @@ def test_plan_json_table_7_from_any_directory():
     out = json.loads(r.stdout)
     assert set(out) == KEYS
     assert out["mode"] == "wind_optimal" and out["speed"] == "fixed" and out["solver_status"] == "OK"
-    assert out["duration_s"] == pytest.approx(1413.76, rel=5e-3)
+    assert out["duration_s"] == pytest.approx(1413.76, rel=2e-3)   # the paper's Table 7; measured -0.10 %
 
 
 def test_plan_baseline_uniform_wind_by_hand():
@@ -32,8 +32,10 @@ def test_plan_baseline_uniform_wind_by_hand():
             "--mode", "baseline", "--json")
     out = json.loads(r.stdout)
     d_m = 0.5 * 3.141592653589793 / 180 * (6371008.8 + 487.68)
-    assert out["duration_s"] == pytest.approx(d_m / 60.41, rel=1e-6)
-    assert out["energy_MJ"] == pytest.approx(157.3375e3 * d_m / 60.41 / 1e6, rel=1e-4)
+    assert out["duration_s"] == pytest.approx(d_m / 60.41, rel=1e-12)   # measured 5e-15
+    # 157337.4913 W: momentum theory at V_cruise (test_power); the output has 17 digits, the quadrature is
+    # exact for a constant power: measured 2.9e-10 off (the hand value's rounding)
+    assert out["energy_MJ"] == pytest.approx(157337.4913 * d_m / 60.41 / 1e6, rel=3e-9)
 
 
 @pytest.mark.parametrize("args, needle", [

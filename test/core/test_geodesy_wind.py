@@ -61,8 +61,10 @@ def test_paper_winds_at_their_vertiports():
     assert 26 < float(wn) < 31 and abs(float(we)) < 3
     # eqs. 28-29: W_N = +15 at the origin, -15 at the destination (to rounding of the printed coefficients)
     sim = paper_wind("dfw-simulated")
-    assert float(sim.wind_mps(R(32.901767), R(-97.193954))[0]) == pytest.approx(15.0, abs=0.2)
-    assert float(sim.wind_mps(R(32.897850), R(-96.204208))[0]) == pytest.approx(-15.0, abs=0.2)
+    for lon_deg, printed in ((-97.193954, 15.0), (-96.204208, -15.0)):
+        wn = float(sim.wind_mps(R(32.9), R(lon_deg))[0])
+        assert wn == pytest.approx(-1736.68 * R(lon_deg) - 2931.03, abs=1e-9)   # eq. 28 by hand
+        assert wn == pytest.approx(printed, abs=0.01)      # +14.995 / -15.005: the printed coefficients' rounding
     with pytest.raises(WindError, match="unknown"):
         paper_wind("la")
 
