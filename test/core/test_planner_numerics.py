@@ -103,7 +103,7 @@ def test_grid_edge_end_points_plan_like_the_analytic_field(planner):
         m = Mission.from_degrees((40.1, -74.3), dest)
         a, b = planner.plan(m, w), planner.plan(m, g)
         assert a.ok and b.ok, (dest, b.message)
-        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-6)
+        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=3e-10)   # measured 2.9e-11
 
 
 def test_warm_start_only_from_a_valid_plan_of_the_same_structure(config):
@@ -124,13 +124,13 @@ def test_cached_and_warm_plans_equal_cold_plans(config):
     first = cold.plan(m, w)
     again = cold.plan(m, w)  # the NLP is built once and reused
     assert len(cold.solvers) == 1
-    assert again.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-6)
+    assert again.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-12)   # measured: identical
     shifted = paper_wind("ny")
     shifted = dataclasses.replace(shifted, a_N=shifted.a_N + 2.0)
     warm = cold.plan(m, shifted, warm_start=first)
     fresh = Planner(config).plan(m, shifted)
     assert warm.ok and fresh.ok
-    assert warm.summary.energy_MJ == pytest.approx(fresh.summary.energy_MJ, rel=1e-6)
+    assert warm.summary.energy_MJ == pytest.approx(fresh.summary.energy_MJ, rel=2e-12)   # measured 2e-13
     assert warm.summary.energy_MJ != pytest.approx(first.summary.energy_MJ, rel=1e-3)
 
 
@@ -157,7 +157,8 @@ def test_local_optimum_guard_recovers_from_a_bad_guess(config, monkeypatch):
     base = fly_great_circle(m, w, config)
     assert bad.status == "OK_RETRIED", bad.message
     assert bad.summary.energy_MJ <= base.summary.energy_MJ * (1 + 1e-6)
-    assert bad.summary.energy_MJ == pytest.approx(good.summary.energy_MJ, rel=1e-4)
+    # re-solved from the great-circle solution it lands on the same optimum: measured identical
+    assert bad.summary.energy_MJ == pytest.approx(good.summary.energy_MJ, rel=1e-9)
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -203,7 +204,7 @@ def test_gridded_wind_reproduces_the_analytic_field(planner):
     m = mission_of(NY_HEAD)
     a, b = planner.plan(m, ny), planner.plan(m, grid)
     assert b.ok, b.message
-    assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-8)
+    assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=3e-11)   # measured 2.8e-12
     n = len(planner.solvers)
     other = GridWind.sample(dataclasses.replace(ny, a_N=ny.a_N + 3.0), lat, lon)
     c = planner.plan(m, other)
@@ -230,12 +231,14 @@ def test_time_varying_wind_rate_terms(config):
         r = Planner(cfg).plan(m, field, "wind_optimal")
         base = fly_great_circle(m, field, cfg)
         assert r.ok, r.message
-        assert r.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-4)
+        # measured 2.7e-11 without the rate terms (constant power), 3.6e-5 with them (the power then varies,
+        # and the baseline integrates a time-varying wind's P dt by the trapezoid rule: the likely part)
+        assert r.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-4 if rates else 3e-10)
         energies[rates] = r.summary.energy_MJ
     # the extra horizontal force m dW/dt (dW/dt = 20/3600 m/s^2) costs parasite-like power m (dW/dt) V
     # over the flight: 2940 * 0.005556 * 50.41 * 1043.6 s = 0.859 MJ (induced power changes are second order)
     extra = 2940 * (20 / 3600) * 50.41 * r.summary.duration_s / 1e6
-    assert energies[True] - energies[False] == pytest.approx(extra, rel=0.02)
+    assert energies[True] - energies[False] == pytest.approx(extra, rel=1e-2)   # measured 0.36 % below
 
 
 def test_time_varying_baseline_does_not_depend_on_the_epoch(config):

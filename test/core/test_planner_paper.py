@@ -48,8 +48,9 @@ def test_dfw_uniform_wind_optimal_equals_great_circle(planner, config, route):
     m, _, wo, gc = plan_pair(planner, route)
     # a uniform wind: the great circle is optimal; measured: equal to 1.7e-7 (IPOPT's tolerance)
     assert wo.summary.energy_MJ == pytest.approx(gc.summary.energy_MJ, rel=2e-6)
+    # measured: the wind-optimal path strays up to 14 m (a flat optimum), the great circle 3.5e-5 m
     assert np.max(cross_track_m(m, wo.trajectory, config.aircraft.cruise_altitude_m)) < 50.0
-    assert np.max(cross_track_m(m, gc.trajectory, config.aircraft.cruise_altitude_m)) < 1.0
+    assert np.max(cross_track_m(m, gc.trajectory, config.aircraft.cruise_altitude_m)) < 4e-4
 
 
 def test_table_7_simulated_wind(planner, config):
