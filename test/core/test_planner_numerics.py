@@ -136,7 +136,7 @@ def test_cached_and_warm_plans_equal_cold_plans(config):
 
 def test_local_optimum_guard_recovers_from_a_bad_guess(config, monkeypatch):
     """A heading guess that winds once around (what a naive 2 pi unwrap of the guess produces) converges
-    to a local optimum that flies a loop: 231.7 MJ on Table 7's route against 224.8 MJ for the great circle
+    to a local optimum that flies a loop: 231.2 MJ on Table 7's route against 224.8 MJ for the great circle
     (measured). The guard must notice and return a plan no worse than the baseline."""
     p = Planner(config)
     m, w = mission_of(T7), paper_wind("dfw-simulated")
