@@ -32,6 +32,9 @@ STATUS_CODES = {
     "DEPARTURE_IN_PAST": "the request's departure time lies further in the past than max_departure_lag_s; not planned",
 }
 
+# where a request's latency went (ms, ``details`` keys), as far as the server can see it: waiting in the
+# queue, the core's plan (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
+TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
 SUMMARY_KEYS = ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations",
                 "solve_time_ms", "resim_miss_m")
 

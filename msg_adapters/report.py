@@ -1,5 +1,8 @@
 """A :class:`~evtol_wind_planner.result.PlanResult` (a plan or a failure) -> diagnostic_msgs (``~/plan_report``).
 
+Also the planner's ``/diagnostics`` entries from a :class:`~evtol_wind_planner.service.ServiceStatus`
+(:func:`service_diagnostics`).
+
 One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED, or an OK plan
 whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
 ``message`` ``"<STATUS>: <readable reason>"``; ``hardware_id`` the node name; key-values :data:`REPORT_KEYS`
@@ -14,7 +17,8 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 
-from evtol_wind_planner.result import STATUS_CODES, PlanResult
+from evtol_wind_planner.result import STATUS_CODES, TIMING_KEYS, PlanResult
+from evtol_wind_planner.service import ServiceStatus
 
 from .errors import AdapterError
 from .stamps import s_to_time
@@ -22,9 +26,6 @@ from .stamps import s_to_time
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
                "plan_time_ms", "queue_wait_ms", "publish_ms")
-# where a request's latency went (ms), as far as the node can see it: waiting in the queue, the core's plan
-# (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
-TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
 _WARN = ("SUPERSEDED",)
 
 
@@ -58,6 +59,38 @@ def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
 
 def report_array(statuses, stamp_s: float) -> DiagnosticArray:
     return DiagnosticArray(header=Header(stamp=s_to_time(stamp_s)), status=list(statuses))
+
+
+def service_diagnostics(s: ServiceStatus, node_name: str) -> list[DiagnosticStatus]:
+    """The planner's two /diagnostics entries: ``"<node>: planner"`` (lifecycle state, queue, counters, the
+    last plan; level OK when active, else WARN) and ``"<node>: wind field"`` (source, age, rejections; WARN
+    when stale, ERROR after a rejected cloud)."""
+    kv = lambda k, v: KeyValue(key=k, value=str(v))  # noqa: E731
+    last, p = s.last, s.params
+    planner = DiagnosticStatus(
+        level=DiagnosticStatus.OK if s.state == "active" else DiagnosticStatus.WARN, name=f"{node_name}: planner",
+        hardware_id=node_name, message=f"{s.state}; {s.queue_length} queued",
+        values=[kv("lifecycle state", s.state), kv("mode", p["mode"]), kv("speed", p["speed"]),
+                kv("queue length", s.queue_length), kv("queue size", p["queue_size"]),
+                kv("requests received", s.received), kv("plans OK", s.ok), kv("requests failed", s.failed),
+                kv("last status", last.status if last else ""),
+                kv("last energy (MJ)", f"{last.summary.energy_MJ:.3f}" if last and last.summary else ""),
+                kv("last solve time (ms)", f"{last.summary.solve_time_ms:.1f}" if last and last.summary else "")])
+    age = s.wind_age_s
+    since = s.now_s - s.wind_received_s if s.wind_from_topic else None
+    text = "from wind_field" if s.wind_from_topic else "embedded default"
+    if s.wind_stale:
+        text += f"; stale wind: {age:.1f} s old (max_wind_age_s {p['max_wind_age_s']:g} s)"
+    if s.wind_error:
+        text = f"{s.wind_error}; keeping the previous field ({text})"
+    wind = DiagnosticStatus(
+        level=DiagnosticStatus.ERROR if s.wind_error else DiagnosticStatus.WARN if s.wind_stale else DiagnosticStatus.OK,
+        name=f"{node_name}: wind field", hardware_id=node_name, message=text,
+        values=[kv("wind source", s.wind.describe()), kv("from topic", s.wind_from_topic),
+                kv("wind age (s)", f"{age:.1f}" if age is not None else ""),
+                kv("received (s ago)", f"{since:.1f}" if since is not None else ""),
+                kv("clouds rejected", s.winds_rejected)])
+    return [planner, wind]
 
 
 def status_values(status: DiagnosticStatus) -> dict:

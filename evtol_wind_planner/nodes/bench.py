@@ -26,7 +26,7 @@ from evtol_wind_planner.mission import Mission
 from msg_adapters.mission import mission_to_path
 from msg_adapters.report import status_values
 
-from .harness import Probe, start_nodes, stop_nodes
+from .client import Probe, start_nodes, stop_nodes
 
 ORIGIN, DEST = (40.703869, -74.176071), (40.203523, -74.176071)
 

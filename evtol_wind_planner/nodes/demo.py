@@ -23,7 +23,7 @@ from evtol_wind_planner.paper import routes
 from msg_adapters.mission import mission_to_path
 from msg_adapters.report import status_values
 
-from .harness import Probe, start_nodes, stop_nodes
+from .client import Probe, start_nodes, stop_nodes
 
 ALT_M = 487.68
 PLANNERS = {"wind-optimal": "wind_optimal_planner", "great-circle": "great_circle_planner"}

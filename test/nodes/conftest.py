@@ -6,7 +6,7 @@ import zlib
 
 import pytest
 
-from evtol_wind_planner.nodes.harness import Probe, start_nodes, stop_nodes
+from evtol_wind_planner.nodes.client import Probe, start_nodes, stop_nodes
 
 
 def _domain_id(module_name: str) -> int:

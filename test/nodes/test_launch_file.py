@@ -18,7 +18,7 @@ def _launch_nodes():
 
 
 def test_launch_file_starts_every_console_script_with_its_node_name():
-    from evtol_wind_planner.nodes.harness import NODE_NAMES
+    from evtol_wind_planner.nodes.client import NODE_NAMES
 
     scripts = set(re.findall(r'"(\w+_node) = evtol_wind_planner\.nodes\.', (ROOT / "setup.py").read_text()))
     nodes = _launch_nodes()

@@ -85,9 +85,8 @@ class LiveNode:
         """The queue is empty and the worker is not solving (the last job's report is out)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            with self.node._cv:
-                if not self.node._queue:
-                    break
+            if not self.node.service.status().queue_length:
+                break
             time.sleep(0.01)  # polling a condition with a bound, not a synchronisation sleep
         else:
             raise TimeoutError("queue did not drain")
@@ -99,7 +98,7 @@ class LiveNode:
         return {s.name.split(": ", 1)[1]: s for s in self.diag.msgs[n].status}
 
     def close(self):
-        self.node._stop_worker(join=False)
+        self.node.service.stop(join=False)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.ctx)
 

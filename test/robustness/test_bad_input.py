@@ -92,7 +92,7 @@ MISSION_CASES = {
 def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, case):
     mutate, status, patterns = MISSION_CASES[case]
     r = rid()
-    n_paths = live.node._counts["published"]
+    n_paths = live.node.paths_published
     live.node._on_mission(mutate(ny_path(r)))
     rep = live.wait_report(r)
     v = status_values(rep)
@@ -104,7 +104,7 @@ def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, ca
     assert v["iterations"] == "" and v["energy_MJ"] == ""          # refused before any solve
     live.wait_idle()
     assert len(live.statuses(r)) == 1                               # exactly one report
-    assert live.node._counts["published"] == n_paths                # nothing published
+    assert live.node.paths_published == n_paths                # nothing published
 
 
 @pytest.mark.timeout(300)
@@ -234,16 +234,16 @@ WIND_CASES = {
 def test_malformed_wind_fields_are_rejected_with_the_reason_and_the_last_good_field_is_kept(live):
     good = grid_to_cloud(_grid(valid=now_s()))
     live.node._on_wind(good)
-    kept = live.node._wind
+    kept = live.node.service.status().wind
     assert kept.name.startswith("wind_field@")
     d = live.diagnostics()["wind field"]
     assert d.level == OK and d.message == "from wind_field"
-    n0 = live.node._wind_rejected
+    n0 = live.node.service.status().winds_rejected
     for k, (make, patterns) in enumerate(WIND_CASES.items()):
         name, (build, pats) = make, patterns
         live.node._on_wind(build())
-        assert live.node._wind is kept, name                     # the last good field stays in use
-        assert live.node._wind_rejected == n0 + k + 1, name
+        assert live.node.service.status().wind is kept, name                     # the last good field stays in use
+        assert live.node.service.status().winds_rejected == n0 + k + 1, name
         d = live.diagnostics()["wind field"]
         assert d.level == ERROR, name
         assert d.message.startswith("last wind_field rejected: "), (name, d.message)
@@ -377,13 +377,13 @@ def test_an_exception_inside_a_solve_is_a_solver_error_and_the_worker_survives(l
 @pytest.mark.timeout(120)
 def test_a_wind_grid_larger_than_max_wind_grid_points_is_rejected_before_unpacking(live):
     live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
-    kept = live.node._wind
+    kept = live.node.service.status().wind
     big = _grid(extent=2_020_000.0)                   # 10 km spacing over 2020 km: 203 x 203 points
     m = grid_to_cloud(big)
     n = m.height * m.width
     assert n > 40401
     live.node._on_wind(m)
-    assert live.node._wind is kept
+    assert live.node.service.status().wind is kept
     d = live.diagnostics()["wind field"]
     assert d.level == ERROR
     assert f"height x width: {m.height} x {m.width} = {n} points exceeds max_wind_grid_points 40401" in d.message

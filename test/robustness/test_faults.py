@@ -18,7 +18,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from evtol_wind_planner.nodes.harness import Probe, start_nodes, stop_nodes
+from evtol_wind_planner.nodes.client import Probe, start_nodes, stop_nodes
 from msg_adapters.report import status_values
 
 from robust_helpers import domain_for, now_s, ny_path

@@ -16,7 +16,7 @@ from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 
-from evtol_wind_planner.nodes.harness import Probe, start_nodes, stop_nodes
+from evtol_wind_planner.nodes.client import Probe, start_nodes, stop_nodes
 from evtol_wind_planner.result import STATUS_CODES
 from msg_adapters.report import status_values
 
@@ -55,9 +55,9 @@ def test_8000_malformed_messages_in_process():
         statuses = collections.Counter(status_values(by_id[r][0])["status"] for r in ids)
         assert set(statuses) <= set(STATUS_CODES)
         print(f"\nin-process fuzz: {len(ids)} missions + {n_clouds} clouds sent in {sent_s:.1f} s; "
-              f"reports {dict(statuses)}; clouds rejected {live.node._wind_rejected}, "
-              f"accepted {n_clouds - live.node._wind_rejected}")
-        assert live.node._wind_rejected > n_clouds * 0.5
+              f"reports {dict(statuses)}; clouds rejected {live.node.service.status().winds_rejected}, "
+              f"accepted {n_clouds - live.node.service.status().winds_rejected}")
+        assert live.node.service.status().winds_rejected > n_clouds * 0.5
         # still serving: a good field and a good request
         live.node._on_wind(fuzz.good_cloud())
         live.node._on_mission(ny_path("9999999.000000000"))

@@ -104,7 +104,7 @@ def test_other_callbacks_run_while_get_plan_waits_for_the_worker(monkeypatch):
         assert len(reports.by_id[HELD]) == 1  # exactly one report for the service request
     finally:
         release.set()
-        node._stop_worker(join=False)
+        node.service.stop(join=False)
         rclpy.try_shutdown(context=ctx)
         spin.join(timeout=10)
         ex.shutdown(timeout_sec=2)

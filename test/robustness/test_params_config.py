@@ -14,7 +14,7 @@ import rclpy
 from rclpy.parameter import Parameter
 
 from evtol_wind_planner.config import config_dir
-from evtol_wind_planner.nodes.harness import executable, node_env
+from evtol_wind_planner.nodes.client import executable, node_env
 from evtol_wind_planner.nodes.planner_node import PlannerNode
 
 from robust_helpers import domain_for

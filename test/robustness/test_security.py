@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from evtol_wind_planner.nodes.harness import executable, node_env
+from evtol_wind_planner.nodes.client import executable, node_env
 
 from robust_helpers import domain_for
 

@@ -1,4 +1,6 @@
-"""Start the three nodes as processes and talk to them from an rclpy node (``make demo`` and the launch tests).
+"""The probe client of the ROS interface (not a node of the system): start the three nodes as processes and
+talk to them from an rclpy node in this process. Used by ``make demo`` (``nodes/demo.py``), the benchmark
+(``nodes/bench.py``, ``benchmarks/bench_plan.py``) and the node and robustness tests.
 
 Processes get their own ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``. The
 :class:`Probe` is an rclpy node spinning on a background thread; it collects messages per topic and waits on

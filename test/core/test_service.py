@@ -1,0 +1,288 @@
+"""The request queue and its worker (evtol_wind_planner.service) as plain Python: no rclpy, no solver.
+
+The planner is a stand-in function, publishing and reporting append to lists; every rule of the README's
+"ROS 2 interface" queue section is exercised through the public API (submit, queued, configure, ...).
+"""
+
+import math
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.result import PlanResult
+from evtol_wind_planner.service import Job, PlanService, wind_age
+from evtol_wind_planner.wind import uniform
+
+PARAMS = {"mode": "wind_optimal", "speed": "fixed", "default_wind": "calm", "queue_size": 2,
+          "max_request_age_s": 60.0, "solve_time_limit_s": 5.0, "max_departure_lag_s": 300.0,
+          "max_wind_age_s": 3600.0}
+NOW_S = 1_700_000_000.0                      # the host clock the service is given (epoch s)
+
+
+class StampedWind:
+    """A stand-in field with a valid time (the service reads only ``valid_time_s`` and ``describe()``)."""
+
+    def __init__(self, valid_time_s, name="wind_field@x"):
+        self.valid_time_s, self.name = valid_time_s, name
+
+    def describe(self):
+        return self.name
+
+
+def _mission(rid, lon=-73.5, departure_s=NOW_S):
+    return Mission.from_degrees((40.7, -74.2), (40.7, lon), departure_time_s=departure_s, request_id=rid)
+
+
+def _ok(mission, wind, mode, speed, max_wall_time_s=None):
+    """A stand-in planner: an OK result that records what it was asked (no solve)."""
+    return PlanResult(status="OK", message=f"planned with {wind.describe()}", mode=mode, speed=speed,
+                      wind_source=wind.describe(), request_id=mission.request_id,
+                      details={"asked": (mission.destination_deg[1], max_wall_time_s)})
+
+
+class Host:
+    """What the node would be: lists instead of publishers, a fixed clock."""
+
+    def __init__(self, plan=_ok, **params):
+        self.published, self.reported, self.errors = [], [], []
+        self.plan = plan
+        self.cv = threading.Condition()
+        self.now = NOW_S
+        self.service = PlanService({**PARAMS, **params}, publish=self.publish, report=self.report,
+                                   now_s=lambda: self.now, log_error=self.errors.append, name="test")
+
+    def publish(self, result, wind):
+        self.published.append((result.request_id, wind.name))
+        return time.monotonic()
+
+    def report(self, result):
+        with self.cv:
+            self.reported.append(result)
+            self.cv.notify_all()
+
+    def statuses(self):
+        return [(r.request_id, r.status) for r in self.reported]
+
+    def wait_reports(self, n, timeout_s=30.0):
+        with self.cv:
+            assert self.cv.wait_for(lambda: len(self.reported) >= n, timeout_s), self.statuses()
+
+    def start(self):
+        ok, reason, warm = self.service.configure(lambda: self.plan, _mission("warmup"), timeout_s=30.0)
+        assert ok, reason
+        self.service.activate()
+        return warm
+
+
+@pytest.fixture
+def host():
+    h = Host()
+    yield h
+    h.service.stop()
+
+
+def test_service_module_imports_no_ros():
+    code = ("import sys, evtol_wind_planner.service; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'msg_adapters') or '_msgs' in m))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+def test_unconfigured_service_rejects_with_inactive(host):
+    host.service.submit(Job(_mission("1.000000000"), "topic"))
+    assert host.statuses() == [("1.000000000", "INACTIVE")]
+    assert "unconfigured" in host.reported[0].message
+    assert host.service.queued() == [] and host.published == []
+    assert host.service.status().received == 1 and host.service.status().failed == 1
+
+
+def test_same_request_id_supersedes_in_place_and_overflow_is_reported(host):
+    host.service.activate()                   # active, but no worker: the queue only fills
+    host.service.submit(Job(_mission("1.000000000", lon=-73.5), "topic"))
+    host.service.submit(Job(_mission("2.000000000"), "topic"))
+    host.service.submit(Job(_mission("1.000000000", lon=-73.6), "topic"))    # replaces the first, keeps its place
+    assert host.statuses() == [("1.000000000", "SUPERSEDED")]
+    assert "same id 1.000000000" in host.reported[0].message
+    queued = host.service.queued()
+    assert [m.request_id for m in queued] == ["1.000000000", "2.000000000"]
+    assert queued[0].destination_deg[1] == pytest.approx(-73.6)
+    host.service.submit(Job(_mission("1.000000000"), "service"))   # another kind: not the same request
+    assert host.statuses()[-1] == ("1.000000000", "QUEUE_OVERFLOW")
+    assert "queue full (2 of queue_size 2)" in host.reported[-1].message
+    assert len(host.service.queued()) == 2
+
+
+@pytest.mark.parametrize("rid", ["0.000000000", ""])
+def test_unset_stamps_are_not_ids_and_never_supersede(rid):
+    h = Host(queue_size=3)
+    h.service.activate()
+    h.service.submit(Job(_mission(rid), "topic"))
+    h.service.submit(Job(_mission(rid), "topic"))
+    assert len(h.service.queued()) == 2 and h.reported == []
+
+
+def test_deactivate_reports_every_queued_job_inactive(host):
+    host.service.activate()
+    done = []
+    host.service.submit(Job(_mission("1.000000000"), "topic"))
+    host.service.submit(Job(_mission("2.000000000"), "service", on_done=done.append))
+    host.service.deactivate()
+    assert host.statuses() == [("1.000000000", "INACTIVE"), ("2.000000000", "INACTIVE")]
+    assert "deactivated before this request started" in host.reported[0].message
+    assert host.service.queued() == [] and host.service.status().state == "inactive"
+    assert [j.result.status for j in done] == ["INACTIVE"]      # a waiting service call is answered
+
+
+def test_worker_plans_in_order_publishes_topic_jobs_only_and_answers_service_jobs(host):
+    warm = host.start()
+    assert warm.ok and warm.request_id == "warmup" and host.reported == []   # the warm-up is not reported
+    assert host.service.status().state == "active"
+    answered = threading.Event()
+    job = Job(_mission("2.000000000", lon=-73.7), "service", on_done=lambda j: answered.set())
+    host.service.submit(Job(_mission("1.000000000", lon=-73.6), "topic"))
+    host.service.submit(job)
+    host.wait_reports(2)
+    assert answered.wait(10) and job.result.status == "OK"
+    assert host.statuses() == [("1.000000000", "OK"), ("2.000000000", "OK")]
+    assert host.published == [("1.000000000", "calm")]        # the service answer is not published
+    assert host.reported[0].details["asked"] == (pytest.approx(-73.6), 5.0)   # solve_time_limit_s passed on
+    for r in host.reported:
+        assert r.details["queue_wait_ms"] >= 0
+    assert "publish_ms" in host.reported[0].details and "publish_ms" not in host.reported[1].details
+    s = host.service.status()
+    assert (s.received, s.ok, s.failed, s.last.request_id) == (2, 2, 0, "2.000000000")
+
+
+def test_a_request_that_waited_too_long_is_stale(host):
+    host.start()
+    host.service.update_params({"max_request_age_s": 1.0})
+    host.service.submit(Job(_mission("1.000000000"), "topic", received_s=time.monotonic() - 5.0))
+    host.wait_reports(1)
+    assert host.statuses() == [("1.000000000", "STALE_REQUEST")] and host.published == []
+    assert "more than max_request_age_s 1 s" in host.reported[0].message
+    host.service.update_params({"max_request_age_s": 0.0})     # 0 = no limit
+    host.service.submit(Job(_mission("2.000000000"), "topic", received_s=time.monotonic() - 1e5))
+    host.wait_reports(2)
+    assert host.statuses()[-1] == ("2.000000000", "OK")
+
+
+def test_departure_too_far_in_the_past(host):
+    assert host.service.departure_failure(_mission("1.0", departure_s=NOW_S - 299.0), "poses[0]") is None
+    r = host.service.departure_failure(_mission("1.0", departure_s=NOW_S - 301.0), "poses[0]")
+    assert r.status == "DEPARTURE_IN_PAST"
+    assert "poses[0].header.stamp (departure time)" in r.message and "301.0 s in the past" in r.message
+    host.service.update_params({"max_departure_lag_s": 0.0})
+    assert host.service.departure_failure(_mission("1.0", departure_s=0.0), "start") is None
+
+
+def test_wind_age_from_the_valid_time_or_the_arrival():
+    stamped = StampedWind(1000.0)
+    assert wind_age(stamped, True, 5000.0, 1600.0) == (600.0, "departure time minus the field's valid time")
+    unstamped = StampedWind(None)
+    assert wind_age(unstamped, True, 5000.0, 5250.0)[0] == 250.0
+    assert wind_age(stamped, False, 5000.0, 1600.0) == (None, "")   # embedded default: no age
+
+
+def test_plan_with_an_old_topic_field_carries_its_age_and_a_stale_warning(host):
+    host.start()
+    host.service.set_wind(StampedWind(NOW_S - 7200.0), NOW_S - 10.0)
+    host.service.submit(Job(_mission("1.000000000"), "topic"))
+    host.wait_reports(1)
+    r = host.reported[0]
+    assert r.status == "OK" and r.details["wind_age_s"] == pytest.approx(7200.0)
+    assert r.details["warnings"] == [f"stale wind: {r.wind_source} is 7200.0 s old (departure time minus the "
+                                     f"field's valid time); max_wind_age_s 3600 s"]
+    assert "; WARN stale wind" in r.message
+    s = host.service.status()
+    assert s.wind_from_topic and s.wind_age_s == pytest.approx(7200.0) and s.wind_stale
+    host.service.update_params({"max_wind_age_s": 0.0})
+    assert not host.service.status().wind_stale
+
+
+def test_default_wind_follows_the_parameter_until_a_field_arrives(host):
+    host.service.update_params({"default_wind": "dfw"})
+    assert host.service.status().wind.name == "dfw"
+    assert host.service.reject_wind("bad cloud") == host.service.status().wind.describe()
+    s = host.service.status()
+    assert s.winds_rejected == 1 and s.wind_error == "last wind_field rejected: bad cloud"
+    field = uniform(0.0, 0.0, name="wind_field")
+    host.service.set_wind(field, NOW_S)
+    host.service.update_params({"default_wind": "ny"})
+    s = host.service.status()
+    assert s.wind is field and s.wind_error == "" and s.wind_received_s == NOW_S
+
+
+def test_a_solver_exception_and_a_publish_failure_become_reports():
+    def plan(mission, *a, **kw):
+        if mission.request_id == "1.000000000":
+            raise ZeroDivisionError("boom")
+        return _ok(mission, *a, **kw)
+
+    h = Host(plan=plan)
+    h.start()
+    h.service.submit(Job(_mission("1.000000000"), "topic"))
+    h.wait_reports(1)
+    assert h.statuses() == [("1.000000000", "SOLVER_ERROR")] and h.reported[0].message == "ZeroDivisionError: boom"
+    h.service.stop()
+
+    def bad_publish(result, wind):
+        raise ValueError("stamp 1e30 s does not fit a Time")
+
+    g = Host()
+    g.service = PlanService(PARAMS, publish=bad_publish, report=g.report, now_s=lambda: NOW_S)
+    g.start()
+    g.service.submit(Job(_mission("2.000000000"), "topic"))
+    g.wait_reports(1)
+    r = g.reported[0]
+    assert r.status == "SOLVER_ERROR" and r.message == "plan not publishable: stamp 1e30 s does not fit a Time"
+    assert r.details["queue_wait_ms"] >= 0          # the timing survives the conversion to a failure
+    g.service.stop()
+
+
+def test_a_planner_that_cannot_be_built_fails_the_warm_up():
+    h = Host()
+
+    def make():
+        raise MemoryError("no room")
+
+    ok, reason, warm = h.service.configure(make, _mission("warmup"), timeout_s=30.0)
+    assert not ok and reason == ("warm-up plan failed: RuntimeError: the planner could not be built: "
+                                 "MemoryError: no room")
+    assert warm.status == "SOLVER_ERROR" and h.service.status().state == "unconfigured"
+    assert not h.service.worker_alive
+
+
+def test_one_worker_only_configure_refused_while_the_previous_is_inside_a_solve():
+    entered, release = threading.Event(), threading.Event()
+
+    def held(mission, *a, **kw):
+        if mission.request_id == "held":
+            entered.set()
+            release.wait(30)
+        return _ok(mission, *a, **kw)
+
+    h = Host(plan=held)
+    h.start()
+    h.service.submit(Job(_mission("held"), "topic"))
+    assert entered.wait(10)
+    h.service.stop(join=False)                       # told to stop, but still inside the solve
+    assert h.service.worker_alive
+    ok, reason, _ = h.service.configure(lambda: _ok, _mission("warmup"))
+    assert not ok and reason == "the previous worker is still finishing a solve; configure again later"
+    release.set()
+    h.wait_reports(1)
+    h.service.stop()
+    assert not h.service.worker_alive
+    ok, reason, _ = h.service.configure(lambda: _ok, _mission("warmup"), timeout_s=30.0)
+    assert ok, reason                                # once it has ended, a new worker may start
+    h.service.stop()
+
+
+def test_job_kind_is_checked():
+    with pytest.raises(ValueError, match=r"Job.kind: 'email' unknown"):
+        Job(_mission("1"), "email")
+    assert math.isnan(Job(_mission("1"), "topic").started_s)
