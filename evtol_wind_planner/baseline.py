@@ -27,7 +27,7 @@ from . import geodesy
 from .atmosphere import density_kgpm3
 from .config import Config
 from .mission import Mission
-from .power import NUMPY, cruise_power_W
+from .power import NUMPY, cruise_power_W, wind_rate_along_across
 from .result import PlanResult, Summary, Trajectory
 from .wind import WindField
 
@@ -45,10 +45,8 @@ def geodesic_samples(mission: Mission, n: int):
     f = np.linspace(0.0, 1.0, n)
     lat, lon = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon,
                                           mission.destination_lat, mission.destination_lon, f)
-    p1 = geodesy.unit_vector(mission.origin_lat, mission.origin_lon)
-    p2 = geodesy.unit_vector(mission.destination_lat, mission.destination_lon)
-    normal = np.cross(p1, p2)
-    normal /= np.linalg.norm(normal)
+    normal = geodesy.great_circle_normal(mission.origin_lat, mission.origin_lon, mission.destination_lat,
+                                         mission.destination_lon)
     tangent = np.cross(normal, geodesy.unit_vector(lat, lon))
     north, east = geodesy.north_east_basis(lat, lon)
     course = np.arctan2(np.sum(tangent * east, -1), np.sum(tangent * north, -1))
@@ -162,8 +160,7 @@ def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: s
         lon_dot = vgs * np.sin(course) / (R * np.cos(lat))
         dwn = ev[2] * lat_dot + ev[3] * lon_dot + ev[4]
         dwe = ev[5] * lat_dot + ev[6] * lon_dot + ev[7]
-        along = dwn * np.cos(heading) + dwe * np.sin(heading)
-        across = dwn * np.sin(heading) - dwe * np.cos(heading)
+        along, across = wind_rate_along_across(dwn, dwe, heading, NUMPY)
     terms, trim = cruise_power_W(V, turn_rate, rho, ac, NUMPY, along, across)
     p = terms.total_W
     energy = float(np.trapezoid(p, t)) if wind.varies_in_time else float(

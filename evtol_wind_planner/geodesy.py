@@ -52,6 +52,13 @@ def unit_vector(lat, lon):
     return np.stack([cl * np.cos(lon), cl * np.sin(lon), np.sin(lat)], axis=-1)
 
 
+def great_circle_normal(lat1, lon1, lat2, lon2):
+    """Unit normal p1 x p2 / |p1 x p2| (Earth-centred x, y, z) of the great circle from point 1 to point 2;
+    a point moving from 1 to 2 turns positively about it. Undefined for coincident or antipodal points."""
+    n = np.cross(unit_vector(lat1, lon1), unit_vector(lat2, lon2))
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
 def from_unit_vector(p):
     """(lat, lon) in radians of unit vector(s) ``p`` (last axis x, y, z)."""
     p = np.asarray(p, dtype=float)

@@ -46,7 +46,7 @@ import numpy as np
 from . import geodesy
 from .atmosphere import density_kgpm3
 from .config import Config
-from .power import CASADI, cruise_power_W
+from .power import CASADI, cruise_power_W, wind_rate_along_across
 from .wind import WindField
 
 OMEGA_REF_RADPS = 0.01   # turn-rate scale
@@ -123,8 +123,7 @@ class CruiseOcp:
         if self.spec.wind_rate_terms:  # total derivatives along the flight, for eqs. 1-2
             rates = ca.vertcat(lat_dot, lon_dot, 1.0)
             dwn, dwe = ca.dot(wind[2:5], rates), ca.dot(wind[5:8], rates)
-            along = dwn * ca.cos(psi) + dwe * ca.sin(psi)
-            across = dwn * ca.sin(psi) - dwe * ca.cos(psi)
+            along, across = wind_rate_along_across(dwn, dwe, psi, CASADI)
         terms, trim = cruise_power_W(V, omega, self.rho, ac, CASADI, along, across, q["accel"])
         power_W = terms.total_W
         L, t_ref, V_ref = p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
@@ -191,10 +190,8 @@ class CruiseOcp:
     # ------------------------------------------------------------------------------------------------
     def parameters(self, mission, wind: WindField, t_ref_s: float, V_ref_mps: float) -> np.ndarray:
         L = mission.central_angle_rad()
-        p1 = geodesy.unit_vector(mission.origin_lat, mission.origin_lon)
-        p2 = geodesy.unit_vector(mission.destination_lat, mission.destination_lon)
-        n = np.cross(p1, p2)
-        n /= np.linalg.norm(n)
+        n = geodesy.great_circle_normal(mission.origin_lat, mission.origin_lon, mission.destination_lat,
+                                        mission.destination_lon)
         head = [mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon, L,
                 mission.departure_time_s, t_ref_s, V_ref_mps, *n]
         return np.concatenate([np.asarray(head, float), wind.parameter_vector()])

@@ -155,3 +155,11 @@ def cruise_power_W(airspeed_mps, turn_rate_radps, rho_kgpm3: float, ac: Aircraft
     trim = quasi_steady_trim(airspeed_mps, turn_rate_radps, rho_kgpm3, ac, be,
                              wind_rate_along_mps2, wind_rate_across_mps2, acceleration_mps2)
     return power_terms(airspeed_mps, trim.thrust_N, trim.pitch_rad, rho_kgpm3, ac, be), trim
+
+
+def wind_rate_along_across(dwn_dt_mps2, dwe_dt_mps2, heading_rad, be=NUMPY):
+    """The wind's total rate of change along the flight (dW_N/dt, dW_E/dt; m/s^2) projected on the heading psi:
+    (along, across) = (dW_N/dt cos psi + dW_E/dt sin psi, dW_N/dt sin psi - dW_E/dt cos psi), the
+    ``wind_rate_along_mps2`` / ``wind_rate_across_mps2`` of :func:`quasi_steady_trim` (eqs. 1-2)."""
+    return (dwn_dt_mps2 * be.cos(heading_rad) + dwe_dt_mps2 * be.sin(heading_rad),
+            dwn_dt_mps2 * be.sin(heading_rad) - dwe_dt_mps2 * be.cos(heading_rad))

@@ -23,7 +23,7 @@ import numpy as np
 from . import geodesy
 from .atmosphere import density_kgpm3
 from .config import Config
-from .power import CASADI, drag_N, power_terms
+from .power import CASADI, drag_N, power_terms, wind_rate_along_across
 from .wind import WindField
 
 
@@ -81,14 +81,14 @@ class Resimulator:
         wn, we = wind[0], wind[1]
         lat_dot = (V * ca.cos(psi) + wn) / R                    # eq. 3
         lon_dot = (V * ca.sin(psi) + we) / (R * ca.cos(lat))    # eq. 4
-        dwn = dwe = 0.0
+        along = across = 0.0
         if config.planner.model.include_wind_rate_terms:
             rates = ca.vertcat(lat_dot, lon_dot, 1.0)
             dwn, dwe = ca.dot(wind[2:5], rates), ca.dot(wind[5:8], rates)
+            along, across = wind_rate_along_across(dwn, dwe, psi, CASADI)
         m = ac.mass_kg
-        V_dot = (T * ca.cos(phi) * ca.sin(theta) - drag_N(V, rho, ac)) / m \
-            - dwn * ca.cos(psi) - dwe * ca.sin(psi)                              # eq. 1
-        psi_dot = (T * ca.sin(phi) / m + dwn * ca.sin(psi) - dwe * ca.cos(psi)) / V  # eq. 2
+        V_dot = (T * ca.cos(phi) * ca.sin(theta) - drag_N(V, rho, ac)) / m - along    # eq. 1
+        psi_dot = (T * ca.sin(phi) / m + across) / V                                # eq. 2
         P = power_terms(V, T, theta, rho, ac, CASADI).total_W                    # eq. 16
         ode = tf * ca.vertcat(lat_dot, lon_dot, V_dot, psi_dot, P / 1e6)
         rtol, atol = config.planner.checks.resim_rtol, config.planner.checks.resim_atol

@@ -113,7 +113,8 @@ class PlannerNode(LifecycleNode):
 
         def make_planner():
             from evtol_wind_planner.planner import Planner  # built on the worker thread: it owns the solver
-            return Planner(config).plan
+            planner = Planner(config)
+            return lambda *args, **kw: planner.plan(*args, **kw)   # looked up per call (tests patch Planner.plan)
 
         r = routes("ny")[0]  # warm-up: build the NLP for the embedded wind kind
         warmup = Mission.from_degrees(r.origin_deg, r.destination_deg, request_id="warmup")
