@@ -19,7 +19,7 @@ $(STAMP): $(PYTHON) setup.py $(SOURCES)
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(PYTHON) -m evtol_wind_planner.demo
+	$(PYTHON) -m evtol_wind_planner.nodes.demo
 
 # pyflakes-level checks (unused imports and names, syntax) first: cheap, and they catch dead code
 lint: $(STAMP)

@@ -141,14 +141,16 @@ def _plan_route(args):
 
 def random_ny_routes(n, seed=7):
     from evtol_wind_planner import geodesy
+    from evtol_wind_planner.config import load_aircraft
 
     rng = np.random.default_rng(seed)
+    altitude_m = load_aircraft().cruise_altitude_m
     out = []
     for _ in range(n):
         la0 = math.radians(40.703869 + rng.uniform(-0.1, 0.1))
         lo0 = math.radians(-74.176071 + rng.uniform(-0.1, 0.1))
         la1, lo1 = geodesy.destination_point(la0, lo0, rng.uniform(0, 2 * math.pi),
-                                             rng.uniform(20, 60) * geodesy.METERS_PER_NM, 487.68)
+                                             rng.uniform(20, 60) * geodesy.METERS_PER_NM, altitude_m)
         out.append((la0, lo0, float(la1), float(lo1)))
     return out
 
@@ -211,11 +213,9 @@ def bench_idle_gaps(planner, repeat, gaps_s=(0.0, 0.02, 0.1)):
 
 
 def bench_node_latency(repeat):
-    """(latencies ms, the planner's reported IPOPT times ms), or None without the ROS shell."""
-    try:
-        from evtol_wind_planner.nodes.bench import node_latency  # the ROS shell
-    except ImportError:
-        return None
+    """(latencies ms, the planner's reported IPOPT times ms) through the three node processes."""
+    from evtol_wind_planner.nodes.bench import node_latency  # imported here: only this part needs ROS
+
     return node_latency(repeat)
 
 

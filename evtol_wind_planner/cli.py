@@ -12,6 +12,7 @@ import sys
 
 from .config import ConfigError, load_config
 from .mission import MODES, SPEEDS, Mission, MissionError
+from .studies.cli import add_subcommands
 from .wind import PAPER_WINDS, WindError, paper_wind, uniform
 
 WIND_NAMES = ("calm", *PAPER_WINDS)
@@ -71,12 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
 
-    try:  # the studies extension adds wind-analyze, study, reproduce
-        from .studies.cli import add_subcommands
-    except ImportError:
-        pass
-    else:
-        add_subcommands(sub)
+    add_subcommands(sub)  # wind-analyze, study, reproduce
     return ap
 
 

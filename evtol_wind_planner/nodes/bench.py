@@ -22,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from evtol_wind_planner.config import load_aircraft
 from evtol_wind_planner.mission import Mission
 from msg_adapters.mission import mission_to_path
 from msg_adapters.report import status_values
@@ -80,12 +81,13 @@ def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float
             probe.wait(lambda t=topic: probe.node.count_publishers(f"/wind_optimal_planner/{t}") >= 1, timeout_s,
                        f"the planner's {topic} publisher")
         rng = np.random.default_rng(1)
+        altitude_m = load_aircraft().cruise_altitude_m   # the nodes run the installed config
         latencies, figures = [], {k: [] for k in (*keys, "geodetic_ms")}
         for k in range(repeat + 2):  # the first two warm up the DDS path
             rid = f"{k + 1}.000000000"
             m = Mission.from_degrees((ORIGIN[0] + rng.uniform(-0.01, 0.01), ORIGIN[1]),
                                      (DEST[0] + rng.uniform(-0.01, 0.01), DEST[1]), request_id=rid)
-            msg = mission_to_path(m, 487.68)
+            msg = mission_to_path(m, altitude_m)
             t = time.perf_counter()
             pub.publish(msg)
             probe.wait(lambda r=rid: all(r in a for a in arrivals.values()) and r in reported, timeout_s,

@@ -18,6 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from evtol_wind_planner.config import load_aircraft
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from msg_adapters.mission import mission_to_path
@@ -25,7 +26,6 @@ from msg_adapters.report import status_values
 
 from .client import Probe, start_nodes, stop_nodes
 
-ALT_M = 487.68
 PLANNERS = {"wind-optimal": "wind_optimal_planner", "great-circle": "great_circle_planner"}
 
 
@@ -69,7 +69,7 @@ def run(out=sys.stdout, field: str = "ny", timeout_s: float = 300.0) -> int:
         t0 = time.monotonic()
         for k, r in enumerate(ny):
             m = Mission.from_degrees(r.origin_deg, r.destination_deg, request_id=f"{k + 1}.000000000")
-            pub.publish(mission_to_path(m, ALT_M))
+            pub.publish(mission_to_path(m, load_aircraft().cruise_altitude_m))
         wanted = [(node, f"{k + 1}.000000000") for k in range(len(ny)) for node in PLANNERS.values()]
         probe.wait(lambda: all(w in reports for w in wanted), timeout_s, "all plan reports")
         elapsed = time.monotonic() - t0

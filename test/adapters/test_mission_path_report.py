@@ -23,7 +23,7 @@ from msg_adapters.path import (enu_origin, enu_path_arrays, geodetic_path_arrays
 from msg_adapters.report import REPORT_KEYS, TIMING_KEYS, result_to_status, status_values
 from msg_adapters.stamps import request_id, s_to_time
 
-ALT = 487.68
+ALT = 1600 * 0.3048   # m: the paper's cruise altitude, 1600 ft (any altitude would do for the adapters)
 lat_st = st.floats(-85, 85)
 lon_st = st.floats(-179.9, 179.9)
 

@@ -31,7 +31,7 @@ def test_plan_baseline_uniform_wind_by_hand():
     r = run("plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--wind", "uniform:10,0",
             "--mode", "baseline", "--json")
     out = json.loads(r.stdout)
-    d_m = 0.5 * 3.141592653589793 / 180 * (6371008.8 + 487.68)
+    d_m = 0.5 * 3.141592653589793 / 180 * (6371008.8 + 1600 * 0.3048)   # cruise at 1600 ft (Section II)
     assert out["duration_s"] == pytest.approx(d_m / 60.41, rel=1e-6)
     assert out["energy_MJ"] == pytest.approx(157.3375e3 * d_m / 60.41 / 1e6, rel=1e-4)
 

@@ -21,6 +21,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import NavSatFix, PointCloud2
 
 from evtol_wind_planner import geodesy
+from evtol_wind_planner.config import load_aircraft
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from msg_adapters.mission import mission_to_path
@@ -31,7 +32,7 @@ from msg_adapters.wind_cloud import cloud_to_grid
 
 pytestmark = [pytest.mark.ros]
 
-ALT = 487.68
+ALT = load_aircraft().cruise_altitude_m   # the nodes' cruise altitude: config/aircraft.yaml is its source
 PLANNERS = {"wind_optimal": "wind_optimal_planner", "great_circle": "great_circle_planner"}
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 KEEP = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -14,11 +14,12 @@ import zlib
 import rclpy
 from rclpy.parameter import Parameter
 
+from evtol_wind_planner.config import load_aircraft
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from msg_adapters.mission import mission_to_path
 
-ALT = 487.68
+ALT = load_aircraft().cruise_altitude_m   # the nodes' cruise altitude: config/aircraft.yaml is its source
 
 
 def domain_for(name: str) -> int:

@@ -52,7 +52,7 @@ def test_out_of_range_parameter_is_rejected_with_a_reason_and_the_old_value_kept
     assert not res.successful
     assert name in res.reason, res.reason
     assert repr(value) in res.reason or str(value) in res.reason, res.reason
-    assert idle.get_parameter(name).value == old and idle._params[name] == old
+    assert idle.get_parameter(name).value == old and idle.service.params[name] == old
 
 
 def test_wrong_type_and_read_only_are_rejected(idle):
@@ -68,10 +68,10 @@ def test_wrong_type_and_read_only_are_rejected(idle):
 
 
 def test_an_atomic_batch_with_one_bad_value_changes_nothing(idle):
-    before = dict(idle._params)
+    before = idle.service.params
     res = idle.set_parameters_atomically([Parameter("queue_size", value=20), Parameter("speed", value="warp")])
     assert not res.successful and "speed" in res.reason
-    assert idle._params == before and idle.get_parameter("queue_size").value == before["queue_size"]
+    assert idle.service.params == before and idle.get_parameter("queue_size").value == before["queue_size"]
 
 
 def test_a_broken_planner_config_file_is_rejected_as_a_parameter(idle, tmp_path):
