@@ -22,6 +22,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from evtol_wind_planner.mission import SPEEDS
+
 FIRST_PLAN_SNIPPET = r"""
 import time
 t0 = time.perf_counter()
@@ -256,7 +258,7 @@ def main(argv=None) -> int:
     # accuracy: energy at the default mesh against a 4x finer one
     m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071))
     e = {}
-    for speed in ("fixed", "free"):
+    for speed in SPEEDS:
         fine_tc = dataclasses.replace(config.planner.transcription, segments=4 * N)
         e_def = planner.plan(m, paper_wind("ny"), "wind_optimal", speed).summary.energy_MJ
         e_fine = Planner(config.with_planner(transcription=fine_tc)).plan(m, paper_wind("ny"), "wind_optimal",

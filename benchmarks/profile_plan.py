@@ -9,7 +9,7 @@ import cProfile
 import pstats
 
 from evtol_wind_planner.config import load_config
-from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.mission import SPEEDS, Mission
 from evtol_wind_planner.planner import Planner
 from evtol_wind_planner.wind import paper_wind
 
@@ -25,7 +25,7 @@ STAGES = {
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--speed", default="fixed", choices=("fixed", "free"))
+    ap.add_argument("--speed", default="fixed", choices=SPEEDS)
     ap.add_argument("-n", type=int, default=50)
     a = ap.parse_args()
     p = Planner(load_config())

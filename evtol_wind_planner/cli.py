@@ -13,9 +13,7 @@ import sys
 from .config import ConfigError, load_config
 from .mission import MODES, SPEEDS, Mission, MissionError
 from .studies.cli import add_subcommands
-from .wind import PAPER_WINDS, WindError, paper_wind, uniform
-
-WIND_NAMES = ("calm", *PAPER_WINDS)
+from .wind import WIND_NAMES, WindError, paper_wind, uniform
 
 
 class _Parser(argparse.ArgumentParser):

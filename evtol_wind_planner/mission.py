@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 from . import geodesy
 
-MODES = ("wind_optimal", "great_circle", "baseline")
+OPTIMISATION_MODES = ("wind_optimal", "great_circle")   # the collocation's modes (the planner nodes serve them)
+MODES = (*OPTIMISATION_MODES, "baseline")                # baseline: the great circle flown by the wind triangle
 SPEEDS = ("fixed", "free")
 
 

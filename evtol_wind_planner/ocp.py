@@ -46,6 +46,7 @@ import numpy as np
 from . import geodesy
 from .atmosphere import density_kgpm3
 from .config import Config
+from .mission import OPTIMISATION_MODES, SPEEDS
 from .power import CASADI, cruise_power_W, wind_rate_along_across
 from .wind import WindField
 
@@ -75,10 +76,10 @@ class CruiseOcp:
     """Scaled dynamics, running cost and path constraints for one :class:`OcpSpec`."""
 
     def __init__(self, spec: OcpSpec, wind: WindField, config: Config):
-        if spec.mode not in ("wind_optimal", "great_circle"):
-            raise ValueError(f"mode {spec.mode!r} is not an optimisation mode (wind_optimal, great_circle)")
-        if spec.speed not in ("fixed", "free"):
-            raise ValueError(f"speed {spec.speed!r} unknown (fixed, free)")
+        if spec.mode not in OPTIMISATION_MODES:
+            raise ValueError(f"mode {spec.mode!r} is not an optimisation mode ({', '.join(OPTIMISATION_MODES)})")
+        if spec.speed not in SPEEDS:
+            raise ValueError(f"speed {spec.speed!r} unknown ({', '.join(SPEEDS)})")
         self.spec = spec
         self.config = config
         self.wind_template = wind

@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["WindField", "LinearWind", "GridWind", "LinearFit", "fit_linear", "uniform", "calm",
-           "paper_wind", "PAPER_WINDS", "WindError"]
+           "paper_wind", "PAPER_WINDS", "WIND_NAMES", "WindError"]
 
 
 class WindError(ValueError):
@@ -191,6 +191,7 @@ PAPER_WINDS = {
     # eqs. 28-29: simulated DFW field, W_N from +15 to -15 m/s across the route, W_E = 15 m/s
     "dfw-simulated": dict(a_N=-2931.03, b_N=0.0, c_N=-1736.68, a_E=15.0, b_E=0.0, c_E=0.0),
 }
+WIND_NAMES = ("calm", *PAPER_WINDS)    # the names paper_wind knows
 
 
 def paper_wind(name: str) -> LinearWind:
@@ -200,7 +201,7 @@ def paper_wind(name: str) -> LinearWind:
     try:
         return LinearWind(**PAPER_WINDS[name], name=name)
     except KeyError:
-        raise WindError(f"wind name {name!r} unknown; choose one of {['calm', *PAPER_WINDS]}") from None
+        raise WindError(f"wind name {name!r} unknown; choose one of {list(WIND_NAMES)}") from None
 
 
 def _regular_axis(values, what: str) -> np.ndarray:

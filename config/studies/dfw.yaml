@@ -7,8 +7,6 @@ title: "Dallas-Fort Worth, uniform wind (Table 3, eqs. 24-25)"
 wind:
   paper: dfw
 routes:
-  - {name: dfw-crosswind, scenario: crosswind, origin: [32.901767, -97.193954], destination: [33.170832, -96.692252]}
-  - {name: dfw-headwind, scenario: headwind, origin: [32.901767, -97.193954], destination: [33.323242, -97.515717]}
-  - {name: dfw-tailwind, scenario: tailwind, origin: [32.901767, -97.193954], destination: [32.479399, -96.875310]}
+  - paper_routes: dfw        # Table 3's three routes (evtol_wind_planner/paper.py)
 modes: [wind_optimal, great_circle]
 speeds: [fixed, free]     # free: beyond the paper (optimised airspeed)

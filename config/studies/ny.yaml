@@ -6,8 +6,6 @@ title: "New York, linear wind fit (Table 5, eqs. 26-27)"
 wind:
   paper: ny
 routes:
-  - {name: ny-crosswind, scenario: crosswind, origin: [40.703869, -74.176071], destination: [40.701997, -73.518651]}
-  - {name: ny-headwind, scenario: headwind, origin: [40.703869, -74.176071], destination: [40.203523, -74.176071]}
-  - {name: ny-tailwind, scenario: tailwind, origin: [40.703869, -74.176071], destination: [41.204171, -74.176071]}
+  - paper_routes: ny         # Table 5's three routes (evtol_wind_planner/paper.py)
 modes: [wind_optimal, great_circle]
 speeds: [fixed, free]

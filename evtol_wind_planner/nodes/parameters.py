@@ -2,9 +2,9 @@
 value is refused. The node declares them (:func:`declare`), checks every change (:func:`check`) and hands
 the values to the core's :class:`~evtol_wind_planner.service.PlanService`.
 
-The name lists come from the core: ``mode`` from :data:`evtol_wind_planner.mission.MODES` (minus
-``baseline``, the collocation's internal reference, which no node serves), ``speed`` from
-:data:`~evtol_wind_planner.mission.SPEEDS`, ``default_wind`` from ``calm`` + :data:`~evtol_wind_planner.wind.PAPER_WINDS`.
+The name lists come from the core: ``mode`` from :data:`evtol_wind_planner.mission.OPTIMISATION_MODES`
+(no node serves ``baseline``, the collocation's reference), ``speed`` from
+:data:`~evtol_wind_planner.mission.SPEEDS`, ``default_wind`` from :data:`~evtol_wind_planner.wind.WIND_NAMES`.
 To add a parameter, add one :class:`Param` to :data:`PARAMS`; ranges given as ``lo``/``hi`` appear both in
 the ROS descriptor (``ros2 param describe``) and in the check.
 """
@@ -18,14 +18,14 @@ from typing import Callable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from evtol_wind_planner.config import ConfigError, load_aircraft, load_planner
-from evtol_wind_planner.mission import MODES, SPEEDS
-from evtol_wind_planner.wind import PAPER_WINDS
+from evtol_wind_planner.mission import OPTIMISATION_MODES, SPEEDS
+from evtol_wind_planner.wind import WIND_NAMES
 
 __all__ = ["PLANNER_MODES", "SPEEDS", "DEFAULT_WINDS", "Param", "PARAMS", "spec", "check", "declare",
            "ParameterError"]
 
-PLANNER_MODES = tuple(m for m in MODES if m != "baseline")
-DEFAULT_WINDS = ("calm", *PAPER_WINDS)
+PLANNER_MODES = OPTIMISATION_MODES    # the collocation's modes; baseline is the planner's internal reference
+DEFAULT_WINDS = WIND_NAMES
 
 
 class ParameterError(ValueError):

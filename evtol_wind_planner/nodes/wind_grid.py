@@ -11,9 +11,9 @@ import numpy as np
 
 from evtol_wind_planner import geodesy
 from evtol_wind_planner.paper import KEWR, KKEG, routes
-from evtol_wind_planner.wind import GridWind, WindError, paper_wind, uniform
+from evtol_wind_planner.wind import PAPER_WINDS, GridWind, WindError, paper_wind, uniform
 
-FIELDS = ("dfw", "ny", "dfw-simulated", "calm", "uniform")
+FIELDS = (*PAPER_WINDS, "calm", "uniform")
 
 # The paper's grid is 10 km over 10^4 km^2 (100 km square) centred on the origin vertiport. Its own 30 nm
 # (55.6 km) routes reach beyond a 100 km square centred there, so the default square is 120 km (13 x 13

@@ -9,10 +9,11 @@ import math
 from pathlib import Path
 
 from ..config import config_dir
+from ..paper import CASES
 from .runner import run_study
 from .spec import load_spec
 
-CASES = ("dfw", "ny", "ny-headwind-50nm", "dfw-simulated")
+__all__ = ["CASES", "spec_paths"]   # CASES (the paper's case names) re-exported from paper.py
 
 
 def spec_paths() -> list[Path]:

@@ -29,10 +29,14 @@
         seed: 1
       - generate: pairs                       # all ordered pairs of a vertiport list
         vertiports: {KEWR: [40.703869, -74.176071], KTEB: [40.850102, -74.060837]}
+      - paper_routes: ny                      # the routes of one of the paper's cases, from paper.py
     modes: [wind_optimal, great_circle]
     speeds: [fixed, free]
 
 ``paper:`` values are the published (energy MJ, duration s) the ``reproduce`` comparison prints.
+``paper_routes: CASE`` (one of :data:`evtol_wind_planner.paper.CASES`) stands for that case's routes with
+their names, scenarios and published numbers from :mod:`evtol_wind_planner.paper`, the one source of the
+paper's routes: the shipped specs ``config/studies/*.yaml`` use it.
 """
 
 from __future__ import annotations
@@ -48,8 +52,10 @@ import yaml
 
 from .. import geodesy
 from ..config import ConfigError
-from ..mission import MODES, SPEEDS
-from ..wind import PAPER_WINDS, LinearWind, WindError, paper_wind, uniform
+from ..mission import MODES, OPTIMISATION_MODES, SPEEDS
+from ..paper import CASES
+from ..paper import routes as paper_routes
+from ..wind import WIND_NAMES, LinearWind, WindError, paper_wind, uniform
 
 __all__ = ["SpecError", "StudySpec", "Route", "load_spec", "spec_from_mapping", "WindSource"]
 
@@ -172,8 +178,8 @@ def _route(d: dict, where: str) -> Route:
         raise SpecError(f"{where}: name {name!r} may contain only letters, digits, '_', '.', '-'")
     paper = {}
     for k, v in (d.get("paper") or {}).items():
-        if k not in ("wind_optimal", "great_circle"):
-            raise SpecError(f"{where}.paper: key {k!r}; allowed wind_optimal, great_circle")
+        if k not in OPTIMISATION_MODES:
+            raise SpecError(f"{where}.paper: key {k!r}; allowed {', '.join(OPTIMISATION_MODES)}")
         try:
             e, t = (float(x) for x in v)
         except (TypeError, ValueError):
@@ -181,6 +187,17 @@ def _route(d: dict, where: str) -> Route:
         paper[k] = (e, t)
     return Route(name, _latlon(d["origin"], f"{where}.origin"), _latlon(d["destination"], f"{where}.destination"),
                  str(d.get("scenario", "")), paper)
+
+
+def _paper_routes(d: dict, where: str) -> list[Route]:
+    if set(d) != {"paper_routes"}:
+        raise SpecError(f"{where}: unknown keys {sorted(set(d) - {'paper_routes'})}; paper_routes stands alone")
+    case = d["paper_routes"]
+    if case not in CASES:
+        raise SpecError(f"{where}.paper_routes: {case!r}; choose one of {list(CASES)}")
+    return [Route(r.name, r.origin_deg, r.destination_deg, r.scenario,
+                  {m: v for m, v in (("wind_optimal", r.wind_optimal), ("great_circle", r.great_circle)) if v})
+            for r in paper_routes(case)]
 
 
 def _generate(d: dict, where: str) -> list[Route]:
@@ -234,8 +251,8 @@ def _wind(d, where: str, base_dir: str) -> WindSource:
         raise SpecError(f"{where}: give exactly one of paper, uniform, linear, file (got {sorted(d)})")
     k = kinds[0]
     if k == "paper":
-        if d["paper"] not in ("calm", *PAPER_WINDS):
-            raise SpecError(f"{where}.paper: {d['paper']!r}; choose one of {['calm', *PAPER_WINDS]}")
+        if d["paper"] not in WIND_NAMES:
+            raise SpecError(f"{where}.paper: {d['paper']!r}; choose one of {list(WIND_NAMES)}")
         return WindSource("paper", {"paper": d["paper"]}, base_dir)
     if k == "uniform":
         u = d["uniform"]
@@ -284,12 +301,15 @@ def spec_from_mapping(data, source: str = "<spec>", base_dir: str = ".") -> Stud
         raise SpecError(f"{source}: 'routes' must be a non-empty list")
     for i, e in enumerate(entries):
         where = f"{source}: routes[{i}]"
-        routes += _generate(e, where) if isinstance(e, dict) and "generate" in e else [_route(e, where)]
+        if isinstance(e, dict) and "paper_routes" in e:
+            routes += _paper_routes(e, where)
+        else:
+            routes += _generate(e, where) if isinstance(e, dict) and "generate" in e else [_route(e, where)]
     names = [r.name for r in routes]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise SpecError(f"{source}: route names must be unique; repeated {dup}")
-    modes = tuple(data.get("modes", ("wind_optimal", "great_circle")))
+    modes = tuple(data.get("modes", OPTIMISATION_MODES))
     speeds = tuple(data.get("speeds", ("fixed",)))
     for label, vals, allowed_vals in (("modes", modes, MODES), ("speeds", speeds, SPEEDS)):
         bad = [v for v in vals if v not in allowed_vals]

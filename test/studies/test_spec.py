@@ -6,23 +6,59 @@ import pytest
 
 from evtol_wind_planner import geodesy
 from evtol_wind_planner.cli import main
-from evtol_wind_planner.paper import ROUTES
 from evtol_wind_planner.studies import SpecError, load_spec, spec_from_mapping
 from evtol_wind_planner.studies.reproduce import CASES, spec_paths
 
 
-def test_shipped_specs_are_the_papers_routes():
-    """Every route of paper.ROUTES is in the installed specs with its coordinates and published numbers."""
+def _nm(o, d):
+    """Great-circle length (nm) by the haversine formula, written here (sphere R = 6371008.8 m)."""
+    (la1, lo1), (la2, lo2) = (map(math.radians, o), map(math.radians, d))
+    h = math.sin((la2 - la1) / 2) ** 2 + math.cos(la1) * math.cos(la2) * math.sin((lo2 - lo1) / 2) ** 2
+    return 2 * 6371008.8 * math.asin(math.sqrt(h)) / 1852.0
+
+
+# The paper's routes as its text describes them: three 30 nm routes per city (Tables 3, 5), Table 6 "extended
+# to 50 nm" (its printed end points are 70.0 nm apart) and Table 7 (printed: 49.9 nm, text: 30 nm); the two
+# published result pairs (energy MJ, duration s) of Tables 6 and 7.
+PAPER = {
+    "dfw": ({"dfw-crosswind": 30.0, "dfw-headwind": 30.0, "dfw-tailwind": 30.0}, {}),
+    "ny": ({"ny-crosswind": 30.0, "ny-headwind": 30.0, "ny-tailwind": 30.0}, {}),
+    "ny-headwind-50nm": ({"ny-headwind-ext": 70.0},
+                         {"ny-headwind-ext": {"wind_optimal": (629.88, 4037.71), "great_circle": (646.45, 4143.9)}}),
+    "dfw-simulated": ({"dfw-simulated": 49.9},
+                      {"dfw-simulated": {"wind_optimal": (220.54, 1413.76), "great_circle": (223.12, 1430.02)}}),
+}
+VERTIPORT = {"dfw": (32.901767, -97.193954), "ny": (40.703869, -74.176071), "dfw-simulated": (32.901767, -97.193954)}
+
+
+def test_shipped_specs_are_the_papers_cases():
+    """The installed specs (which name paper.py's routes) give the paper's routes: names, lengths as the
+    text states them (0.1 nm: the printed coordinates have 6 decimals, the lengths differ from 30 nm by
+    < 0.08 nm), the vertiport they start from, and the published numbers."""
     specs = {p.stem: load_spec(p) for p in spec_paths()}
-    assert tuple(specs) == CASES
-    for pr in ROUTES:
-        spec = specs[pr.case]
-        assert spec.wind.kind == "paper" and spec.wind.options["paper"] == pr.wind
-        r = next(r for r in spec.routes if r.origin_deg == pr.origin_deg and r.destination_deg == pr.destination_deg)
-        assert r.scenario == pr.scenario
-        assert r.paper.get("wind_optimal") == pr.wind_optimal and r.paper.get("great_circle") == pr.great_circle
+    assert tuple(specs) == CASES == tuple(PAPER)
+    for case, (lengths, published) in PAPER.items():
+        spec = specs[case]
+        assert spec.wind.kind == "paper" and spec.wind.options["paper"] == {"ny-headwind-50nm": "ny"}.get(case, case)
+        assert {r.name: _nm(r.origin_deg, r.destination_deg) for r in spec.routes} == \
+            pytest.approx(lengths, abs=0.1)
+        for r in spec.routes:
+            assert r.paper == published.get(r.name, {}), r.name
+            if case in VERTIPORT:
+                assert r.origin_deg == VERTIPORT[case]
         assert set(spec.speeds) == {"fixed", "free"} and set(spec.modes) == {"wind_optimal", "great_circle"}
-    assert sum(len(s.routes) for s in specs.values()) == len(ROUTES)
+
+
+def test_paper_routes_entry_expands_and_is_checked():
+    s = spec_from_mapping({"name": "x", "wind": {"paper": "calm"},
+                           "routes": [{"paper_routes": "ny"}, {"name": "mine", "origin": [40, -74],
+                                                                "destination": [40.2, -74]}]})
+    assert [r.name for r in s.routes] == ["ny-crosswind", "ny-headwind", "ny-tailwind", "mine"]
+    assert {r.scenario for r in s.routes[:3]} == {"crosswind", "headwind", "tailwind"}
+    with pytest.raises(SpecError, match=r"routes\[0\].paper_routes: 'chicago'; choose one of \['dfw'"):
+        spec_from_mapping({"wind": {"paper": "ny"}, "routes": [{"paper_routes": "chicago"}]}, "v.yaml")
+    with pytest.raises(SpecError, match=r"unknown keys \['seed'\]; paper_routes stands alone"):
+        spec_from_mapping({"wind": {"paper": "ny"}, "routes": [{"paper_routes": "ny", "seed": 1}]}, "v.yaml")
 
 
 def test_random_generator_lengths_and_seed():
