@@ -151,11 +151,17 @@ class PlanService:
             if not self._wind_from_topic and self._params["default_wind"] != old_default:
                 self._wind = paper_wind(self._params["default_wind"])
 
-    def set_wind(self, wind, received_s: float) -> None:
-        """A field from the topic: jobs the worker has not started yet plan with it."""
+    def set_wind(self, wind, received_s: float) -> str | None:
+        """A field from the topic, arrived at ``received_s`` (now_s clock): jobs the worker has not started
+        yet plan with it. Returns a 'stale wind' warning when it is already older than ``max_wind_age_s``."""
         with self._cv:
             self._wind, self._wind_from_topic, self._wind_error = wind, True, ""
             self._wind_received_s = received_s
+            limit = self._params["max_wind_age_s"]
+        age, _ = wind_age(wind, True, received_s, received_s)
+        if limit > 0 and age > limit:
+            return f"stale wind: {wind.describe()} is {age:.1f} s old (valid time vs now; max_wind_age_s {limit:g} s)"
+        return None
 
     def reject_wind(self, reason: str) -> str:
         """Count a rejected field and keep the current one; returns the kept field's description."""

@@ -127,6 +127,15 @@ def result_to_enu_path_cdr(result: PlanResult, origin: tuple[float, float, float
     return _path_cdr(result, ENU_FRAME, _enu_samples(result, origin, altitude_m))
 
 
+def plan_messages(result: PlanResult, altitude_m: float, stamp_s: float):
+    """What a plan puts out: (origin, ``~/enu_origin`` NavSatFix, ``~/path`` CDR bytes, ``~/path_geodetic``
+    CDR bytes). Serialised straight from the arrays (:mod:`.cdr`, no Python message object per pose); all are
+    built before any goes out, so a conversion error publishes nothing."""
+    origin = enu_origin(result, altitude_m)
+    return (origin, origin_to_navsatfix(origin, stamp_s), result_to_enu_path_cdr(result, origin, altitude_m),
+            result_to_geodetic_path_cdr(result, altitude_m))
+
+
 def geodetic_path_arrays(msg: Path) -> dict:
     """The samples of a ``wgs84`` Path: t_s, lat_deg, lon_deg, alt_m, heading_rad (clockwise from north)."""
     if msg.header.frame_id != GEODETIC_FRAME:

@@ -84,7 +84,8 @@ def service_diagnostics(s: ServiceStatus, node_name: str) -> list[DiagnosticStat
     if s.wind_error:
         text = f"{s.wind_error}; keeping the previous field ({text})"
     wind = DiagnosticStatus(
-        level=DiagnosticStatus.ERROR if s.wind_error else DiagnosticStatus.WARN if s.wind_stale else DiagnosticStatus.OK,
+        level=(DiagnosticStatus.ERROR if s.wind_error else
+               DiagnosticStatus.WARN if s.wind_stale else DiagnosticStatus.OK),
         name=f"{node_name}: wind field", hardware_id=node_name, message=text,
         values=[kv("wind source", s.wind.describe()), kv("from topic", s.wind_from_topic),
                 kv("wind age (s)", f"{age:.1f}" if age is not None else ""),

@@ -6,12 +6,10 @@ ROS-free :class:`~evtol_wind_planner.service.PlanService` (queue, supersede/stal
 solver thread) and publishes what it returns; its parameters are declared and checked in
 :mod:`.parameters`. The interface is documented in README.md, "ROS 2 interface".
 
-Threads: the executor (a SingleThreadedExecutor) runs subscriptions, the ``~/get_plan`` service, parameter
-and lifecycle services and the diagnostics timer; the service's ONE worker thread runs every solve and calls
-back :meth:`PlannerNode._publish_plan` and :meth:`PlannerNode._report`. A ``~/get_plan`` callback is a
-coroutine that awaits the worker's answer, so it blocks no other callback. (rclpy's MultiThreadedExecutor
-added 2-250 ms of latency per message on this 2-core machine - measured with an echo node - against 0.6 ms
-for the single-threaded one.) A wind update replaces the field the worker reads when it *starts* a request.
+Threads: the executor (a SingleThreadedExecutor: rclpy's multi-threaded one added 2-250 ms per message here,
+README "Architecture of the shell") runs subscriptions, services and timers; the service's ONE worker thread
+runs every solve and calls back ``_publish_plan`` and ``_report``. A ``~/get_plan`` callback is a coroutine
+that awaits the worker's answer, so it blocks no other callback.
 """
 
 from __future__ import annotations
@@ -27,7 +25,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from sensor_msgs.msg import NavSatFix, PointCloud2
 from std_msgs.msg import Header
@@ -37,28 +34,19 @@ from evtol_wind_planner.config import ConfigError, load_config
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from evtol_wind_planner.result import PlanResult
-from evtol_wind_planner.service import Job, PlanService, wind_age
+from evtol_wind_planner.service import Job, PlanService
 from msg_adapters import GEODETIC_FRAME, AdapterError
 from msg_adapters.markers import plan_markers
 from msg_adapters.mission import get_plan_to_mission, path_to_mission
-from msg_adapters.path import (enu_origin, origin_to_navsatfix, result_to_enu_path_cdr, result_to_geodetic_path,
-                               result_to_geodetic_path_cdr)
+from msg_adapters.path import plan_messages, result_to_geodetic_path
 from msg_adapters.report import report_array, result_to_status, service_diagnostics
 from msg_adapters.stamps import request_id, time_to_s
 from msg_adapters.wind_cloud import cloud_to_grid
 
 from . import parameters
 from .process import StartupError, run_node
+from .qos import LATCHED, REQUEST_BUFFER
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                     history=HistoryPolicy.KEEP_LAST)
-# The node's own ends of mission_request and ~/plan_report keep more than the contract's depth 10 (QoS
-# compatibility does not depend on depth): a burst of requests is neither dropped from the subscription's
-# history before the executor takes it, nor are its reports overwritten in the writer's history before a
-# reliable reader acknowledged them. Every request gets its report; none is lost inside DDS on this side.
-REQUEST_BUFFER = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
-WARMUP_TIMEOUT_S = 300.0
 
 
 def _reason(e: Exception) -> str:
@@ -103,13 +91,12 @@ class PlannerNode(LifecycleNode):
     def on_configure(self, state) -> TransitionCallbackReturn:
         params = self.service.params
         try:
-            self._config = load_config(params["aircraft_config"] or None, params["planner_config"] or None)
+            config = self._config = load_config(params["aircraft_config"] or None, params["planner_config"] or None)
         except ConfigError as e:
             self.config_error = str(e)
             if not self.quiet_config_errors:
                 self.get_logger().error(f"configure: {e}")
             return TransitionCallbackReturn.FAILURE
-        config = self._config
 
         def make_planner():
             from evtol_wind_planner.planner import Planner  # built on the worker thread: it owns the solver
@@ -118,7 +105,7 @@ class PlannerNode(LifecycleNode):
 
         r = routes("ny")[0]  # warm-up: build the NLP for the embedded wind kind
         warmup = Mission.from_degrees(r.origin_deg, r.destination_deg, request_id="warmup")
-        ok, self.config_error, result = self.service.configure(make_planner, warmup, WARMUP_TIMEOUT_S)
+        ok, self.config_error, result = self.service.configure(make_planner, warmup, timeout_s=300.0)
         if not ok:
             self.get_logger().error(f"configure: {self.config_error}")
             return TransitionCallbackReturn.FAILURE
@@ -137,7 +124,6 @@ class PlannerNode(LifecycleNode):
 
     def on_cleanup(self, state) -> TransitionCallbackReturn:
         self.service.cleanup()
-        self._config = None
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state) -> TransitionCallbackReturn:
@@ -160,14 +146,10 @@ class PlannerNode(LifecycleNode):
             keep = self.service.reject_wind(_reason(e))
             self.get_logger().error(f"wind_field rejected, keeping {keep}: {_reason(e)}")
             return
-        now = self._now_s()
-        self.service.set_wind(grid, now)
+        stale = self.service.set_wind(grid, self._now_s())
         self.get_logger().info(f"wind_field: now {grid.describe()} (applies to requests not yet started)")
-        age, _ = wind_age(grid, True, now, now)
-        limit = self.service.params["max_wind_age_s"]
-        if limit > 0 and age is not None and age > limit:
-            self.get_logger().warning(f"stale wind: {grid.describe()} is {age:.1f} s old (valid time vs now; "
-                                      f"max_wind_age_s {limit:g} s)")
+        if stale:
+            self.get_logger().warning(stale)
 
     def _intake(self, mission: Mission, label: str, job: Job) -> bool:
         """Submit ``job`` unless its departure lies too far in the past (then: its report)."""
@@ -214,14 +196,9 @@ class PlannerNode(LifecycleNode):
     def _publish_plan(self, result: PlanResult, wind) -> float:
         """Publish the paths, then the markers; returns when the paths were out (time.monotonic)."""
         h = self._config.aircraft.cruise_altitude_m
-        origin = enu_origin(result, h)
-        # serialised straight from the arrays (msg_adapters.cdr): no Python message object per pose. All
-        # three are built before any goes out, so a conversion error publishes nothing; then the origin
-        # (small, so a consumer usually has it when ~/path lands; DDS orders nothing across topics) and
-        # ~/path, the latency path, before the geodetic copy
-        fix = origin_to_navsatfix(origin, self._now_s())
-        enu = result_to_enu_path_cdr(result, origin, h)
-        geo = result_to_geodetic_path_cdr(result, h)
+        origin, fix, enu, geo = plan_messages(result, h, self._now_s())
+        # the origin first (small: a consumer usually has it when ~/path lands; DDS orders nothing across
+        # topics), then ~/path, the latency path, before the geodetic copy
         with self._pub_lock:
             self._origin_pub.publish(fix)
             self._path_pub.publish(enu)

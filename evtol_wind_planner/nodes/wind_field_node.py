@@ -20,7 +20,7 @@ from evtol_wind_planner.wind import WindError
 from msg_adapters import AdapterError
 from msg_adapters.wind_cloud import grid_to_cloud
 
-from .planner_node import LATCHED
+from .qos import LATCHED
 from .process import run_node
 from .wind_grid import DEFAULT_CENTER_DEG, DEFAULT_EXTENT_M, DEFAULT_SPACING_M, FIELDS, sample_field
 

@@ -189,7 +189,8 @@ def test_wind_age_from_the_valid_time_or_the_arrival():
 
 def test_plan_with_an_old_topic_field_carries_its_age_and_a_stale_warning(host):
     host.start()
-    host.service.set_wind(StampedWind(NOW_S - 7200.0), NOW_S - 10.0)
+    warning = host.service.set_wind(StampedWind(NOW_S - 7200.0), NOW_S - 10.0)
+    assert warning == "stale wind: wind_field@x is 7190.0 s old (valid time vs now; max_wind_age_s 3600 s)"
     host.service.submit(Job(_mission("1.000000000"), "topic"))
     host.wait_reports(1)
     r = host.reported[0]
@@ -210,7 +211,7 @@ def test_default_wind_follows_the_parameter_until_a_field_arrives(host):
     s = host.service.status()
     assert s.winds_rejected == 1 and s.wind_error == "last wind_field rejected: bad cloud"
     field = uniform(0.0, 0.0, name="wind_field")
-    host.service.set_wind(field, NOW_S)
+    assert host.service.set_wind(field, NOW_S) is None        # no valid time: 0 s old on arrival
     host.service.update_params({"default_wind": "ny"})
     s = host.service.status()
     assert s.wind is field and s.wind_error == "" and s.wind_received_s == NOW_S
