@@ -44,14 +44,14 @@ def test_layout_is_organized_lat_rows_lon_columns():
 
 def test_float64_round_trip_is_exact_and_keeps_valid_time():
     g = sample_field("ny", valid_time_s=1_700_000_000.25)
-    m = grid_to_cloud(g, "float64", altitude_m=487.68)
+    m = grid_to_cloud(g, "float64", altitude_m=1600 * 0.3048)   # the cruise layer, 1600 ft
     back = cloud_to_grid(m)
     np.testing.assert_array_equal(back.lat_deg, g.lat_deg)
     np.testing.assert_array_equal(back.lon_deg, g.lon_deg)
     np.testing.assert_array_equal(back.wind_north_mps, g.wind_north_mps)
     np.testing.assert_array_equal(back.wind_east_mps, g.wind_east_mps)
     assert back.valid_time_s == pytest.approx(1_700_000_000.25, abs=1e-6)
-    assert cloud_altitude_m(m) == pytest.approx(487.68)
+    assert cloud_altitude_m(m) == pytest.approx(1600 * 0.3048)
 
 
 def test_float32_round_trip_within_single_precision():

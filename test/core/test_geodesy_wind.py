@@ -42,8 +42,9 @@ def test_intermediate_and_destination_points_lie_on_the_arc():
 
 def test_enu_round_trip_and_axes():
     lat0, lon0 = R(40.7), R(-74.2)
-    e, n, u = geodesy.enu_from_geodetic(lat0 + 1e-3, lon0, 487.68, lat0, lon0, 487.68)
-    assert abs(e) < 1e-6 and n == pytest.approx((geodesy.EARTH_RADIUS_M + 487.68) * 1e-3, rel=1e-6)
+    h = 1600 * 0.3048   # m: the cruise altitude, 1600 ft
+    e, n, u = geodesy.enu_from_geodetic(lat0 + 1e-3, lon0, h, lat0, lon0, h)
+    assert abs(e) < 1e-6 and n == pytest.approx((geodesy.EARTH_RADIUS_M + h) * 1e-3, rel=1e-6)
     e, n, u = geodesy.enu_from_geodetic(lat0, lon0 + 1e-3, 0.0, lat0, lon0, 0.0)
     # a parallel curves away from the tangent plane: n = R sin(lat) cos(lat) dlon^2 / 2 = 1.57 m
     assert e == pytest.approx(geodesy.EARTH_RADIUS_M * math.cos(lat0) * 1e-3, rel=1e-6)

@@ -13,6 +13,8 @@ from evtol_wind_planner.nodes.wind_grid import DEFAULT_CENTER_DEG, sample_field
 from msg_adapters.mission import mission_to_path
 from msg_adapters.wind_cloud import grid_to_cloud
 
+ALT = 1600 * 0.3048   # m: the paper's cruise altitude, 1600 ft (config/aircraft.yaml holds the nodes' value)
+
 NY = DEFAULT_CENTER_DEG["ny"]
 SPECIAL = [math.nan, math.inf, -math.inf, 1e308, -1e308, 91.0, -91.0, 181.0, -181.0, 0.0, -0.0, 90.0, 180.0,
            5e-324, 40.7, -74.2]
@@ -34,7 +36,7 @@ def mission(rng, sec: int):
     """A mutated mission_request whose request id is ``<sec>.000000000`` (unique per message)."""
     m = Mission.from_degrees(NY, (NY[0] + rng.uniform(-0.4, 0.4), NY[1] + rng.uniform(-0.4, 0.4)),
                              request_id=f"{sec}.000000000")
-    p = mission_to_path(m, 487.68)
+    p = mission_to_path(m, ALT)
     for _ in range(rng.integers(1, 4)):
         k = rng.integers(9)
         if k == 0:
@@ -73,7 +75,7 @@ def _base():
 
 def cloud(rng):
     """A mutated wind_field cloud."""
-    m = grid_to_cloud(_base(), str(rng.choice(["float64", "float32"])), altitude_m=487.68 if rng.random() < 0.5 else None)
+    m = grid_to_cloud(_base(), str(rng.choice(["float64", "float32"])), altitude_m=ALT if rng.random() < 0.5 else None)
     for _ in range(rng.integers(1, 4)):
         k = rng.integers(12)
         if k == 0 and m.fields:

@@ -22,7 +22,7 @@ from msg_adapters.report import status_values
 from msg_adapters.stamps import s_to_time
 from msg_adapters.wind_cloud import grid_to_cloud, pack_points
 
-from robust_helpers import now_s, ny_path
+from robust_helpers import ALT, now_s, ny_path
 
 ERROR, WARN, OK = DiagnosticStatus.ERROR, DiagnosticStatus.WARN, DiagnosticStatus.OK
 NY = DEFAULT_CENTER_DEG["ny"]
@@ -153,7 +153,7 @@ def _packed(mutate_cols=None, datatype="float64"):
 
 
 def _cloud(mutate):
-    m = grid_to_cloud(_grid(), altitude_m=487.68)
+    m = grid_to_cloud(_grid(), altitude_m=ALT)
     return mutate(m) or m
 
 
