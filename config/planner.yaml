@@ -31,3 +31,14 @@ checks:
   baseline_samples: 401             # quadrature points along the geodesic for the optimizer-free baseline
 model:
   include_wind_rate_terms: false    # eqs. 1-2 dW/dt terms; the paper sets them to zero (Section III.B)
+airspace:                           # keep-out zones (evtol_wind_planner/airspace.py, README "Airspace")
+  margin_m: 100.0                   # NLP: collocation points stay this far outside every zone (covers the path between them)
+  smoothing_m: 20.0                 # polygon rows: log-sum-exp length; adds at most smoothing ln 3 (22 m) to the margin
+  guess_clearance_m: 250.0          # candidate paths (initial guesses) keep this far from zones (> margin + smoothing ln 3)
+  max_detour_factor: 1.5            # zones outside the ellipse of paths <= this x the route cost nothing
+  plausible_duration_factor: 1.5    # time windows: a zone active within t0 .. t0 + this x the great-circle duration is enforced
+  max_candidates: 4                 # collocation solves per plan (shortest distinct candidate paths)
+  max_sided_zones: 3                # zones on the great circle whose left/right sides are enumerated (2^n side choices)
+  max_slots: 64                     # NLP zone slots (circles, triangles) above which the request is refused
+  resim_points_per_interval: 8      # dense re-simulation outputs per mesh interval for the clearance check
+  check_step_m: 10.0                # the re-simulated track is densified to this step before the shapely check

@@ -25,6 +25,7 @@ __all__ = [
     "IpoptConfig",
     "ChecksConfig",
     "ModelConfig",
+    "AirspaceConfig",
     "PlannerConfig",
     "Config",
     "config_dir",
@@ -195,15 +196,39 @@ class ModelConfig:
 
 
 @dataclass(frozen=True)
+class AirspaceConfig:
+    """Keep-out zones (evtol_wind_planner.airspace): NLP margin and smoothing, which zones count, candidates."""
+
+    margin_m: float = _spec(_nonnegative, ">= 0", default=100.0)
+    smoothing_m: float = _spec(default=20.0)
+    guess_clearance_m: float = _spec(default=250.0)
+    max_detour_factor: float = _spec(lambda v: v > 1, "> 1", default=1.5)
+    plausible_duration_factor: float = _spec(lambda v: v >= 1, ">= 1", default=1.5)
+    max_candidates: int = _spec(lambda v: 1 <= v <= 16, "an integer in [1, 16]", default=4)
+    max_sided_zones: int = _spec(lambda v: 0 <= v <= 4, "an integer in [0, 4]", default=3)
+    max_slots: int = _spec(lambda v: 1 <= v <= 256, "an integer in [1, 256]", default=64)
+    resim_points_per_interval: int = _spec(lambda v: 1 <= v <= 64, "an integer in [1, 64]", default=8)
+    check_step_m: float = _spec(default=10.0)
+
+    def validate(self, where: str) -> None:
+        need = self.margin_m + self.smoothing_m * math.log(3.0)
+        if self.guess_clearance_m <= need:
+            raise ConfigError(f"{where}.guess_clearance_m: {self.guess_clearance_m} must exceed margin_m + "
+                              f"smoothing_m ln 3 = {need:.1f} m (the initial guess must satisfy the zone rows)")
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     ipopt: IpoptConfig = field(default_factory=IpoptConfig)
     checks: ChecksConfig = field(default_factory=ChecksConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
+    airspace: AirspaceConfig = field(default_factory=AirspaceConfig)
 
 
-_NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig)}
+_NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig,
+                                   AirspaceConfig)}
 
 
 @dataclass(frozen=True)

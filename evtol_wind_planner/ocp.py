@@ -44,6 +44,7 @@ import casadi as ca
 import numpy as np
 
 from . import geodesy
+from .airspace import CIRCLE_PARAMS, TRIANGLE_PARAMS
 from .atmosphere import density_kgpm3
 from .config import Config
 from .power import CASADI, cruise_power_W
@@ -69,6 +70,7 @@ class OcpSpec:
     speed: str                   # fixed | free
     wind_key: tuple              # WindField.structure_key()
     wind_rate_terms: bool
+    zone_slots: tuple = (0, 0)   # keep-out zone slots (circles, triangles), see evtol_wind_planner.airspace
 
 
 class CruiseOcp:
@@ -85,7 +87,10 @@ class CruiseOcp:
         self.nu = 1 if spec.speed == "fixed" else 2
         self.nx = 3 if spec.speed == "fixed" else 4
         self.n_wind = len(wind.parameter_vector())
-        self.np = NP_MISSION + self.n_wind
+        # keep-out zone parameters follow the wind's (evtol_wind_planner.airspace: one row per slot)
+        self.n_circle_slots, self.n_triangle_slots = spec.zone_slots
+        self.n_zone = self.n_circle_slots * CIRCLE_PARAMS + self.n_triangle_slots * TRIANGLE_PARAMS
+        self.np = NP_MISSION + self.n_wind + self.n_zone
         ac = config.aircraft
         self.h = ac.cruise_altitude_m
         self.R = geodesy.EARTH_RADIUS_M + self.h
@@ -112,7 +117,7 @@ class CruiseOcp:
         ac = q["ac"]
         lat, lon, psi, omega, V, tf = q["lat"], q["lon"], q["psi"], q["omega"], q["V"], q["tf"]
         t = p[P["t0"]] + tf * s
-        pw = p[NP_MISSION:]
+        pw = p[NP_MISSION:NP_MISSION + self.n_wind]
         wind = self.wind_template.function(lat, lon, t, pw)
         wn, we = wind[0], wind[1]
         vn = V * ca.cos(psi) + wn
@@ -144,9 +149,52 @@ class CruiseOcp:
             tn, te = ca.dot(tang, e_n), ca.dot(tang, e_e)
             g += [(ve * tn - vn * te) / V_ref,
                   (vn * tn + ve * te - q["lim"].min_along_track_speed_mps) / V_ref]
+        if self.n_zone:
+            g += self._zone_rows(self._position(lat, lon), p)
         outputs = ca.vertcat(lat, lon, V, psi, omega, wn, we, trim.thrust_N, trim.pitch_rad, trim.roll_rad,
                              terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), outputs
+
+    @staticmethod
+    def _position(lat, lon):
+        """Earth-centred unit vector of a point (CasADi)."""
+        return ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
+
+    def _zone_rows(self, pos, p):
+        """One row >= 0 per zone slot at Earth-centred position ``pos`` (module docstring of
+        evtol_wind_planner.airspace), scaled by the route length: circles R^2 |pos - c|^2 - b (exact chord
+        form), triangles the log-sum-exp of the three signed edge distances (m)."""
+        pz = p[NP_MISSION + self.n_wind:]
+        R = self.R
+        route = R * p[P["L"]]
+        ell = self.config.planner.airspace.smoothing_m
+        rows = []
+        for k in range(self.n_circle_slots):
+            b = pz[k * CIRCLE_PARAMS: (k + 1) * CIRCLE_PARAMS]
+            d = pos - b[0:3]
+            rows.append(b[4] * (R ** 2 * ca.dot(d, d) - b[3]) / route ** 2 + (1 - b[4]))
+        base = self.n_circle_slots * CIRCLE_PARAMS
+        for k in range(self.n_triangle_slots):
+            b = pz[base + k * TRIANGLE_PARAMS: base + (k + 1) * TRIANGLE_PARAMS]
+            e = [R * ca.dot(b[3 * i: 3 * i + 3], pos) - b[9 + i] for i in range(3)]
+            top = ca.fmax(ca.fmax(e[0], e[1]), e[2])   # shift for a stable log-sum-exp (its value and
+            lse = top + ell * ca.log(sum(ca.exp((ei - top) / ell) for ei in e))  # derivatives are smooth)
+            rows.append(lse / route)
+        return rows
+
+    def _build_chord_rows(self, p):
+        """Zone rows at the midpoint of the chord between consecutive samples (``chord(x_a, x_b, p)``):
+        with the rows at the samples they bound how deep the path between two samples can cut into a
+        zone (for a circle: a quarter of the sagitta of the sample spacing, inside the margin)."""
+        xa, xb = ca.SX.sym("xa", self.nx), ca.SX.sym("xb", self.nx)
+        ends = []
+        for x in (xa, xb):
+            q = self.physical(x, ca.SX.zeros(self.nu), 1.0, p)
+            ends.append(self._position(q["lat"], q["lon"]))
+        rows = ca.vertcat(*self._zone_rows(0.5 * (ends[0] + ends[1]), p))
+        n = rows.shape[0]
+        self.chord = ca.Function("chord", [xa, xb, p], [rows], ["xa", "xb", "p"], ["g"])
+        self.chord_lbg, self.chord_ubg = np.zeros(n), np.full(n, np.inf)
 
     OUTPUT_NAMES = ("lat", "lon", "V", "psi", "omega", "wn", "we", "thrust", "pitch", "roll",
                     "p_induced", "p_parasite", "p_profile", "t")
@@ -162,6 +210,9 @@ class CruiseOcp:
         self.point = ca.Function("point", [x, u, z, p, s], [dx, dJ, g], ["x", "u", "z", "p", "s"],
                                  ["dx", "dJ", "g"])
         self.outputs = ca.Function("outputs", [x, u, z, p, s], [out])
+        self.chord = None    # rows between consecutive samples (keep-out zones only), see transcription
+        if self.n_zone:
+            self._build_chord_rows(p)
         self.lim = self.config.planner.limits
         # P / P_max <= 1 (eq. 19); |phi| / phi_max <= 1; great_circle: cross-track ground speed = 0 (eq. 23),
         # along-track ground speed >= the configured minimum
@@ -169,9 +220,13 @@ class CruiseOcp:
         if self.spec.mode == "great_circle":
             lbg += [0.0, 0.0]
             ubg += [0.0, np.inf]
+        n_slots = self.n_circle_slots + self.n_triangle_slots
+        lbg += [0.0] * n_slots     # keep-out zones: every row >= 0
+        ubg += [np.inf] * n_slots
         self.path_lbg, self.path_ubg = np.array(lbg, float), np.array(ubg, float)
         # eq. 23 (an equality in the one node control) holds at the nodes only; the inequalities everywhere
-        self.path_node_only = np.array([False, False] + [True, False] * (self.spec.mode == "great_circle"))
+        self.path_node_only = np.array([False, False] + [True, False] * (self.spec.mode == "great_circle")
+                                       + [False] * n_slots)
 
     def control_bounds(self):
         lim = self.lim

@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from . import geodesy
+from .airspace import Airspace, Candidate, MissionAirspace
 from .baseline import fly_great_circle, geodesic_samples
 from .config import Config, load_config
 from .mission import MODES, SPEEDS, Mission
@@ -77,11 +78,15 @@ class Planner:
 
     # -- planning -----------------------------------------------------------------------------------
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
-             warm_start: PlanResult | None = None, max_wall_time_s: float | None = None) -> PlanResult:
+             warm_start: PlanResult | None = None, max_wall_time_s: float | None = None,
+             airspace: Airspace | None = None) -> PlanResult:
+        """``airspace``: keep-out zones (:mod:`evtol_wind_planner.airspace`); None plans as if there were none."""
         t_start = time.perf_counter()
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
             return failure
+        if airspace is not None:
+            return self._plan_in_airspace(mission, wind, mode, speed, warm_start, max_wall_time_s, airspace, t_start)
         if mode == "baseline":
             return fly_great_circle(mission, wind, self.config, speed)
         # the guard's yardstick: the great circle at the held airspeed is feasible for every mode and policy
@@ -237,3 +242,135 @@ class Planner:
                           summary=summary, trajectory=traj,
                           request_id=mission.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h), details=details)
+
+    # -- keep-out zones (evtol_wind_planner.airspace) -------------------------------------------------------
+    def _plan_in_airspace(self, mission: Mission, wind: WindField, mode: str, speed: str,
+                          warm_start: PlanResult | None, max_wall_time_s: float | None, airspace: Airspace,
+                          t_start: float) -> PlanResult:
+        """A plan that enters no active zone, or a failure naming the zone.
+
+        ``baseline`` and ``great_circle`` fly the great circle: if it crosses a zone active when it is
+        flown, AIRSPACE_CONFLICT. ``wind_optimal``: with no zone considered (band, window, corridor) the
+        plan is the zone-free one (same NLP, same numbers); otherwise one collocation solve per candidate
+        way around (NLP with one row per zone slot at every collocation point), each checked densely, and
+        the best OK plan is returned with every candidate's energy in ``details["airspace_candidates"]``.
+        The local-optimum guard and warm starts are not used there (the candidates play the guard's role).
+        """
+        ac, acfg = self.config.aircraft, self.config.planner.airspace
+        h = ac.cruise_altitude_m
+        yardstick = fly_great_circle(mission, wind, self.config, "fixed")
+        V = mission.airspeed_mps or ac.cruise_airspeed_mps
+        duration = yardstick.summary.duration_s if yardstick.summary else mission.distance_m(h) / V
+        t0 = mission.departure_time_s
+        frame = MissionAirspace(airspace, mission, h, (t0, t0 + acfg.plausible_duration_factor * duration),
+                                acfg.margin_m, acfg.smoothing_m, acfg.max_detour_factor)
+        fail = lambda status, msg, **d: PlanResult.failure(  # noqa: E731
+            status, msg, mode, speed, wind.describe(), mission.request_id, zones_considered=len(frame.zones), **d)
+        for label, la, lo in (("origin", mission.origin_lat, mission.origin_lon),
+                              ("destination", mission.destination_lat, mission.destination_lon)):
+            chk = frame.check_track([la, la], [lo, lo], [t0, t0])
+            if not chk.ok:
+                return fail("AIRSPACE_CONFLICT", f"the {label} lies inside active zone {chk.violations[0][0]!r} "
+                                                 f"({chk.violations[0][1]:.1f} m from its edge)")
+        if mode in ("baseline", "great_circle"):
+            gc = yardstick if speed == "fixed" else fly_great_circle(mission, wind, self.config, speed)
+            if gc.trajectory is not None:
+                tr = gc.trajectory
+                chk = frame.check_track(tr.lat_rad, tr.lon_rad, tr.t_s, acfg.check_step_m)
+                if not chk.ok:
+                    name, depth = chk.violations[0]
+                    return fail("AIRSPACE_CONFLICT", f"{mode} flies the great circle, which enters active zone "
+                                                     f"{name!r} by {depth:.1f} m; no plan",
+                                min_zone_clearance_m=chk.min_clearance_m)
+            result = gc if mode == "baseline" and speed == "fixed" else self.plan(mission, wind, mode, speed,
+                                                                                  warm_start, max_wall_time_s)
+            return self._airspace_verdict(result, frame, wind)
+        if not frame.zones:
+            return self._airspace_verdict(self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s),
+                                          frame, wind)
+        slots = frame.slots()
+        if max(slots) > acfg.max_slots:
+            return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} triangle slots near the route "
+                                           f"exceed airspace.max_slots {acfg.max_slots}")
+        spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms,
+                       zone_slots=slots)
+        solver = self.solvers.get(spec, wind, max_wall_time_s)
+        zone_p = frame.nlp_parameters(slots)
+        cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
+        if not cands:
+            return fail("AIRSPACE_CONFLICT", f"no way around the zones {[z.name for z in frame.zones]} "
+                                             f"(origin or destination enclosed)")
+        route_m = mission.distance_m(h)
+        results = []
+        for cand in cands:
+            t_ref = duration * cand.length_m / route_m
+            p = np.concatenate([solver.ocp.parameters(mission, wind, t_ref, V), zone_p])
+            w0 = self._guess_along(solver, mission, frame, cand, t_ref, V)
+            raw = solver.solve(p, w0, *self._bounds(solver, mission, wind, p))
+            r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start)
+            results.append((cand, self._airspace_verdict(r, frame, wind, solver)))
+        ok = [(c, r) for c, r in results if r.ok]
+        best = min(ok, key=lambda cr: cr[1].summary.energy_MJ)[1] if ok else next(
+            (r for _, r in results if r.status == "AIRSPACE_VIOLATION"), results[0][1])
+        table = [{"label": c.label, "status": r.status, "path_length_m": c.length_m,
+                  "energy_MJ": r.summary.energy_MJ if r.summary else float("nan")} for c, r in results]
+        details = {**best.details, "airspace_candidates": table,
+                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
+        if best.summary is not None:
+            details["raw_total_iterations"] = sum(r.summary.iterations for _, r in results if r.summary)
+        return dataclasses.replace(best, details=details)
+
+    def _guess_along(self, solver, mission: Mission, frame: MissionAirspace, cand: Candidate, t_ref: float,
+                     V_ref: float) -> np.ndarray:
+        """Initial guess on a candidate path: positions at the samples' arc-length fractions (a constant
+        ground speed), heading the path's course, constant airspeed."""
+        lat, lon = frame.sample_path(cand, solver.sample_s)
+        ahead = geodesy.initial_course_rad(lat[:-1], lon[:-1], lat[1:], lon[1:])
+        # the course at a sample: the mean of the legs before and after it (the ends: their one leg)
+        course = np.concatenate([ahead[:1], ahead[:-1] + 0.5 * geodesy.wrap_pi(ahead[1:] - ahead[:-1]), ahead[-1:]])
+        psi = np.unwrap(course)
+        t = solver.sample_s * t_ref
+        lim = self.config.planner.limits
+        omega = np.clip(np.gradient(psi, t), -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
+        xi_n, xi_e = solver.ocp.scale_position(mission, lat, lon)
+        X, U = [xi_n, xi_e, psi], [omega / OMEGA_REF_RADPS]
+        if solver.ocp.nx == 4:
+            X.append(np.ones_like(t))
+            U.append(np.zeros_like(t))
+        return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
+
+    def _airspace_verdict(self, result: PlanResult, frame: MissionAirspace, wind: WindField,
+                          solver=None) -> PlanResult:
+        """The dense check: an OK plan whose track enters a zone active when it is flown becomes
+        AIRSPACE_VIOLATION (the zone and the depth named). The track is the plan's re-simulation at
+        ``airspace.resim_points_per_interval`` outputs per interval (a collocation plan) or its own
+        samples (the baseline); ``details`` gain ``zones_considered`` and ``min_zone_clearance_m``."""
+        acfg = self.config.planner.airspace
+        tr = result.trajectory
+        extra = {"zones_considered": len(frame.zones)}
+        if tr is None:
+            return dataclasses.replace(result, details={**result.details, **extra})
+        lat, lon, t = tr.lat_rad, tr.lon_rad, tr.t_s
+        spec = result.details.get("spec")
+        if result.ok and spec is not None:
+            if solver is None:
+                solver = self.solvers.get(spec, wind)
+            key = (tuple(solver.sample_s), wind.structure_key(), "dense", acfg.resim_points_per_interval)
+            r = self._resims.get(key)
+            if r is None:
+                r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config,
+                                                    acfg.resim_points_per_interval)
+            dense = r.run(tr.thrust_N, tr.pitch_rad, tr.roll_rad, float(t[0]), float(t[-1] - t[0]),
+                          float(lat[0]), float(lon[0]), float(tr.airspeed_mps[0]),
+                          float(tr.heading_rad[0]), wind, float(lat[-1]), float(lon[-1]), 1.0)
+            lat, lon, t = dense.track_lat_rad, dense.track_lon_rad, dense.track_t_s
+        chk = frame.check_track(lat, lon, t, acfg.check_step_m)
+        extra.update(min_zone_clearance_m=chk.min_clearance_m, closest_zone=chk.closest_zone)
+        if result.ok and not chk.ok:
+            name, depth = chk.violations[0]
+            msg = (f"the re-simulated path enters active zone {name!r} by {depth:.1f} m; plan rejected "
+                   f"({result.message})")
+            summary = dataclasses.replace(result.summary, solver_status="AIRSPACE_VIOLATION") if result.summary else None
+            return dataclasses.replace(result, status="AIRSPACE_VIOLATION", message=msg, summary=summary,
+                                       details={**result.details, **extra})
+        return dataclasses.replace(result, details={**result.details, **extra})

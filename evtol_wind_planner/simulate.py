@@ -35,6 +35,10 @@ class ResimResult:
     final_airspeed_mps: float
     final_lat: float
     final_lon: float
+    # the re-simulated track at the integrator's output times (start included): the airspace check's input
+    track_t_s: np.ndarray | None = None
+    track_lat_rad: np.ndarray | None = None
+    track_lon_rad: np.ndarray | None = None
 
 
 def piecewise_lagrange(s, values, sample_s, groups):
@@ -58,7 +62,10 @@ def piecewise_lagrange(s, values, sample_s, groups):
 
 
 class Resimulator:
-    def __init__(self, sample_s: np.ndarray, groups, wind_template: WindField, config: Config):
+    def __init__(self, sample_s: np.ndarray, groups, wind_template: WindField, config: Config,
+                 points_per_interval: int = 1):
+        """``points_per_interval`` > 1 adds evenly spaced outputs inside every interval (a dense track for
+        the airspace check); with the default 1 the outputs are the interval edges only."""
         self.config = config
         ac = config.aircraft
         self.sample_s = np.asarray(sample_s, float)
@@ -96,7 +103,11 @@ class Resimulator:
         # stop at every interval edge: the interpolated controls have kinks there, and stepping across
         # them costs CVODES many rejected steps
         edges = [float(self.sample_s[g[-1]]) for g in groups]
-        self.integrator = ca.integrator("resim", "cvodes", dae, 0.0, edges,
+        starts = [float(self.sample_s[g[0]]) for g in groups]
+        k = int(points_per_interval)
+        grid = [a + (b - a) * j / k for a, b in zip(starts, edges) for j in range(1, k + 1)]
+        self.grid_s = np.concatenate([[0.0], grid])
+        self.integrator = ca.integrator("resim", "cvodes", dae, 0.0, grid,
                                         {"reltol": rtol, "abstol": atol, "max_num_steps": 100000,
                                          # the cruise dynamics are not stiff (slowest mode: airspeed,
                                          # ~35 s): Adams with fixed-point iteration, no Newton/Jacobian
@@ -108,8 +119,12 @@ class Resimulator:
             wind: WindField, dest_lat, dest_lon, energy_plan_J) -> ResimResult:
         p = np.concatenate([thrust_N, pitch_rad, roll_rad, [t0_s, duration_s], wind.parameter_vector()])
         out = self.integrator(x0=[lat0, lon0, V0, psi0, 0.0], p=p)
-        yf = np.asarray(out["xf"])[:, -1]
+        ys = np.asarray(out["xf"])
+        yf = ys[:, -1]
         miss = float(geodesy.distance_m(yf[0], yf[1], dest_lat, dest_lon, self.config.aircraft.cruise_altitude_m))
         e = yf[4] * 1e6
         return ResimResult(miss_m=miss, energy_J=float(e), energy_rel=float((e - energy_plan_J) / energy_plan_J),
-                           final_airspeed_mps=float(yf[2]), final_lat=float(yf[0]), final_lon=float(yf[1]))
+                           final_airspeed_mps=float(yf[2]), final_lat=float(yf[0]), final_lon=float(yf[1]),
+                           track_t_s=t0_s + duration_s * self.grid_s,
+                           track_lat_rad=np.concatenate([[lat0], ys[0]]),
+                           track_lon_rad=np.concatenate([[lon0], ys[1]]))

@@ -1,0 +1,279 @@
+"""Keep-out zones: the best way around a circle and a non-convex polygon against hand geometry, zones that
+must cost nothing (away, out of their window, above the cruise), the great-circle modes' conflict, the
+dense check, the NLP's slot reuse, and the GeoJSON reader's errors.
+
+Independent truth: route lengths and the zones' positions come from pyproj's Geod on the package's sphere
+(R = 6 371 008.8 m + cruise altitude, stated in geodesy's docstring) and its azimuthal equidistant
+projection; the detours are plane geometry by hand (two tangents and an arc; the corners of a polygon);
+the level-flight power is eqs. 7-16 by hand below (ISA density, quartic of eq. 10 by numpy.roots).
+"""
+
+import dataclasses
+import datetime as dt
+import math
+
+import numpy as np
+import pytest
+from pyproj import CRS, Geod, Transformer
+from scipy.interpolate import CubicSpline
+
+from evtol_wind_planner.airspace import Airspace, AirspaceError, slot_count
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.wind import uniform
+
+ORIGIN, DEST = (40.703869, -74.176071), (40.203523, -74.176071)   # the NY headwind route of Table 5 (due south)
+R_SPHERE = 6_371_008.8   # m, the package's Earth (geodesy docstring)
+CALM = uniform(0.0, 0.0)
+
+
+def level_power_W(ac, V):
+    """Eqs. 7-16 by hand: ISA density, trim of level unaccelerated flight, eq. 10 by numpy.roots."""
+    T_K = 288.15 - 0.0065 * ac.cruise_altitude_m
+    p_Pa = 101325.0 * (T_K / 288.15) ** (9.80665 / (287.05287 * 0.0065))
+    rho = p_Pa / (287.05287 * T_K)
+    drag = ac.drag_area_m2 * 0.5 * rho * V ** 2
+    weight = ac.mass_kg * 9.80665
+    thrust = math.hypot(weight, drag)
+    alpha = math.atan2(drag, weight)
+    vh = math.sqrt(thrust / ac.rotor_count / (2 * rho * ac.rotor_disk_area_m2))
+    roots = np.roots([1.0, 2 * V * math.sin(alpha), V * V, 0.0, -vh ** 4])
+    vi = float(min(r.real for r in roots if abs(r.imag) < 1e-9 and r.real > 0))
+    profile = rho * ac.rotor_disk_area_m2 * (ac.rotor_speed_radps * ac.rotor_radius_m) ** 3 * ac.solidity \
+        * ac.mean_blade_drag_coefficient * ac.profile_power_factor / 8
+    return ac.induced_power_factor * thrust * vi + thrust * V * math.sin(alpha) + profile
+
+
+@pytest.fixture(scope="module")
+def geo(config):
+    """Route length, its midpoint and a local metric frame (pyproj) on the cruise sphere."""
+    R = R_SPHERE + config.aircraft.cruise_altitude_m
+    g = Geod(a=R, b=R)
+    az, _, length = g.inv(ORIGIN[1], ORIGIN[0], DEST[1], DEST[0])
+    mid_lon, mid_lat, _ = g.fwd(ORIGIN[1], ORIGIN[0], az, length / 2)
+    crs = CRS.from_proj4(f"+proj=aeqd +lat_0={mid_lat} +lon_0={mid_lon} +R={R} +units=m +type=crs")
+    sphere = CRS.from_proj4(f"+proj=longlat +R={R} +type=crs")
+    to_ll = Transformer.from_crs(crs, sphere, always_xy=True)
+    to_xy = Transformer.from_crs(sphere, crs, always_xy=True)
+    return dict(R=R, geod=g, length=length, mid=(mid_lat, mid_lon), to_ll=to_ll, to_xy=to_xy)
+
+
+def mission(t0=0.0):
+    return Mission.from_degrees(ORIGIN, DEST, departure_time_s=t0)
+
+
+def circle(name, lat, lon, radius_m, **props):
+    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon, lat]},
+            "properties": {"name": name, "radius_m": radius_m, **props}}
+
+
+def collection(*features):
+    return Airspace.from_geojson({"type": "FeatureCollection", "features": list(features)})
+
+
+def dense_track_deg(result, n=4000):
+    """The plan's samples through a cubic spline in time (an independent densification), in degrees."""
+    tr = result.trajectory
+    t = np.linspace(tr.t_s[0], tr.t_s[-1], n)
+    return (np.degrees(CubicSpline(tr.t_s, tr.lat_rad)(t)), np.degrees(CubicSpline(tr.t_s, tr.lon_rad)(t)))
+
+
+@pytest.fixture(scope="module")
+def no_zone(planner):
+    r = planner.plan(mission(), CALM)
+    assert r.ok, r.message
+    return r
+
+
+# -- the tangent-arc target ---------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def around_circle(planner, geo):
+    r_m = 3000.0
+    a = Airspace.from_geojson({"type": "FeatureCollection",
+                               "features": [circle("TFR", geo["mid"][0], geo["mid"][1], r_m)]})
+    return r_m, planner.plan(mission(), CALM, airspace=a)
+
+
+def test_circle_on_the_route_plan_flies_the_tangent_arc_path(config, geo, around_circle):
+    r_m, res = around_circle
+    assert res.ok, res.message
+    a = geo["length"] / 2
+    # two tangents from the end points and the arc between the tangent points (plane geometry)
+    detour_m = 2 * math.sqrt(a * a - r_m * r_m) + r_m * (math.pi - 2 * math.acos(r_m / a))
+    V = config.aircraft.cruise_airspeed_mps
+    expected_MJ = level_power_W(config.aircraft, V) * detour_m / V / 1e6
+    # measured +0.09 %: the 100 m NLP margin (+0.05 %) and the bank power of the turns
+    assert res.summary.energy_MJ == pytest.approx(expected_MJ, rel=5e-3)
+    assert res.summary.energy_MJ > expected_MJ   # never shorter than the shortest way around
+    assert res.details["zones_considered"] == 1
+    cands = res.details["airspace_candidates"]
+    assert len(cands) == 2 and {c["label"] for c in cands} == {"TFR:left", "TFR:right"}
+    assert res.summary.energy_MJ == pytest.approx(min(c["energy_MJ"] for c in cands if c["status"] == "OK"))
+
+
+def test_circle_plan_never_enters_the_circle(geo, around_circle):
+    r_m, res = around_circle
+    lat, lon = dense_track_deg(res)
+    _, _, d = geo["geod"].inv(np.full(lat.size, geo["mid"][1]), np.full(lat.size, geo["mid"][0]), lon, lat)
+    assert d.min() > r_m
+    # the reported closest approach: the dense re-simulated track's, near the 100 m margin
+    assert res.details["min_zone_clearance_m"] == pytest.approx(d.min() - r_m, abs=5.0)
+    assert 50.0 < res.details["min_zone_clearance_m"] < 150.0
+
+
+def test_great_circle_and_baseline_across_a_zone_are_conflicts(planner, geo, around_circle):
+    a = collection(circle("TFR", geo["mid"][0], geo["mid"][1], 3000.0))
+    for mode in ("great_circle", "baseline"):
+        res = planner.plan(mission(), CALM, mode, airspace=a)
+        assert res.status == "AIRSPACE_CONFLICT" and not res.ok
+        assert "'TFR'" in res.message and "3000.0 m" in res.message   # depth: the centre is on the route
+        assert res.trajectory is None
+
+
+# -- zones that must cost nothing ---------------------------------------------------------------------------
+def _identical(res, no_zone):
+    assert res.ok, res.message
+    assert res.details["zones_considered"] == 0
+    assert res.summary.energy_MJ == pytest.approx(no_zone.summary.energy_MJ, rel=1e-6)
+
+
+def test_zone_away_from_the_route_leaves_the_plan_identical(planner, geo, no_zone):
+    far_lon, far_lat, _ = geo["geod"].fwd(geo["mid"][1], geo["mid"][0], 90.0, 50_000.0)   # 50 km east
+    n_solvers = len(planner.solvers)
+    res = planner.plan(mission(), CALM, airspace=collection(circle("far", far_lat, far_lon, 3000.0)))
+    _identical(res, no_zone)
+    assert len(planner.solvers) == n_solvers       # no NLP of another size was built for it
+    assert res.details["min_zone_clearance_m"] > 40_000
+
+
+def test_zone_outside_its_time_window_is_ignored(planner, geo, no_zone):
+    t0 = 1548343800.0                               # 2019-01-24T15:30:00Z
+    start = dt.datetime(2019, 1, 24, 18, 0, tzinfo=dt.timezone.utc)   # 2.5 h after departure, the flight is 1110 s
+    z = circle("later", geo["mid"][0], geo["mid"][1], 3000.0, active_from=start.isoformat().replace("+00:00", "Z"),
+               active_until=start.timestamp() + 3600)
+    a = collection(z)
+    _identical(planner.plan(mission(t0), CALM, airspace=a), no_zone)
+    assert planner.plan(mission(t0), CALM, "great_circle", airspace=a).ok
+    # the same zone active at departure is enforced
+    assert planner.plan(mission(start.timestamp() - 600), CALM, "great_circle", airspace=a).status == "AIRSPACE_CONFLICT"
+
+
+def test_zone_whose_band_is_above_the_cruise_is_ignored(config, planner, geo, no_zone):
+    h = config.aircraft.cruise_altitude_m
+    above = collection(circle("above", geo["mid"][0], geo["mid"][1], 3000.0, floor_m=h + 100, ceiling_m=h + 900))
+    _identical(planner.plan(mission(), CALM, airspace=above), no_zone)
+    inside = collection(circle("inside", geo["mid"][0], geo["mid"][1], 3000.0, floor_m=h - 100, ceiling_m=h + 100))
+    assert planner.plan(mission(), CALM, "baseline", airspace=inside).status == "AIRSPACE_CONFLICT"
+
+
+# -- a non-convex polygon -----------------------------------------------------------------------------------
+def test_nonconvex_polygon_detour_matches_the_hand_corners(config, planner, geo):
+    # a U opening toward the origin (north), across the route: 2 km west and 4 km east of it, 3 km deep
+    outer_w, outer_e, half_depth = 2000.0, 4000.0, 1500.0
+    ring_xy = [(-outer_w, half_depth), (-outer_w, -half_depth), (outer_e, -half_depth), (outer_e, half_depth),
+               (3000.0, half_depth), (3000.0, 0.0), (-1000.0, 0.0), (-1000.0, half_depth)]
+    lon, lat = geo["to_ll"].transform(*np.array(ring_xy).T)
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat)]
+    feat = {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring + [ring[0]]]},
+            "properties": {"name": "U"}}
+    res = planner.plan(mission(), CALM, airspace=collection(feat))
+    assert res.ok, res.message
+    a = geo["length"] / 2
+    # shortest way: around the near (west) corners of the U's hull: O -> (-2000, 1500) -> (-2000, -1500) -> D
+    west = 2 * math.hypot(outer_w, a - half_depth) + 2 * half_depth
+    east = 2 * math.hypot(outer_e, a - half_depth) + 2 * half_depth
+    V = config.aircraft.cruise_airspeed_mps
+    P = level_power_W(config.aircraft, V)
+    assert res.summary.energy_MJ == pytest.approx(P * west / V / 1e6, rel=5e-3)
+    x, y = geo["to_xy"].transform(*dense_track_deg(res)[::-1])
+    assert x[np.argmin(np.abs(y))] < -outer_w       # passed on the west, outside the U
+    from shapely.geometry import Point, Polygon   # the independent inside test
+    u = Polygon(ring_xy)
+    assert min(u.exterior.distance(Point(p)) for p in zip(x[::10], y[::10])) > 50.0
+    assert not any(u.contains(Point(p)) for p in zip(x, y))
+    cands = {c["label"]: c for c in res.details["airspace_candidates"]}
+    assert cands["U:right"]["energy_MJ"] == pytest.approx(res.summary.energy_MJ)   # south-bound: west is right
+    assert cands["U:left"]["energy_MJ"] == pytest.approx(P * east / V / 1e6, rel=5e-3)
+
+
+# -- the dense check catches what the collocation points miss ----------------------------------------------
+def test_path_between_collocation_points_inside_a_zone_is_rejected(config, geo):
+    from evtol_wind_planner.planner import Planner
+
+    # no margin, a 4-interval mesh: the points clear the circle, the flown path between them does not
+    cfg = config.with_planner(airspace=dataclasses.replace(config.planner.airspace, margin_m=0.0, smoothing_m=1.0,
+                                                           guess_clearance_m=150.0),
+                              transcription=dataclasses.replace(config.planner.transcription, segments=4))
+    res = Planner(cfg).plan(mission(), CALM, airspace=collection(circle("TFR", geo["mid"][0], geo["mid"][1], 3000.0)))
+    assert res.status == "AIRSPACE_VIOLATION" and not res.ok, res.message
+    assert "'TFR'" in res.message
+    depth = float(res.message.split(" by ")[1].split(" m")[0])
+    assert depth > 1.0 and res.details["min_zone_clearance_m"] == pytest.approx(-depth, abs=0.1)
+
+
+# -- the NLP structure ---------------------------------------------------------------------------------------
+def test_slot_counts_round_up_to_powers_of_two():
+    assert [slot_count(n) for n in (0, 1, 2, 3, 4, 5, 8, 9)] == [0, 1, 2, 4, 4, 8, 8, 16]
+
+
+def test_one_nlp_serves_every_zone_set_of_its_size(planner, geo, around_circle):
+    n = len(planner.solvers)
+    lon2, lat2, _ = geo["geod"].fwd(geo["mid"][1], geo["mid"][0], 180.0, 8000.0)
+    res = planner.plan(mission(), CALM, airspace=collection(circle("moved", lat2, lon2, 2500.0)))
+    assert res.ok and len(planner.solvers) == n     # another single circle: the same built NLP
+
+
+# -- the reader ----------------------------------------------------------------------------------------------
+def test_reader_parses_times_bands_and_kinds():
+    z = collection(circle("a", 40.0, -74.0, 500, floor_m=0, ceiling_m=900, active_from="2019-01-24T15:00:00+00:00",
+                          active_until=1548345600)).zones[0]
+    assert z.kind == "circle" and z.radius_m == 500 and (z.floor_m, z.ceiling_m) == (0, 900)
+    assert z.active_from_s == dt.datetime(2019, 1, 24, 15, tzinfo=dt.timezone.utc).timestamp()
+    assert z.active_until_s == 1548345600
+    assert math.degrees(z.lat_rad[0]) == pytest.approx(40.0) and math.degrees(z.lon_rad[0]) == pytest.approx(-74.0)
+    open_ = collection(circle("b", 40.0, -74.0, 500)).zones[0]
+    assert open_.floor_m == -math.inf and open_.active_until_s == math.inf
+
+
+SQUARE = [[-74.0, 40.0], [-73.9, 40.0], [-73.9, 40.1], [-74.0, 40.1], [-74.0, 40.0]]
+
+
+@pytest.mark.parametrize("feature, words", [
+    (circle("r", 40, -74, -5), ["features[0]", "'r'", "radius_m", "-5"]),
+    (circle("r", 40, -74, "5"), ["radius_m", "'5'"]),
+    ({"type": "Feature", "geometry": {"type": "Point", "coordinates": [-74, 40]}, "properties": {"name": "x"}},
+     ["'x'", "radius_m"]),
+    (circle("", 40, -74, 5), ["features[0]", "name"]),
+    (circle("lat", 95, -74, 5), ["'lat'", "[-74, 95]"]),
+    (circle("band", 40, -74, 5, floor_m=900, ceiling_m=100), ["'band'", "floor_m 900", "ceiling_m 100"]),
+    (circle("t", 40, -74, 5, active_from="2019-01-24T15:00:00"), ["'t'", "active_from", "UTC offset"]),
+    (circle("t", 40, -74, 5, active_from="tomorrow"), ["active_from", "'tomorrow'"]),
+    (circle("w", 40, -74, 5, active_from=200, active_until=100), ["'w'", "active_from 200", "active_until 100"]),
+    ({"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [SQUARE[:-1]]}, "properties": {"name": "o"}},
+     ["'o'", "not closed"]),
+    ({"type": "Feature", "geometry": {"type": "Polygon",
+                                      "coordinates": [[[-74, 40], [-73.9, 40.1], [-73.9, 40], [-74, 40.1], [-74, 40]]]},
+      "properties": {"name": "bow"}}, ["'bow'", "not simple", "Self-intersection"]),
+    ({"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [SQUARE, SQUARE]}, "properties": {"name": "h"}},
+     ["'h'", "hole"]),
+    ({"type": "Feature", "geometry": {"type": "LineString", "coordinates": SQUARE}, "properties": {"name": "l"}},
+     ["'l'", "'LineString'"]),
+])
+def test_malformed_zones_are_rejected_naming_feature_field_and_value(feature, words):
+    ok = circle("fine", 40.0, -74.0, 100)
+    with pytest.raises(AirspaceError) as e:
+        Airspace.from_geojson({"type": "FeatureCollection", "features": [feature, ok]})
+    for w in words:
+        assert w in str(e.value), (w, str(e.value))
+    assert isinstance(e.value, ValueError)
+
+
+def test_malformed_documents_are_rejected():
+    with pytest.raises(AirspaceError, match="FeatureCollection"):
+        Airspace.from_geojson({"type": "Feature"})
+    with pytest.raises(AirspaceError, match="not valid JSON"):
+        Airspace.from_geojson("{nope")
+    with pytest.raises(AirspaceError, match=r"repeated \['a'\]"):
+        collection(circle("a", 40, -74, 5), circle("a", 41, -74, 5))
+    # the second feature's error names index 1
+    with pytest.raises(AirspaceError, match=r"features\[1\] \('bad'\)"):
+        collection(circle("a", 40, -74, 5), circle("bad", 40, -74, 0))
