@@ -10,6 +10,7 @@ import json
 import math
 import sys
 
+from .airspace import Airspace, AirspaceError
 from .config import ConfigError, load_config
 from .mission import MODES, SPEEDS, Mission, MissionError
 from .wind import PAPER_WINDS, WindError, paper_wind, uniform
@@ -70,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--departure", type=float, default=0.0, metavar="EPOCH_S", help="departure time (UNIX s)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
+    p.add_argument("--airspace", metavar="FILE", help="keep-out zones: a GeoJSON FeatureCollection (README 'Airspace')")
 
     try:  # the studies extension adds wind-analyze, study, reproduce
         from .studies.cli import add_subcommands
@@ -90,12 +92,25 @@ def _finite_or_none(d: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
 
 
+def airspace_summary(result) -> dict:
+    """The airspace keys of a result: zones considered (0 without an airspace), the closest approach to an
+    active zone along the re-simulated path (m; negative inside; None without one), and the candidates."""
+    d = result.details
+    out = {"zones_considered": int(d.get("zones_considered", 0)), "min_zone_clearance_m": d.get("min_zone_clearance_m")}
+    if "airspace_candidates" in d:
+        num = lambda v: float(v) if math.isfinite(v) else None  # noqa: E731
+        out["airspace_candidates"] = [{k: (num(v) if k in ("energy_MJ", "path_length_m") else v) for k, v in c.items()}
+                                      for c in d["airspace_candidates"]]
+    return out
+
+
 def cmd_plan(args, config) -> int:
     from .planner import Planner
 
     mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=args.departure)
-    result = Planner(config).plan(mission, args.wind, args.mode, args.speed)
-    summary = _finite_or_none(result.summary_dict())
+    airspace = Airspace.load(args.airspace) if args.airspace else None
+    result = Planner(config).plan(mission, args.wind, args.mode, args.speed, airspace=airspace)
+    summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
             json.dump(result.trajectory.as_dict(), fh)
@@ -104,6 +119,10 @@ def cmd_plan(args, config) -> int:
     else:
         print(f"{result.status}: {result.message}")
         for k, v in summary.items():
+            if k == "airspace_candidates":
+                for c in v:
+                    print(f"  {'candidate':>14}: {c['label']}: {c['status']} {c['energy_MJ']} MJ")
+                continue
             print(f"  {k:>14}: {v}")
     return 0 if result.ok else 1
 
@@ -116,7 +135,7 @@ def main(argv=None) -> int:
         if args.command == "plan":
             return cmd_plan(args, config)
         return args.func(args, config)
-    except (ConfigError, MissionError, WindError) as exc:
+    except (ConfigError, MissionError, WindError, AirspaceError) as exc:
         print(f"evtol-wind-planner: error: {exc}", file=sys.stderr)
         return 2
 

@@ -9,7 +9,7 @@ import pytest
 
 EXE = str(Path(sys.executable).with_name("evtol-wind-planner"))
 KEYS = {"energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations", "solve_time_ms",
-        "resim_miss_m", "mode", "speed"}
+        "resim_miss_m", "mode", "speed", "zones_considered", "min_zone_clearance_m"}
 
 
 def run(*args, cwd="/"):
@@ -49,3 +49,32 @@ def test_bad_arguments_one_line_exit_2(args, needle):
     assert r.returncode == 2
     assert needle in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_plan_with_airspace_file_goes_around_and_reports_the_zone_keys(tmp_path):
+    # due north 30 nm; a 2 km circle on the midpoint (40.25, -74.0)
+    doc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [-74.0, 40.25]},
+         "properties": {"name": "stadium", "radius_m": 2000}}]}
+    f = tmp_path / "zones.geojson"
+    f.write_text(json.dumps(doc))
+    args = ["plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--airspace", str(f), "--json"]
+    out = json.loads(run(*args).stdout)
+    assert out["solver_status"] == "OK" and out["zones_considered"] == 1
+    assert 0 < out["min_zone_clearance_m"] < 200
+    assert {c["label"] for c in out["airspace_candidates"]} == {"stadium:left", "stadium:right"}
+    r = run(*args[:-1], "--mode", "great_circle")
+    assert r.returncode == 1 and r.stdout.startswith("AIRSPACE_CONFLICT") and "'stadium'" in r.stdout
+    plain = json.loads(run(*args[:5], "--json").stdout)
+    assert plain["zones_considered"] == 0 and plain["min_zone_clearance_m"] is None
+
+
+def test_plan_with_malformed_airspace_one_line_exit_2(tmp_path):
+    f = tmp_path / "bad.geojson"
+    f.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [-74.0, 40.25]},
+         "properties": {"name": "stadium", "radius_m": -1}}]}))
+    r = run("plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--airspace", str(f))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "features[0] ('stadium')" in r.stderr and "radius_m -1" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
