@@ -31,6 +31,8 @@
         vertiports: {KEWR: [40.703869, -74.176071], KTEB: [40.850102, -74.060837]}
     modes: [wind_optimal, great_circle]
     speeds: [fixed, free]
+    airspace: zones.geojson                   # optional: keep-out zones for every task (GeoJSON, path
+                                              #   relative to this spec; README "Airspace")
 
 ``paper:`` values are the published (energy MJ, duration s) the ``reproduce`` comparison prints.
 """
@@ -130,6 +132,15 @@ class StudySpec:
     speeds: tuple[str, ...]
     departure_time_s: float = 0.0
     source: str = ""
+    airspace_file: str = ""      # resolved path of the optional keep-out zones (GeoJSON); "" none
+
+    def airspace(self):
+        """The spec's :class:`~evtol_wind_planner.airspace.Airspace`, or None."""
+        if not self.airspace_file:
+            return None
+        from ..airspace import Airspace
+
+        return Airspace.load(self.airspace_file)
 
     def tasks(self) -> list[dict]:
         """One task per route x mode x speed, in a fixed order; ``key`` identifies its row."""
@@ -140,7 +151,8 @@ class StudySpec:
                     out.append({"key": f"{r.name}|{m}|{s}", "route": r.name, "scenario": r.scenario, "mode": m,
                                 "speed": s, "origin_deg": tuple(r.origin_deg),
                                 "destination_deg": tuple(r.destination_deg),
-                                "departure_time_s": self.departure_time_s})
+                                "departure_time_s": self.departure_time_s,
+                                **({"airspace_file": self.airspace_file} if self.airspace_file else {})})
         return out
 
 
@@ -269,7 +281,7 @@ def _wind(d, where: str, base_dir: str) -> WindSource:
 def spec_from_mapping(data, source: str = "<spec>", base_dir: str = ".") -> StudySpec:
     if not isinstance(data, dict):
         raise SpecError(f"{source}: expected a mapping at the top level")
-    allowed = {"name", "title", "description", "wind", "routes", "modes", "speeds", "departure"}
+    allowed = {"name", "title", "description", "wind", "routes", "modes", "speeds", "departure", "airspace"}
     if set(data) - allowed:
         raise SpecError(f"{source}: unknown keys {sorted(set(data) - allowed)}; allowed {sorted(allowed)}")
     name = str(data.get("name", Path(source).stem))
@@ -305,7 +317,20 @@ def spec_from_mapping(data, source: str = "<spec>", base_dir: str = ".") -> Stud
     elif hasattr(dep, "timestamp"):   # YAML parsed a datetime
         import datetime as _dt
         dep = (dep if dep.tzinfo else dep.replace(tzinfo=_dt.timezone.utc)).timestamp()
-    return StudySpec(name, str(data.get("title", name)), wind, tuple(routes), modes, speeds, float(dep), source)
+    airspace_file = ""
+    if data.get("airspace") is not None:
+        from ..airspace import Airspace, AirspaceError
+
+        f = data["airspace"]
+        if not isinstance(f, str) or not f:
+            raise SpecError(f"{source}: airspace: expected a GeoJSON file name, got {f!r}")
+        airspace_file = f if os.path.isabs(f) else os.path.join(base_dir, f)
+        try:
+            Airspace.load(airspace_file)        # malformed zones fail the spec, not its tasks
+        except AirspaceError as exc:
+            raise SpecError(f"{source}: airspace: {exc}") from None
+    return StudySpec(name, str(data.get("title", name)), wind, tuple(routes), modes, speeds, float(dep), source,
+                     airspace_file)
 
 
 def load_spec(path) -> StudySpec:

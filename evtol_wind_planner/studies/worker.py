@@ -77,6 +77,17 @@ def _planner(config):
     return _STATE["planner"]
 
 
+def _airspace(path: str | None):
+    """The task's keep-out zones (cached by file: a study uses one), or None."""
+    if not path:
+        return None
+    if _STATE.get("airspace_file") != path:
+        from ..airspace import Airspace
+
+        _STATE["airspace"], _STATE["airspace_file"] = Airspace.load(path), path
+    return _STATE["airspace"]
+
+
 def _f(v) -> float:
     return float("nan") if v is None else float(v)
 
@@ -94,7 +105,7 @@ def solve_task(task: dict, payload: dict, config) -> dict:
             wind = wind_from_payload(payload)
             mission = Mission.from_degrees(task["origin_deg"], task["destination_deg"],
                                            departure_time_s=task["departure_time_s"], request_id=task["key"])
-            res = planner.plan(mission, wind, task["mode"], task["speed"])
+            res = planner.plan(mission, wind, task["mode"], task["speed"], airspace=_airspace(task.get("airspace_file")))
             row["status"], row["message"] = res.status, res.message
             s = res.summary
             for k in ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "resim_miss_m", "solve_time_ms"):

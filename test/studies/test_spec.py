@@ -75,3 +75,41 @@ def test_cli_bad_spec_one_line_exit_2(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "bad.yaml" in err and "routes" in err
     assert main(["study", str(tmp_path / "nope.yaml")]) == 2
     assert "nope.yaml: cannot be read" in capsys.readouterr().err
+
+
+def _zones(tmp_path, radius):
+    import json
+
+    f = tmp_path / "zones.geojson"
+    f.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [-74.0, 40.25]},
+         "properties": {"name": "stadium", "radius_m": radius}}]}))
+    return f
+
+
+def test_spec_attaches_an_airspace_file_relative_to_itself(tmp_path, config):
+    from evtol_wind_planner.studies.worker import solve_task, wind_payload
+
+    _zones(tmp_path, 2000)
+    d = {"name": "z", "wind": {"paper": "calm"}, "airspace": "zones.geojson",
+         "routes": [{"name": "north", "origin": [40.0, -74.0], "destination": [40.5, -74.0]}],
+         "modes": ["wind_optimal", "great_circle"]}
+    s = spec_from_mapping(d, str(tmp_path / "z.yaml"), str(tmp_path))
+    assert s.airspace_file == str(tmp_path / "zones.geojson") and len(s.airspace()) == 1
+    tasks = s.tasks()
+    assert all(t["airspace_file"] == s.airspace_file for t in tasks)
+    wind = s.wind.build(config.aircraft.cruise_altitude_m)[0]
+    rows = {t["mode"]: solve_task(t, wind_payload(wind), config)["row"] for t in tasks}
+    assert rows["wind_optimal"]["status"] == "OK"
+    assert rows["great_circle"]["status"] == "AIRSPACE_CONFLICT" and "'stadium'" in rows["great_circle"]["message"]
+    assert "airspace_file" not in spec_from_mapping({**d, "airspace": None}).tasks()[0]
+
+
+def test_spec_with_malformed_airspace_names_file_and_zone(tmp_path):
+    _zones(tmp_path, -3)
+    d = {"wind": {"paper": "calm"}, "airspace": "zones.geojson",
+         "routes": [{"name": "north", "origin": [40.0, -74.0], "destination": [40.5, -74.0]}]}
+    with pytest.raises(SpecError, match=r"z.yaml: airspace: .*zones.geojson: features\[0\] \('stadium'\): radius_m -3"):
+        spec_from_mapping(d, "z.yaml", str(tmp_path))
+    with pytest.raises(SpecError, match="cannot be read"):
+        spec_from_mapping({**d, "airspace": "missing.geojson"}, "z.yaml", str(tmp_path))
