@@ -313,7 +313,7 @@ class Planner:
         best = min(ok, key=lambda cr: cr[1].summary.energy_MJ)[1] if ok else next(
             (r for _, r in results if r.status == "AIRSPACE_VIOLATION"), results[0][1])
         table = [{"label": c.label, "status": r.status, "path_length_m": c.length_m,
-                  "energy_MJ": r.summary.energy_MJ if r.summary else float("nan")} for c, r in results]
+                  "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")} for c, r in results]
         details = {**best.details, "airspace_candidates": table,
                    "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
         if best.summary is not None:

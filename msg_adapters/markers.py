@@ -4,6 +4,11 @@ Namespace ``path``: the plan as a LINE_STRIP. Namespace ``wind``: one ARROW per 
 altitude (a GridWind's own points; an analytic field sampled on an 11 x 11 grid over the route), the arrow
 pointing where the air moves, its length proportional to the speed (the strongest sample gets
 ``arrow_max_m``). The array starts with a DELETEALL so old arrows vanish.
+
+:func:`zone_markers` draws keep-out zones (namespace ``zones``: one closed LINE_STRIP outline per zone at
+the cruise altitude, red while active at the given time, grey otherwise; namespace ``zone_names``: the name
+as a TEXT_VIEW_FACING at the zone's centre). Append them to a plan's array, or publish them alone with
+``clear=True``.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from evtol_wind_planner import geodesy
+from evtol_wind_planner.airspace import Airspace
 from evtol_wind_planner.wind import GridWind, WindField
 
 from .errors import ENU_FRAME
@@ -60,4 +66,43 @@ def plan_markers(result, wind: WindField, origin, altitude_m: float, stamp_s: fl
         a.scale.x, a.scale.y, a.scale.z = 150.0, 400.0, 400.0   # shaft and head diameter, head length (m)
         a.color = ColorRGBA(r=1.0, g=0.5, b=0.0, a=0.8)
         out.markers.append(a)
+    return out
+
+
+ZONE_CIRCLE_POINTS = 72   # outline vertices of a circular zone (5 deg steps)
+
+
+def _zone_outline(zone, altitude_m: float):
+    """(lat, lon) in radians of a zone's closed outline."""
+    if zone.kind == "circle":
+        az = np.linspace(0.0, 2 * np.pi, ZONE_CIRCLE_POINTS + 1)
+        return geodesy.destination_point(zone.lat_rad[0], zone.lon_rad[0], az, zone.radius_m, altitude_m)
+    lat, lon = np.asarray(zone.lat_rad), np.asarray(zone.lon_rad)
+    return np.append(lat, lat[0]), np.append(lon, lon[0])
+
+
+def zone_markers(airspace: Airspace, origin, altitude_m: float, stamp_s: float = 0.0, t_s: float | None = None,
+                 clear: bool = False, line_width_m: float = 100.0) -> MarkerArray:
+    """The zones of ``airspace`` in ``map`` about ``origin`` (lat, lon rad, alt m); active at ``t_s``
+    (UNIX s; None: every zone drawn as active)."""
+    header = Header(stamp=s_to_time(stamp_s), frame_id=ENU_FRAME)
+    out = MarkerArray(markers=[Marker(header=header, action=Marker.DELETEALL)] if clear else [])
+    for k, z in enumerate(airspace.zones):
+        active = t_s is None or bool(z.active_at(t_s))
+        color = ColorRGBA(r=0.9, g=0.1, b=0.1, a=0.9) if active else ColorRGBA(r=0.5, g=0.5, b=0.5, a=0.6)
+        lat, lon = _zone_outline(z, altitude_m)
+        e, n, u = geodesy.enu_from_geodetic(lat, lon, np.full(lat.shape, altitude_m), *origin)
+        line = Marker(header=header, ns="zones", id=k, type=Marker.LINE_STRIP, action=Marker.ADD)
+        line.pose.orientation.w = 1.0
+        line.scale.x = line_width_m
+        line.color = color
+        line.points = [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in zip(e, n, u)]
+        out.markers.append(line)
+        text = Marker(header=header, ns="zone_names", id=k, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD)
+        text.pose.orientation.w = 1.0
+        text.pose.position = Point(x=float(np.mean(e[:-1])), y=float(np.mean(n[:-1])), z=float(np.mean(u[:-1])))
+        text.scale.z = 600.0     # text height (m)
+        text.color = color
+        text.text = z.name
+        out.markers.append(text)
     return out

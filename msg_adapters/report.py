@@ -1,7 +1,8 @@
 """A :class:`~evtol_wind_planner.result.PlanResult` (a plan or a failure) -> diagnostic_msgs (``~/plan_report``).
 
 One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED, or an OK plan
-whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
+whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`; among them AIRSPACE_VIOLATION and
+AIRSPACE_CONFLICT, whose message names the zone); ``name`` ``"<node>: plan"``;
 ``message`` ``"<STATUS>: <readable reason>"``; ``hardware_id`` the node name; key-values :data:`REPORT_KEYS`
 (numbers with 17 significant digits; absent values as empty strings), among them the latency breakdown
 :data:`TIMING_KEYS`.
@@ -9,6 +10,7 @@ whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) o
 
 from __future__ import annotations
 
+import json
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -19,9 +21,13 @@ from evtol_wind_planner.result import STATUS_CODES, PlanResult
 from .errors import AdapterError
 from .stamps import s_to_time
 
+# keep-out zones (evtol_wind_planner.airspace): how many the plan considered, the closest approach to an active
+# zone along the re-simulated path (m, negative inside), which zone that was, and every candidate way around
+# as JSON [{label, status, path_length_m, energy_MJ}]; empty when the request had no airspace
+AIRSPACE_KEYS = ("zones_considered", "min_zone_clearance_m", "closest_zone", "airspace_candidates")
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
-               "plan_time_ms", "queue_wait_ms", "publish_ms")
+               "plan_time_ms", "queue_wait_ms", "publish_ms", *AIRSPACE_KEYS)
 # where a request's latency went (ms), as far as the node can see it: waiting in the queue, the core's plan
 # (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
 TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
@@ -47,7 +53,11 @@ def _fmt(v) -> str:
 def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
               "wind_source": result.wind_source,
-              **{k: result.details.get(k) for k in ("wind_age_s", *TIMING_KEYS)}}
+              **{k: result.details.get(k) for k in ("wind_age_s", *TIMING_KEYS, *AIRSPACE_KEYS[:3])}}
+    if "airspace_candidates" in result.details:
+        values["airspace_candidates"] = json.dumps(
+            [{k: (float(v) if isinstance(v, float) and math.isfinite(v) else None if isinstance(v, float) else v)
+              for k, v in c.items()} for c in result.details["airspace_candidates"]])
     level = level_of(result.status)
     if level == DiagnosticStatus.OK and result.details.get("warnings"):
         level = DiagnosticStatus.WARN      # e.g. a plan made with a stale wind field
@@ -60,13 +70,16 @@ def report_array(statuses, stamp_s: float) -> DiagnosticArray:
     return DiagnosticArray(header=Header(stamp=s_to_time(stamp_s)), status=list(statuses))
 
 
+_TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "closest_zone",
+              "airspace_candidates")
+
+
 def status_values(status: DiagnosticStatus) -> dict:
     """The key-values of a report as a dict (numbers parsed as float where they are numbers)."""
     out = {}
     for kv in status.values:
         try:
-            out[kv.key] = float(kv.value) if kv.key not in ("request_id", "status", "mode", "speed", "solver_status",
-                                                            "wind_source") and kv.value != "" else kv.value
+            out[kv.key] = float(kv.value) if kv.key not in _TEXT_KEYS and kv.value != "" else kv.value
         except ValueError:
             out[kv.key] = kv.value
     return out
