@@ -210,6 +210,60 @@ def bench_idle_gaps(planner, repeat, gaps_s=(0.0, 0.02, 0.1)):
     return out
 
 
+def airspace_zones(n):
+    """Keep-out zones about the NY headwind route: ``n`` = 1, one 3 km circle on the route's midpoint; 5, that
+    one and four around it (two circles 8 km off the route, a square and a non-convex L across the
+    wind-optimal side)."""
+    from evtol_wind_planner import geodesy
+    from evtol_wind_planner.airspace import Airspace
+
+    la0, lo0, la1, lo1 = (math.radians(v) for v in (40.703869, -74.176071, 40.203523, -74.176071))
+
+    def at(f, off_m):  # (lon, lat) deg of the point f along the route, off_m east of it
+        la, lo = geodesy.intermediate_point(la0, lo0, la1, lo1, f)
+        la, lo = geodesy.destination_point(la, lo, math.pi / 2, off_m, 487.68)
+        return [math.degrees(float(lo)), math.degrees(float(la))]
+
+    def circle(name, f, off, r):
+        return {"type": "Feature", "geometry": {"type": "Point", "coordinates": at(f, off)},
+                "properties": {"name": name, "radius_m": r}}
+
+    def polygon(name, pts):
+        ring = [at(f, off) for f, off in pts]
+        return {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},
+                "properties": {"name": name}}
+
+    feats = [circle("mid", 0.5, 0.0, 3000.0)]
+    if n == 5:
+        feats += [circle("west", 0.3, -8000.0, 2000.0), circle("east", 0.7, 8000.0, 2000.0),
+                  polygon("square", [(0.2, 2000), (0.2, 5000), (0.25, 5000), (0.25, 2000)]),
+                  polygon("ell", [(0.75, -2000), (0.75, -6000), (0.85, -6000), (0.85, -5000), (0.8, -5000),
+                                  (0.8, -2000)])]
+    return Airspace.from_geojson({"type": "FeatureCollection", "features": feats}, f"bench zones_{n}")
+
+
+def bench_airspace(planner, repeat, rng):
+    """Cached plans (ms) on the jittered NY headwind route in the NY wind without zones and with
+    :func:`airspace_zones` 1 and 5 (each solver built before the clock starts); and the candidates solved."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    missions = jittered_missions(repeat, rng)
+    out, cands = {}, {}
+    for key, zones in (("zones_0", None), ("zones_1", airspace_zones(1)), ("zones_5", airspace_zones(5))):
+        r = planner.plan(missions[0], ny, "wind_optimal", "fixed", airspace=zones)   # build
+        assert r.ok, r.message
+        ts = []
+        for m in missions:
+            t = time.perf_counter()
+            r = planner.plan(m, ny, "wind_optimal", "fixed", airspace=zones)
+            ts.append(time.perf_counter() - t)
+            assert r.ok, r.message
+        out[key] = stats(ts)
+        cands[key] = len(r.details.get("airspace_candidates", [])), r.details.get("zones_considered", 0)
+    return out, cands
+
+
 def bench_node_latency(repeat):
     """(latencies ms, the planner's reported IPOPT times ms), or None without the ROS shell."""
     try:
@@ -264,6 +318,11 @@ def main(argv=None) -> int:
         e[speed] = abs(e_def - e_fine) / e_fine
     log(f"energy error vs a 4x finer mesh (N={N} vs {4 * N}): fixed {e['fixed']:.2e}, free {e['free']:.2e}")
 
+    zones, zone_cands = bench_airspace(planner, args.repeat, np.random.default_rng(11))
+    for key, st in zones.items():
+        log(f"[airspace {key}] cached plan: {fmt(st)}  ({zone_cands[key][1]} zones considered, "
+            f"{zone_cands[key][0]} candidates solved; x{st['median'] / zones['zones_0']['median']:.1f} the no-zone plan)")
+
     Ns = [20, 40, 80, 160, 320]
     med, slope = bench_scaling(config, Ns, max(5, args.repeat // 3))
     log("plan time vs mesh: " + ", ".join(f"N={n}: {t * 1e3:.1f} ms" for n, t in zip(Ns, med))
@@ -317,6 +376,8 @@ def main(argv=None) -> int:
                            "cached_free": float(np.median(free[3])), "warm_free": float(np.median(free[4]))},
             "energy_error_rel": e,
             "mesh_nodes": N,
+            # cached plans with keep-out zones next to the same plan without (ms, medians)
+            "airspace_plan_ms": {k: v["median"] for k, v in zones.items()},
         }))
     return 0
 

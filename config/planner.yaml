@@ -37,7 +37,8 @@ airspace:                           # keep-out zones (evtol_wind_planner/airspac
   guess_clearance_m: 250.0          # candidate paths (initial guesses) keep this far from zones (> margin + smoothing ln 3)
   max_detour_factor: 1.5            # zones outside the ellipse of paths <= this x the route cost nothing
   plausible_duration_factor: 1.5    # time windows: a zone active within t0 .. t0 + this x the great-circle duration is enforced
-  max_candidates: 4                 # collocation solves per plan (shortest distinct candidate paths)
+  max_candidates: 4                 # candidate paths per plan (the shortest distinct ways around)
+  candidate_window: 0.03            # solve those flown (wind triangle) within this fraction of the fastest's time
   max_sided_zones: 3                # zones on the great circle whose left/right sides are enumerated (2^n side choices)
   max_slots: 64                     # NLP zone slots (circles, triangles) above which the request is refused
   resim_points_per_interval: 8      # dense re-simulation outputs per mesh interval for the clearance check

@@ -76,7 +76,7 @@ __all__ = ["AirspaceError", "Zone", "Airspace", "MissionAirspace", "Candidate", 
 
 CIRCLE_PARAMS = 5      # per circle slot: centre unit vector (3), chord threshold b (m^2), switch a (0 or 1)
 TRIANGLE_PARAMS = 12   # per triangle slot: 3 outward edge normals (9), 3 offsets (m)
-_CIRCLE_QUAD_SEGS = 8  # polygon approximation of circles for the visibility graph (circumscribed)
+_CIRCLE_QUAD_SEGS = 4  # polygon approximation of circles for the visibility graph (circumscribed)
 
 
 class AirspaceError(ValueError):
@@ -329,8 +329,8 @@ class MissionAirspace:
         sphere = CRS.from_proj4(f"+proj=longlat +R={self.R_m!r} +no_defs +type=crs")
         local = CRS.from_proj4(f"+proj=aeqd +lat_0={math.degrees(float(la_m))!r} +lon_0={math.degrees(float(lo_m))!r} "
                                f"+R={self.R_m!r} +units=m +no_defs +type=crs")
-        self._fwd = Transformer.from_crs(sphere, local, always_xy=True)
-        self._inv = Transformer.from_crs(local, sphere, always_xy=True)
+        self._tf = Transformer.from_crs(sphere, local, always_xy=True)
+        self._parts = None
         ox, oy = self.project(m.origin_lat, m.origin_lon)
         dx, dy = self.project(m.destination_lat, m.destination_lon)
         self.o_xy, self.d_xy = np.array([float(ox), float(oy)]), np.array([float(dx), float(dy)])
@@ -343,11 +343,11 @@ class MissionAirspace:
     # -- projection -----------------------------------------------------------------------------------
     def project(self, lat_rad, lon_rad):
         """(x east, y north) in m of points in radians."""
-        return self._fwd.transform(np.degrees(lon_rad), np.degrees(lat_rad))
+        return self._tf.transform(np.degrees(lon_rad), np.degrees(lat_rad))
 
     def unproject(self, x_m, y_m):
         """(lat, lon) in radians of local points."""
-        lon, lat = self._inv.transform(x_m, y_m)
+        lon, lat = self._tf.transform(x_m, y_m, direction="INVERSE")
         return np.radians(lat), np.radians(lon)
 
     def _shape(self, z: Zone):
@@ -371,6 +371,8 @@ class MissionAirspace:
     def parts(self):
         """(circles, triangles) of the considered zones: circles as (zone, centre lat, lon, radius m);
         triangles as (zone, 3x3 array of vertex unit vectors)."""
+        if self._parts is not None:
+            return self._parts
         circles, triangles = [], []
         for z in self.zones:
             if z.kind == "circle":
@@ -381,7 +383,8 @@ class MissionAirspace:
                 xy = np.asarray(t.exterior.coords)[:3]
                 la, lo = self.unproject(xy[:, 0], xy[:, 1])
                 triangles.append((z.name, geodesy.unit_vector(la, lo)))
-        return circles, triangles
+        self._parts = circles, triangles
+        return self._parts
 
     def slots(self) -> tuple[int, int]:
         c, t = self.parts()
@@ -419,18 +422,14 @@ class MissionAirspace:
 
     # -- the dense check -------------------------------------------------------------------------------
     def check_track(self, lat_rad, lon_rad, t_s, step_m: float = 10.0) -> TrackCheck:
-        """Every zone in band, against the track flown at the times ``t_s``: the track is densified to
-        ``step_m`` (shapely.segmentize) and each point tested against the zones active at its time."""
+        """Every zone in band against the track flown at the times ``t_s`` (the samples a zone is active
+        at; a window's edges are resolved to the sample spacing). Shapely on the track's polyline in the
+        local frame: a circle's clearance is the polyline's distance to the centre minus the radius (exact,
+        negative inside); a polygon's is its distance to the polyline, and where they overlap the depth is
+        the largest distance to the boundary of the overlap's points densified to ``step_m``."""
         x, y = self.project(np.asarray(lat_rad, float), np.asarray(lon_rad, float))
         xy = np.column_stack([np.atleast_1d(x), np.atleast_1d(y)])
-        t = np.asarray(t_s, float)
-        s_orig = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
-        if s_orig[-1] > 0:
-            xy = shapely.get_coordinates(shapely.segmentize(LineString(xy), step_m))
-            # time of each dense point: linear in the arc length between the original samples
-            s_dense = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
-            t = np.interp(s_dense, s_orig, t)
-        pts = shapely.points(xy)
+        t = np.atleast_1d(np.asarray(t_s, float))
         best, best_name, bad = math.inf, "", []
         for z in self.airspace.zones:
             if z.name not in self.shapes:
@@ -438,18 +437,20 @@ class MissionAirspace:
             on = z.active_at(t)
             if not on.any():
                 continue
+            pts = xy[on]
+            track = LineString(pts) if len(pts) > 1 and np.ptp(pts, axis=0).any() else Point(pts[0])
             shape = self.shapes[z.name]
             if z.kind == "circle":
-                c = shape.centroid
-                d = shapely.distance(pts[on], c) - z.radius_m
+                d = float(shapely.distance(track, shape.centroid)) - z.radius_m
             else:
-                d = shapely.distance(pts[on], shape.exterior)
-                d = np.where(shapely.contains(shape, pts[on]), -d, d)
-            k = int(np.argmin(d))
-            if d[k] < best:
-                best, best_name = float(d[k]), z.name
-            if d[k] < 0:
-                bad.append((z.name, float(-d[k])))
+                d = float(shapely.distance(track, shape))
+                if d == 0.0:
+                    inside = shapely.segmentize(shapely.intersection(track, shape), step_m)
+                    d = -float(np.max(shapely.distance(shapely.points(shapely.get_coordinates(inside)), shape.exterior)))
+            if d < best:
+                best, best_name = d, z.name
+            if d < 0:
+                bad.append((z.name, -d))
         bad.sort(key=lambda v: -v[1])
         return TrackCheck(best if math.isfinite(best) else float("nan"), best_name, tuple(bad))
 
@@ -470,10 +471,11 @@ class MissionAirspace:
         return list(shapely.get_parts(shapely.union_all(grown)))
 
     def candidates(self, clearance_m: float, max_candidates: int, max_sided: int) -> list[Candidate]:
-        """Shortest paths around the grown zones, one per side (left/right) of each obstacle the great
-        circle crosses (at most ``max_sided`` of them, the first along the route), the shortest
-        ``max_candidates`` distinct ones, shortest first. Each is a visibility-graph shortest path
-        (scipy Dijkstra) where passing on one side is forced by a wall from the obstacle to the other."""
+        """Shortest paths around the grown zones, one per side (left/right of the flight direction) of each
+        obstacle the great circle crosses (at most ``max_sided`` of them, the first along the route), the
+        shortest ``max_candidates`` distinct ones, shortest first. Each is a visibility-graph shortest path
+        (shapely visibility tests, scipy Dijkstra) in which passing on one side is forced by a wall: a
+        segment from the obstacle's centroid out across the other side, which no edge may cross."""
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import dijkstra
 
@@ -482,54 +484,50 @@ class MissionAirspace:
         route = LineString([o, d])
         u = (d - o) / np.linalg.norm(d - o)
         left = np.array([-u[1], u[0]])
+        union = shapely.union_all(obs) if obs else Polygon()
+        if obs and (shapely.contains_xy(union, *o) or shapely.contains_xy(union, *d)):
+            return []
+        nodes = [o, d] + [v for g in obs for v in np.asarray(g.exterior.coords)[:-1]]
+        nodes = np.asarray(nodes)
+        i, j = np.triu_indices(len(nodes), 1)
+        segs = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
+        inner = union.buffer(-0.25)
+        shapely.prepare(inner)
+        base = ~shapely.intersects(segs, inner)
+        weight = np.hypot(*(nodes[i] - nodes[j]).T)
         crossing = sorted([g for g in obs if g.intersects(route)],
                           key=lambda g: float((np.asarray(g.centroid.coords[0]) - o) @ u))[:max_sided]
         names = [self._names_in(g) for g in crossing]
         wall_len = 4.0 * float(np.linalg.norm(d - o))
         out: dict = {}
         for mask in range(1 << len(crossing)):
-            walls = []
-            label = []
-            for j, g in enumerate(crossing):
-                side = 1.0 if (mask >> j) & 1 else -1.0   # +1: pass on the left of the obstacle
+            walls, label = [], []
+            for k, g in enumerate(crossing):
+                side = 1.0 if (mask >> k) & 1 else -1.0   # +1: pass on the left of the obstacle
                 c = np.asarray(g.centroid.coords[0])
-                walls.append(LineString([c, c - side * wall_len * left]).buffer(1.0, quad_segs=1))
-                label.append(f"{names[j]}:{'left' if side > 0 else 'right'}")
-            path = self._shortest(obs + walls, csr_matrix, dijkstra)
-            if path is None:
+                walls.append(LineString([c, c - side * wall_len * left]))
+                label.append(f"{names[k]}:{'left' if side > 0 else 'right'}")
+            free = base.copy()
+            if walls:
+                wall = shapely.union_all(walls)
+                shapely.prepare(wall)
+                free[base] = ~shapely.intersects(segs[base], wall)
+            g = csr_matrix((weight[free], (i[free], j[free])), shape=(len(nodes),) * 2)
+            dist, pred = dijkstra(g, directed=False, indices=0, return_predecessors=True)
+            if not math.isfinite(dist[1]):
                 continue
-            length = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
-            key = tuple(np.round(path.ravel(), 0))   # the same polyline from another side choice
+            k, seq = 1, [1]
+            while k != 0:
+                k = pred[k]
+                seq.append(k)
+            path = nodes[seq[::-1]]
+            key = tuple(seq)   # the same polyline from another side choice
             if key not in out:
-                out[key] = Candidate(", ".join(label) or "direct", path[:, 0], path[:, 1], length)
+                out[key] = Candidate(", ".join(label) or "direct", path[:, 0], path[:, 1], float(dist[1]))
         return sorted(out.values(), key=lambda c: c.length_m)[:max_candidates]
 
     def _names_in(self, g) -> str:
         return "+".join(z.name for z in self.zones if self.shapes[z.name].intersects(g))
-
-    def _shortest(self, polys, csr_matrix, dijkstra):
-        union = shapely.union_all(polys)
-        nodes = [self.o_xy, self.d_xy]
-        for part in shapely.get_parts(union):
-            nodes += list(np.asarray(part.exterior.coords)[:-1])
-        nodes = np.asarray(nodes)
-        inner = union.buffer(-0.25)
-        shapely.prepare(inner)
-        i, j = np.triu_indices(len(nodes), 1)
-        segs = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
-        free = ~shapely.intersects(segs, inner)
-        if shapely.contains_xy(union, *self.o_xy) or shapely.contains_xy(union, *self.d_xy):
-            return None
-        w = np.hypot(*(nodes[i] - nodes[j]).T)[free]
-        g = csr_matrix((w, (i[free], j[free])), shape=(len(nodes),) * 2)
-        dist, pred = dijkstra(g, directed=False, indices=0, return_predecessors=True)
-        if not math.isfinite(dist[1]):
-            return None
-        k, seq = 1, [1]
-        while k != 0:
-            k = pred[k]
-            seq.append(k)
-        return nodes[seq[::-1]]
 
     def sample_path(self, cand: Candidate, fractions: np.ndarray):
         """(lat, lon) in radians at arc-length ``fractions`` of a candidate's polyline."""

@@ -205,6 +205,7 @@ class AirspaceConfig:
     max_detour_factor: float = _spec(lambda v: v > 1, "> 1", default=1.5)
     plausible_duration_factor: float = _spec(lambda v: v >= 1, ">= 1", default=1.5)
     max_candidates: int = _spec(lambda v: 1 <= v <= 16, "an integer in [1, 16]", default=4)
+    candidate_window: float = _spec(_nonnegative, ">= 0", default=0.03)
     max_sided_zones: int = _spec(lambda v: 0 <= v <= 4, "an integer in [0, 4]", default=3)
     max_slots: int = _spec(lambda v: 1 <= v <= 256, "an integer in [1, 256]", default=64)
     resim_points_per_interval: int = _spec(lambda v: 1 <= v <= 64, "an integer in [1, 64]", default=8)

@@ -21,7 +21,8 @@ import numpy as np
 
 from . import geodesy
 from .airspace import Airspace, Candidate, MissionAirspace
-from .baseline import fly_great_circle, geodesic_samples
+from .baseline import BaselineInfeasible, fly_great_circle, geodesic_samples
+from .baseline import _triangle as _wind_triangle
 from .config import Config, load_config
 from .mission import MODES, SPEEDS, Mission
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
@@ -182,15 +183,16 @@ class Planner:
             U.append(np.gradient(V, tq) / ACCEL_REF_MPS2)
         return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
 
-    def _resimulator(self, solver, wind: WindField) -> Resimulator:
-        key = (tuple(solver.sample_s), wind.structure_key())
+    def _resimulator(self, solver, wind: WindField, points_per_interval: int = 1) -> Resimulator:
+        key = (tuple(solver.sample_s), wind.structure_key()) + ((points_per_interval,) if points_per_interval > 1 else ())
         r = self._resims.get(key)
         if r is None:
-            r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config)
+            r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config,
+                                                points_per_interval)
         return r
 
     def _assemble(self, solver, raw: RawSolution, mission: Mission, wind: WindField, mode: str, speed: str,
-                  yardstick: PlanResult, retried: bool, t_start: float) -> PlanResult:
+                  yardstick: PlanResult, retried: bool, t_start: float, resim_points: int = 1) -> PlanResult:
         X, U, z = solver.unpack(raw.w)
         out = np.asarray(solver.outputs(X.T, U.T, z, raw.p, solver.sample_s[None, :]))
         names = solver.ocp.OUTPUT_NAMES
@@ -209,7 +211,7 @@ class Planner:
         status, message = raw.status, f"IPOPT: {raw.ipopt_status}"
         resim = None
         if raw.status == "OK":
-            resim = self._resimulator(solver, wind).run(
+            resim = self._resimulator(solver, wind, resim_points).run(
                 o["thrust"], o["pitch"], o["roll"], mission.departure_time_s, duration, mission.origin_lat,
                 mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), wind,
                 mission.destination_lat, mission.destination_lon, energy)
@@ -236,7 +238,8 @@ class Planner:
         details = {"raw": raw, "spec": solver.spec, "structure": self.solvers.structure(solver.spec),
                    "baseline_energy_MJ": ys.energy_MJ if ys else float("nan"),
                    "baseline_duration_s": ys.duration_s if ys else float("nan"),
-                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status}
+                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status,
+                   "resim": resim}
         # a failed solve keeps its last iterate for diagnosis; ``ok`` is False, so nothing publishes it
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
                           summary=summary, trajectory=traj,
@@ -300,43 +303,62 @@ class Planner:
         if not cands:
             return fail("AIRSPACE_CONFLICT", f"no way around the zones {[z.name for z in frame.zones]} "
                                              f"(origin or destination enclosed)")
-        route_m = mission.distance_m(h)
-        results = []
-        for cand in cands:
-            t_ref = duration * cand.length_m / route_m
-            p = np.concatenate([solver.ocp.parameters(mission, wind, t_ref, V), zone_p])
-            w0 = self._guess_along(solver, mission, frame, cand, t_ref, V)
+        flights = [self._fly_candidate(frame, c, wind, mission, V) for c in cands]
+        fastest = min(f["duration_s"] for f in flights)
+        results, table = [], []
+        for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
+            row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
+            if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
+                table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
+                continue
+            p = np.concatenate([solver.ocp.parameters(mission, wind, fl["duration_s"], V), zone_p])
+            w0 = self._guess_along(solver, mission, frame, fl)
             raw = solver.solve(p, w0, *self._bounds(solver, mission, wind, p))
-            r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start)
-            results.append((cand, self._airspace_verdict(r, frame, wind, solver)))
-        ok = [(c, r) for c, r in results if r.ok]
-        best = min(ok, key=lambda cr: cr[1].summary.energy_MJ)[1] if ok else next(
-            (r for _, r in results if r.status == "AIRSPACE_VIOLATION"), results[0][1])
-        table = [{"label": c.label, "status": r.status, "path_length_m": c.length_m,
-                  "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")} for c, r in results]
+            r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start,
+                               acfg.resim_points_per_interval)
+            r = self._airspace_verdict(r, frame, wind, solver)
+            results.append(r)
+            table.append({**row, "status": r.status,
+                          "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
+        ok = [r for r in results if r.ok]
+        best = min(ok, key=lambda r: r.summary.energy_MJ) if ok else next(
+            (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])
         details = {**best.details, "airspace_candidates": table,
                    "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
-        if best.summary is not None:
-            details["raw_total_iterations"] = sum(r.summary.iterations for _, r in results if r.summary)
         return dataclasses.replace(best, details=details)
 
-    def _guess_along(self, solver, mission: Mission, frame: MissionAirspace, cand: Candidate, t_ref: float,
-                     V_ref: float) -> np.ndarray:
-        """Initial guess on a candidate path: positions at the samples' arc-length fractions (a constant
-        ground speed), heading the path's course, constant airspeed."""
-        lat, lon = frame.sample_path(cand, solver.sample_s)
-        ahead = geodesy.initial_course_rad(lat[:-1], lon[:-1], lat[1:], lon[1:])
-        # the course at a sample: the mean of the legs before and after it (the ends: their one leg)
-        course = np.concatenate([ahead[:1], ahead[:-1] + 0.5 * geodesy.wrap_pi(ahead[1:] - ahead[:-1]), ahead[-1:]])
-        psi = np.unwrap(course)
-        t = solver.sample_s * t_ref
+    def _fly_candidate(self, frame: MissionAirspace, cand: Candidate, wind: WindField, mission: Mission,
+                       V_mps: float, n: int = 129) -> dict:
+        """A candidate path flown at ``V_mps`` in the wind at departure (wind triangle, no optimisation):
+        the estimated duration that ranks the candidates, and the positions and headings of the guess."""
+        frac = np.linspace(0.0, 1.0, n)
+        lat, lon = frame.sample_path(cand, frac)
+        leg = geodesy.initial_course_rad(lat[:-1], lon[:-1], lat[1:], lon[1:])
+        # the course at a point: the mean of the legs before and after it (the ends: their one leg)
+        course = np.concatenate([leg[:1], leg[:-1] + 0.5 * geodesy.wrap_pi(leg[1:] - leg[:-1]), leg[-1:]])
+        wn, we = wind.wind_mps(lat, lon, mission.departure_time_s)
+        try:
+            heading, vgs = _wind_triangle(np.full(n, V_mps), wn, we, course)
+        except BaselineInfeasible:
+            return {"duration_s": float("inf")}
+        ds = frac * cand.length_m
+        t = np.concatenate([[0.0], np.cumsum(np.diff(ds) / (0.5 * (vgs[:-1] + vgs[1:])))])
+        return {"duration_s": float(t[-1]), "t": t, "frac": frac, "heading": np.unwrap(heading), "cand": cand}
+
+    def _guess_along(self, solver, mission: Mission, frame: MissionAirspace, flight: dict) -> np.ndarray:
+        """Initial guess on a flown candidate (:meth:`_fly_candidate`): its positions and headings at the
+        samples' times, constant airspeed."""
+        T = flight["duration_s"]
+        tq = solver.sample_s * T
+        lat, lon = frame.sample_path(flight["cand"], np.interp(tq, flight["t"], flight["frac"]))
+        psi = np.interp(tq, flight["t"], flight["heading"])
         lim = self.config.planner.limits
-        omega = np.clip(np.gradient(psi, t), -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
+        omega = np.clip(np.gradient(psi, tq), -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
         xi_n, xi_e = solver.ocp.scale_position(mission, lat, lon)
         X, U = [xi_n, xi_e, psi], [omega / OMEGA_REF_RADPS]
         if solver.ocp.nx == 4:
-            X.append(np.ones_like(t))
-            U.append(np.zeros_like(t))
+            X.append(np.ones_like(tq))
+            U.append(np.zeros_like(tq))
         return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
 
     def _airspace_verdict(self, result: PlanResult, frame: MissionAirspace, wind: WindField,
@@ -352,7 +374,11 @@ class Planner:
             return dataclasses.replace(result, details={**result.details, **extra})
         lat, lon, t = tr.lat_rad, tr.lon_rad, tr.t_s
         spec = result.details.get("spec")
-        if result.ok and spec is not None:
+        resim = result.details.get("resim")
+        if result.ok and resim is not None and resim.track_t_s is not None and solver is not None \
+                and resim.track_t_s.size == len(solver.scheme.sample_groups()) * acfg.resim_points_per_interval + 1:
+            lat, lon, t = resim.track_lat_rad, resim.track_lon_rad, resim.track_t_s   # already dense
+        elif result.ok and spec is not None:
             if solver is None:
                 solver = self.solvers.get(spec, wind)
             key = (tuple(solver.sample_s), wind.structure_key(), "dense", acfg.resim_points_per_interval)
