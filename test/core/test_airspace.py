@@ -101,7 +101,7 @@ def test_circle_on_the_route_plan_flies_the_tangent_arc_path(config, geo, around
     detour_m = 2 * math.sqrt(a * a - r_m * r_m) + r_m * (math.pi - 2 * math.acos(r_m / a))
     V = config.aircraft.cruise_airspeed_mps
     expected_MJ = level_power_W(config.aircraft, V) * detour_m / V / 1e6
-    # measured +0.09 %: the 100 m NLP margin (+0.05 %) and the bank power of the turns
+    # measured +0.05 %: the 100 m NLP margin and the bank power of the turns; 0.5 % is the target
     assert res.summary.energy_MJ == pytest.approx(expected_MJ, rel=5e-3)
     assert res.summary.energy_MJ > expected_MJ   # never shorter than the shortest way around
     assert res.details["zones_considered"] == 1
@@ -183,7 +183,7 @@ def test_nonconvex_polygon_detour_matches_the_hand_corners(config, planner, geo)
     east = 2 * math.hypot(outer_e, a - half_depth) + 2 * half_depth
     V = config.aircraft.cruise_airspeed_mps
     P = level_power_W(config.aircraft, V)
-    assert res.summary.energy_MJ == pytest.approx(P * west / V / 1e6, rel=5e-3)
+    assert res.summary.energy_MJ == pytest.approx(P * west / V / 1e6, rel=5e-3)   # measured +0.04 %
     x, y = geo["to_xy"].transform(*dense_track_deg(res)[::-1])
     assert x[np.argmin(np.abs(y))] < -outer_w       # passed on the west, outside the U
     from shapely.geometry import Point, Polygon   # the independent inside test
