@@ -42,4 +42,5 @@ airspace:                           # keep-out zones (evtol_wind_planner/airspac
   max_sided_zones: 3                # zones on the great circle whose left/right sides are enumerated (2^n side choices)
   max_slots: 64                     # NLP zone slots (circles, triangles) above which the request is refused
   resim_points_per_interval: 8      # dense re-simulation outputs per mesh interval for the clearance check
+  max_tightenings: 2                # a dense-check intrusion re-solves with that zone's margin grown by 2 depth + margin_m
   check_step_m: 10.0                # the re-simulated track is densified to this step before the shapely check

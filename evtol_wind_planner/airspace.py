@@ -390,17 +390,19 @@ class MissionAirspace:
         c, t = self.parts()
         return slot_count(len(c)), slot_count(len(t))
 
-    def nlp_parameters(self, slots: tuple[int, int]) -> np.ndarray:
+    def nlp_parameters(self, slots: tuple[int, int], extra_margin_m: dict | None = None) -> np.ndarray:
         """The zone parameters for an NLP with ``slots`` (circle slots, triangle slots): see the module
-        docstring; unused slots make their row the constant 1."""
+        docstring; unused slots make their row the constant 1. ``extra_margin_m``: zone name -> metres
+        added to the margin of that zone (the planner's tightening after a dense-check intrusion)."""
+        extra = extra_margin_m or {}
         circles, triangles = self.parts()
         n_c, n_t = slots
         if len(circles) > n_c or len(triangles) > n_t:
             raise AirspaceError(f"{len(circles)} circles / {len(triangles)} triangles exceed the slots {slots}")
         R, lse = self.R_m, self.smoothing_m * math.log(3.0)
         out = np.zeros(n_c * CIRCLE_PARAMS + n_t * TRIANGLE_PARAMS)
-        for k, (_, la, lo, r) in enumerate(circles):
-            chord = 2.0 * R * math.sin((r + self.margin_m) / (2.0 * R))
+        for k, (name, la, lo, r) in enumerate(circles):
+            chord = 2.0 * R * math.sin((r + self.margin_m + extra.get(name, 0.0)) / (2.0 * R))
             out[k * CIRCLE_PARAMS: (k + 1) * CIRCLE_PARAMS] = [*geodesy.unit_vector(la, lo), chord ** 2, 1.0]
         base = n_c * CIRCLE_PARAMS
         route_m = self.R_m * self.mission.central_angle_rad()
@@ -409,7 +411,7 @@ class MissionAirspace:
             if k >= len(triangles):
                 blk[9:] = -route_m        # normals 0: e_i = route length, the row is ~1
                 continue
-            v = triangles[k][1]
+            name, v = triangles[k]
             centroid = v.mean(axis=0)
             for i in range(3):
                 n = np.cross(v[i], v[(i + 1) % 3])
@@ -417,7 +419,7 @@ class MissionAirspace:
                 if n @ centroid > 0:
                     n = -n
                 blk[3 * i: 3 * i + 3] = n
-            blk[9:] = self.margin_m + lse
+            blk[9:] = self.margin_m + extra.get(name, 0.0) + lse
         return out
 
     # -- the dense check -------------------------------------------------------------------------------

@@ -209,6 +209,7 @@ class AirspaceConfig:
     max_sided_zones: int = _spec(lambda v: 0 <= v <= 4, "an integer in [0, 4]", default=3)
     max_slots: int = _spec(lambda v: 1 <= v <= 256, "an integer in [1, 256]", default=64)
     resim_points_per_interval: int = _spec(lambda v: 1 <= v <= 64, "an integer in [1, 64]", default=8)
+    max_tightenings: int = _spec(lambda v: 0 <= v <= 5, "an integer in [0, 5]", default=2)
     check_step_m: float = _spec(default=10.0)
 
     def validate(self, where: str) -> None:

@@ -182,20 +182,6 @@ class CruiseOcp:
             rows.append(lse / route)
         return rows
 
-    def _build_chord_rows(self, p):
-        """Zone rows at the midpoint of the chord between consecutive samples (``chord(x_a, x_b, p)``):
-        with the rows at the samples they bound how deep the path between two samples can cut into a
-        zone (for a circle: a quarter of the sagitta of the sample spacing, inside the margin)."""
-        xa, xb = ca.SX.sym("xa", self.nx), ca.SX.sym("xb", self.nx)
-        ends = []
-        for x in (xa, xb):
-            q = self.physical(x, ca.SX.zeros(self.nu), 1.0, p)
-            ends.append(self._position(q["lat"], q["lon"]))
-        rows = ca.vertcat(*self._zone_rows(0.5 * (ends[0] + ends[1]), p))
-        n = rows.shape[0]
-        self.chord = ca.Function("chord", [xa, xb, p], [rows], ["xa", "xb", "p"], ["g"])
-        self.chord_lbg, self.chord_ubg = np.zeros(n), np.full(n, np.inf)
-
     OUTPUT_NAMES = ("lat", "lon", "V", "psi", "omega", "wn", "we", "thrust", "pitch", "roll",
                     "p_induced", "p_parasite", "p_profile", "t")
 
@@ -210,9 +196,6 @@ class CruiseOcp:
         self.point = ca.Function("point", [x, u, z, p, s], [dx, dJ, g], ["x", "u", "z", "p", "s"],
                                  ["dx", "dJ", "g"])
         self.outputs = ca.Function("outputs", [x, u, z, p, s], [out])
-        self.chord = None    # rows between consecutive samples (keep-out zones only), see transcription
-        if self.n_zone:
-            self._build_chord_rows(p)
         self.lim = self.config.planner.limits
         # P / P_max <= 1 (eq. 19); |phi| / phi_max <= 1; great_circle: cross-track ground speed = 0 (eq. 23),
         # along-track ground speed >= the configured minimum

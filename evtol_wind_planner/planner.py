@@ -311,12 +311,23 @@ class Planner:
             if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
                 table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
                 continue
-            p = np.concatenate([solver.ocp.parameters(mission, wind, fl["duration_s"], V), zone_p])
-            w0 = self._guess_along(solver, mission, frame, fl)
-            raw = solver.solve(p, w0, *self._bounds(solver, mission, wind, p))
-            r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start,
-                               acfg.resim_points_per_interval)
-            r = self._airspace_verdict(r, frame, wind, solver)
+            w0, extra, lam = self._guess_along(solver, mission, frame, fl), {}, ()
+            head = solver.ocp.parameters(mission, wind, fl["duration_s"], V)
+            for attempt in range(acfg.max_tightenings + 1):
+                # the path between samples cut into a zone: grow that zone's margin by twice the depth
+                # and the margin, re-solve warm from the solution (the dense check stays the judge)
+                p = np.concatenate([head, zone_p if not extra else frame.nlp_parameters(slots, extra)])
+                raw = solver.solve(p, w0, *self._bounds(solver, mission, wind, p), *lam)
+                r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start,
+                                   acfg.resim_points_per_interval)
+                r = self._airspace_verdict(r, frame, wind, solver)
+                if r.status != "AIRSPACE_VIOLATION" or attempt == acfg.max_tightenings:
+                    break
+                for name, depth in r.details["airspace_violations"]:
+                    extra[name] = extra.get(name, 0.0) + 2.0 * depth + acfg.margin_m
+                w0, lam = raw.w, (raw.lam_x, raw.lam_g)      # warm: the same NLP, a few numbers moved
+            if extra:
+                r = dataclasses.replace(r, details={**r.details, "airspace_tightened_m": extra})
             results.append(r)
             table.append({**row, "status": r.status,
                           "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
@@ -391,7 +402,8 @@ class Planner:
                           float(tr.heading_rad[0]), wind, float(lat[-1]), float(lon[-1]), 1.0)
             lat, lon, t = dense.track_lat_rad, dense.track_lon_rad, dense.track_t_s
         chk = frame.check_track(lat, lon, t, acfg.check_step_m)
-        extra.update(min_zone_clearance_m=chk.min_clearance_m, closest_zone=chk.closest_zone)
+        extra.update(min_zone_clearance_m=chk.min_clearance_m, closest_zone=chk.closest_zone,
+                     airspace_violations=chk.violations)
         if result.ok and not chk.ok:
             name, depth = chk.violations[0]
             msg = (f"the re-simulated path enters active zone {name!r} by {depth:.1f} m; plan rejected "

@@ -102,15 +102,14 @@ class HermiteSimpson:
             rows += [defects[:, i], g[:, 2 * i], g[:, 2 * i + 1]]
         rows.append(g[:, -1])
         G = ca.vertcat(*rows)
-        G, chord_lb, chord_ub = _append_chord_rows(ocp, G, Xs, p)
         ng = ocp.ng
         block = 2 * nx + 2 * ng
         # path rows that are equalities in the controls (eq. 23) hold at the nodes only: with one control
         # per node, imposing them at the midpoints too would over-determine the NLP
         lbm = np.where(ocp.path_node_only, -np.inf, lbp)
         ubm = np.where(ocp.path_node_only, np.inf, ubp)
-        lbg = np.concatenate([np.concatenate([np.zeros(2 * nx), lbp, lbm]) for _ in range(N)] + [lbp, chord_lb])
-        ubg = np.concatenate([np.concatenate([np.zeros(2 * nx), ubp, ubm]) for _ in range(N)] + [ubp, chord_ub])
+        lbg = np.concatenate([np.concatenate([np.zeros(2 * nx), lbp, lbm]) for _ in range(N)] + [lbp])
+        ubg = np.concatenate([np.concatenate([np.zeros(2 * nx), ubp, ubm]) for _ in range(N)] + [ubp])
         defect_rows = np.concatenate([np.arange(i * block, i * block + 2 * nx) for i in range(N)])
         # controls at the samples: nodes are variables, midpoints the mean of their neighbours
         M = np.zeros((n_pts, N + 1))
@@ -198,23 +197,9 @@ class RadauCollocation:
         u_index = np.vstack([nx + c * (nx + nu) + nx + np.arange(nu) for c in range(n_col)])
         # the control reported at s = 0 is that of the first collocation point
         u_samples = np.vstack([np.eye(n_col)[0], np.eye(n_col)])
-        G, chord_lb, chord_ub = _append_chord_rows(ocp, ca.vertcat(*rows), ca.horzcat(x0, Xc), p)
-        lbg.append(chord_lb)
-        ubg.append(chord_ub)
-        return Transcribed(w=w, p=p, f=J, g=G, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
+        return Transcribed(w=w, p=p, f=J, g=ca.vertcat(*rows), lbg=np.concatenate(lbg), ubg=np.concatenate(ubg),
                            sample_s=s, x_index=x_index, u_index=u_index, u_samples=u_samples, z_index=nw - 1,
                            first_x=x_index[0], last_x=x_index[-1], defect_rows=np.concatenate(defect_rows))
-
-
-def _append_chord_rows(ocp, G, Xs, p):
-    """Rows of the problem's optional ``chord(x_a, x_b, p)`` on every pair of consecutive samples (states
-    ``Xs`` in time order), appended after all other rows; none when the problem has no such function."""
-    chord = getattr(ocp, "chord", None)
-    if chord is None:
-        return G, np.zeros(0), np.zeros(0)
-    n = Xs.shape[1] - 1
-    C = chord.map(n)(Xs[:, :-1], Xs[:, 1:], p)
-    return ca.vertcat(G, ca.vec(C)), np.tile(ocp.chord_lbg, n), np.tile(ocp.chord_ubg, n)
 
 
 def _lagrange(nodes, j) -> np.poly1d:

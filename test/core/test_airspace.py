@@ -115,6 +115,7 @@ def test_circle_plan_never_enters_the_circle(geo, around_circle):
     lat, lon = dense_track_deg(res)
     _, _, d = geo["geod"].inv(np.full(lat.size, geo["mid"][1]), np.full(lat.size, geo["mid"][0]), lon, lat)
     assert d.min() > r_m
+    assert _distance_to_centre(geo, res.details["resim"]).min() > r_m     # and the flown (re-simulated) track
     # the reported closest approach: the dense re-simulated track's, near the 100 m margin
     assert res.details["min_zone_clearance_m"] == pytest.approx(d.min() - r_m, abs=5.0)
     assert 50.0 < res.details["min_zone_clearance_m"] < 150.0
@@ -196,18 +197,41 @@ def test_nonconvex_polygon_detour_matches_the_hand_corners(config, planner, geo)
 
 
 # -- the dense check catches what the collocation points miss ----------------------------------------------
+def _distance_to_centre(geo, resim):
+    """Closest approach (m) of the re-simulated polyline to the route's midpoint: in the azimuthal
+    equidistant frame centred there (pyproj), the distance of each segment to the origin, by hand."""
+    x, y = geo["to_xy"].transform(np.degrees(resim.track_lon_rad), np.degrees(resim.track_lat_rad))
+    p, q = np.column_stack([x, y])[:-1], np.column_stack([x, y])[1:]
+    d = q - p
+    t = np.clip(-np.sum(p * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-12), 0.0, 1.0)
+    return np.hypot(*(p + t[:, None] * d).T)
+
+
+def _coarse(config, **airspace):
+    # no margin, a 4-interval mesh: the points clear the circle, the flown path between them does not
+    return config.with_planner(airspace=dataclasses.replace(config.planner.airspace, margin_m=0.0, smoothing_m=1.0,
+                                                            guess_clearance_m=150.0, **airspace),
+                               transcription=dataclasses.replace(config.planner.transcription, segments=4))
+
+
 def test_path_between_collocation_points_inside_a_zone_is_rejected(config, geo):
     from evtol_wind_planner.planner import Planner
 
-    # no margin, a 4-interval mesh: the points clear the circle, the flown path between them does not
-    cfg = config.with_planner(airspace=dataclasses.replace(config.planner.airspace, margin_m=0.0, smoothing_m=1.0,
-                                                           guess_clearance_m=150.0),
-                              transcription=dataclasses.replace(config.planner.transcription, segments=4))
-    res = Planner(cfg).plan(mission(), CALM, airspace=collection(circle("TFR", geo["mid"][0], geo["mid"][1], 3000.0)))
+    zone = collection(circle("TFR", geo["mid"][0], geo["mid"][1], 3000.0))
+    res = Planner(_coarse(config, max_tightenings=0)).plan(mission(), CALM, airspace=zone)
     assert res.status == "AIRSPACE_VIOLATION" and not res.ok, res.message
     assert "'TFR'" in res.message
     depth = float(res.message.split(" by ")[1].split(" m")[0])
     assert depth > 1.0 and res.details["min_zone_clearance_m"] == pytest.approx(-depth, abs=0.1)
+    # the re-simulated track measured independently (pyproj's Geod) comes inside by that depth
+    d = _distance_to_centre(geo, res.details["resim"])
+    assert 3000.0 - d.min() == pytest.approx(depth, abs=0.06)   # the message rounds to 0.1 m
+    # tightening (the default): that zone's margin grows by the depth, the re-solve clears the circle
+    res = Planner(_coarse(config, max_tightenings=2)).plan(mission(), CALM, airspace=zone)
+    assert res.ok, res.message
+    assert res.details["airspace_tightened_m"]["TFR"] > depth
+    d = _distance_to_centre(geo, res.details["resim"])
+    assert d.min() > 3000.0 and res.details["min_zone_clearance_m"] > 0
 
 
 # -- the NLP structure ---------------------------------------------------------------------------------------
