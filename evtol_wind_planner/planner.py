@@ -287,10 +287,10 @@ class Planner:
                                 min_zone_clearance_m=chk.min_clearance_m)
             result = gc if mode == "baseline" and speed == "fixed" else self.plan(mission, wind, mode, speed,
                                                                                   warm_start, max_wall_time_s)
-            return self._airspace_verdict(result, frame, wind)
+            return self._airspace_verdict(result, frame, wind, max_wall_time_s=max_wall_time_s)
         if not frame.zones:
             return self._airspace_verdict(self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s),
-                                          frame, wind)
+                                          frame, wind, max_wall_time_s=max_wall_time_s)
         slots = frame.slots()
         if max(slots) > acfg.max_slots:
             return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} triangle slots near the route "
@@ -373,7 +373,7 @@ class Planner:
         return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
 
     def _airspace_verdict(self, result: PlanResult, frame: MissionAirspace, wind: WindField,
-                          solver=None) -> PlanResult:
+                          solver=None, max_wall_time_s: float | None = None) -> PlanResult:
         """The dense check: an OK plan whose track enters a zone active when it is flown becomes
         AIRSPACE_VIOLATION (the zone and the depth named). The track is the plan's re-simulation at
         ``airspace.resim_points_per_interval`` outputs per interval (a collocation plan) or its own
@@ -390,8 +390,8 @@ class Planner:
                 and resim.track_t_s.size == len(solver.scheme.sample_groups()) * acfg.resim_points_per_interval + 1:
             lat, lon, t = resim.track_lat_rad, resim.track_lon_rad, resim.track_t_s   # already dense
         elif result.ok and spec is not None:
-            if solver is None:
-                solver = self.solvers.get(spec, wind)
+            if solver is None:   # the plan's own (cached) solver: its samples and intervals
+                solver = self.solvers.get(spec, wind, max_wall_time_s)
             key = (tuple(solver.sample_s), wind.structure_key(), "dense", acfg.resim_points_per_interval)
             r = self._resims.get(key)
             if r is None:
