@@ -20,7 +20,9 @@ import time
 import numpy as np
 
 from . import geodesy
-from .baseline import fly_great_circle, geodesic_samples
+from .airspace import Airspace, Candidate, MissionAirspace
+from .baseline import BaselineInfeasible, fly_great_circle, geodesic_samples
+from .baseline import _triangle as _wind_triangle
 from .config import Config, load_config
 from .mission import MODES, SPEEDS, Mission
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
@@ -77,11 +79,15 @@ class Planner:
 
     # -- planning -----------------------------------------------------------------------------------
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
-             warm_start: PlanResult | None = None, max_wall_time_s: float | None = None) -> PlanResult:
+             warm_start: PlanResult | None = None, max_wall_time_s: float | None = None,
+             airspace: Airspace | None = None) -> PlanResult:
+        """``airspace``: keep-out zones (:mod:`evtol_wind_planner.airspace`); None plans as if there were none."""
         t_start = time.perf_counter()
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
             return failure
+        if airspace is not None:
+            return self._plan_in_airspace(mission, wind, mode, speed, warm_start, max_wall_time_s, airspace, t_start)
         if mode == "baseline":
             return fly_great_circle(mission, wind, self.config, speed)
         # the guard's yardstick: the great circle at the held airspeed is feasible for every mode and policy
@@ -177,15 +183,16 @@ class Planner:
             U.append(np.gradient(V, tq) / ACCEL_REF_MPS2)
         return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
 
-    def _resimulator(self, solver, wind: WindField) -> Resimulator:
-        key = (tuple(solver.sample_s), wind.structure_key())
+    def _resimulator(self, solver, wind: WindField, points_per_interval: int = 1) -> Resimulator:
+        key = (tuple(solver.sample_s), wind.structure_key()) + ((points_per_interval,) if points_per_interval > 1 else ())
         r = self._resims.get(key)
         if r is None:
-            r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config)
+            r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config,
+                                                points_per_interval)
         return r
 
     def _assemble(self, solver, raw: RawSolution, mission: Mission, wind: WindField, mode: str, speed: str,
-                  yardstick: PlanResult, retried: bool, t_start: float) -> PlanResult:
+                  yardstick: PlanResult, retried: bool, t_start: float, resim_points: int = 1) -> PlanResult:
         X, U, z = solver.unpack(raw.w)
         out = np.asarray(solver.outputs(X.T, U.T, z, raw.p, solver.sample_s[None, :]))
         names = solver.ocp.OUTPUT_NAMES
@@ -204,7 +211,7 @@ class Planner:
         status, message = raw.status, f"IPOPT: {raw.ipopt_status}"
         resim = None
         if raw.status == "OK":
-            resim = self._resimulator(solver, wind).run(
+            resim = self._resimulator(solver, wind, resim_points).run(
                 o["thrust"], o["pitch"], o["roll"], mission.departure_time_s, duration, mission.origin_lat,
                 mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), wind,
                 mission.destination_lat, mission.destination_lon, energy)
@@ -231,9 +238,177 @@ class Planner:
         details = {"raw": raw, "spec": solver.spec, "structure": self.solvers.structure(solver.spec),
                    "baseline_energy_MJ": ys.energy_MJ if ys else float("nan"),
                    "baseline_duration_s": ys.duration_s if ys else float("nan"),
-                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status}
+                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status,
+                   "resim": resim}
         # a failed solve keeps its last iterate for diagnosis; ``ok`` is False, so nothing publishes it
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
                           summary=summary, trajectory=traj,
                           request_id=mission.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h), details=details)
+
+    # -- keep-out zones (evtol_wind_planner.airspace) -------------------------------------------------------
+    def _plan_in_airspace(self, mission: Mission, wind: WindField, mode: str, speed: str,
+                          warm_start: PlanResult | None, max_wall_time_s: float | None, airspace: Airspace,
+                          t_start: float) -> PlanResult:
+        """A plan that enters no active zone, or a failure naming the zone.
+
+        ``baseline`` and ``great_circle`` fly the great circle: if it crosses a zone active when it is
+        flown, AIRSPACE_CONFLICT. ``wind_optimal``: with no zone considered (band, window, corridor) the
+        plan is the zone-free one (same NLP, same numbers); otherwise one collocation solve per candidate
+        way around (NLP with one row per zone slot at every collocation point), each checked densely, and
+        the best OK plan is returned with every candidate's energy in ``details["airspace_candidates"]``.
+        The local-optimum guard and warm starts are not used there (the candidates play the guard's role).
+        """
+        ac, acfg = self.config.aircraft, self.config.planner.airspace
+        h = ac.cruise_altitude_m
+        yardstick = fly_great_circle(mission, wind, self.config, "fixed")
+        V = mission.airspeed_mps or ac.cruise_airspeed_mps
+        duration = yardstick.summary.duration_s if yardstick.summary else mission.distance_m(h) / V
+        t0 = mission.departure_time_s
+        frame = MissionAirspace(airspace, mission, h, (t0, t0 + acfg.plausible_duration_factor * duration),
+                                acfg.margin_m, acfg.smoothing_m, acfg.max_detour_factor)
+        fail = lambda status, msg, **d: PlanResult.failure(  # noqa: E731
+            status, msg, mode, speed, wind.describe(), mission.request_id, zones_considered=len(frame.zones), **d)
+        for label, la, lo in (("origin", mission.origin_lat, mission.origin_lon),
+                              ("destination", mission.destination_lat, mission.destination_lon)):
+            chk = frame.check_track([la, la], [lo, lo], [t0, t0])
+            if not chk.ok:
+                return fail("AIRSPACE_CONFLICT", f"the {label} lies inside active zone {chk.violations[0][0]!r} "
+                                                 f"({chk.violations[0][1]:.1f} m from its edge)")
+        if mode in ("baseline", "great_circle"):
+            gc = yardstick if speed == "fixed" else fly_great_circle(mission, wind, self.config, speed)
+            if gc.trajectory is not None:
+                tr = gc.trajectory
+                chk = frame.check_track(tr.lat_rad, tr.lon_rad, tr.t_s, acfg.check_step_m)
+                if not chk.ok:
+                    name, depth = chk.violations[0]
+                    return fail("AIRSPACE_CONFLICT", f"{mode} flies the great circle, which enters active zone "
+                                                     f"{name!r} by {depth:.1f} m; no plan",
+                                min_zone_clearance_m=chk.min_clearance_m)
+            result = gc if mode == "baseline" and speed == "fixed" else self.plan(mission, wind, mode, speed,
+                                                                                  warm_start, max_wall_time_s)
+            return self._airspace_verdict(result, frame, wind, max_wall_time_s=max_wall_time_s)
+        if not frame.zones:
+            return self._airspace_verdict(self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s),
+                                          frame, wind, max_wall_time_s=max_wall_time_s)
+        slots = frame.slots()
+        if max(slots) > acfg.max_slots:
+            return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} triangle slots near the route "
+                                           f"exceed airspace.max_slots {acfg.max_slots}")
+        spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms,
+                       zone_slots=slots)
+        solver = self.solvers.get(spec, wind, max_wall_time_s)
+        zone_p = frame.nlp_parameters(slots)
+        cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
+        if not cands:
+            return fail("AIRSPACE_CONFLICT", f"no way around the zones {[z.name for z in frame.zones]} "
+                                             f"(origin or destination enclosed)")
+        flights = [self._fly_candidate(frame, c, wind, mission, V) for c in cands]
+        fastest = min(f["duration_s"] for f in flights)
+        results, table = [], []
+        for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
+            row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
+            if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
+                table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
+                continue
+            w0, extra, lam = self._guess_along(solver, mission, frame, fl), {}, ()
+            head = solver.ocp.parameters(mission, wind, fl["duration_s"], V)
+            for attempt in range(acfg.max_tightenings + 1):
+                # the path between samples cut into a zone: grow that zone's margin by twice the depth
+                # and the margin, re-solve warm from the solution (the dense check stays the judge)
+                p = np.concatenate([head, zone_p if not extra else frame.nlp_parameters(slots, extra)])
+                raw = solver.solve(p, w0, *self._bounds(solver, mission, wind, p), *lam)
+                r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start,
+                                   acfg.resim_points_per_interval)
+                r = self._airspace_verdict(r, frame, wind, solver)
+                if r.status != "AIRSPACE_VIOLATION" or attempt == acfg.max_tightenings:
+                    break
+                for name, depth in r.details["airspace_violations"]:
+                    extra[name] = extra.get(name, 0.0) + 2.0 * depth + acfg.margin_m
+                w0, lam = raw.w, (raw.lam_x, raw.lam_g)      # warm: the same NLP, a few numbers moved
+            if extra:
+                r = dataclasses.replace(r, details={**r.details, "airspace_tightened_m": extra})
+            results.append(r)
+            table.append({**row, "status": r.status,
+                          "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
+        ok = [r for r in results if r.ok]
+        best = min(ok, key=lambda r: r.summary.energy_MJ) if ok else next(
+            (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])
+        details = {**best.details, "airspace_candidates": table,
+                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
+        return dataclasses.replace(best, details=details)
+
+    def _fly_candidate(self, frame: MissionAirspace, cand: Candidate, wind: WindField, mission: Mission,
+                       V_mps: float, n: int = 129) -> dict:
+        """A candidate path flown at ``V_mps`` in the wind at departure (wind triangle, no optimisation):
+        the estimated duration that ranks the candidates, and the positions and headings of the guess."""
+        frac = np.linspace(0.0, 1.0, n)
+        lat, lon = frame.sample_path(cand, frac)
+        leg = geodesy.initial_course_rad(lat[:-1], lon[:-1], lat[1:], lon[1:])
+        # the course at a point: the mean of the legs before and after it (the ends: their one leg)
+        course = np.concatenate([leg[:1], leg[:-1] + 0.5 * geodesy.wrap_pi(leg[1:] - leg[:-1]), leg[-1:]])
+        wn, we = wind.wind_mps(lat, lon, mission.departure_time_s)
+        try:
+            heading, vgs = _wind_triangle(np.full(n, V_mps), wn, we, course)
+        except BaselineInfeasible:
+            return {"duration_s": float("inf")}
+        ds = frac * cand.length_m
+        t = np.concatenate([[0.0], np.cumsum(np.diff(ds) / (0.5 * (vgs[:-1] + vgs[1:])))])
+        return {"duration_s": float(t[-1]), "t": t, "frac": frac, "heading": np.unwrap(heading), "cand": cand}
+
+    def _guess_along(self, solver, mission: Mission, frame: MissionAirspace, flight: dict) -> np.ndarray:
+        """Initial guess on a flown candidate (:meth:`_fly_candidate`): its positions and headings at the
+        samples' times, constant airspeed."""
+        T = flight["duration_s"]
+        tq = solver.sample_s * T
+        lat, lon = frame.sample_path(flight["cand"], np.interp(tq, flight["t"], flight["frac"]))
+        psi = np.interp(tq, flight["t"], flight["heading"])
+        lim = self.config.planner.limits
+        omega = np.clip(np.gradient(psi, tq), -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
+        xi_n, xi_e = solver.ocp.scale_position(mission, lat, lon)
+        X, U = [xi_n, xi_e, psi], [omega / OMEGA_REF_RADPS]
+        if solver.ocp.nx == 4:
+            X.append(np.ones_like(tq))
+            U.append(np.zeros_like(tq))
+        return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
+
+    def _airspace_verdict(self, result: PlanResult, frame: MissionAirspace, wind: WindField,
+                          solver=None, max_wall_time_s: float | None = None) -> PlanResult:
+        """The dense check: an OK plan whose track enters a zone active when it is flown becomes
+        AIRSPACE_VIOLATION (the zone and the depth named). The track is the plan's re-simulation at
+        ``airspace.resim_points_per_interval`` outputs per interval (a collocation plan) or its own
+        samples (the baseline); ``details`` gain ``zones_considered`` and ``min_zone_clearance_m``."""
+        acfg = self.config.planner.airspace
+        tr = result.trajectory
+        extra = {"zones_considered": len(frame.zones)}
+        if tr is None:
+            return dataclasses.replace(result, details={**result.details, **extra})
+        lat, lon, t = tr.lat_rad, tr.lon_rad, tr.t_s
+        spec = result.details.get("spec")
+        resim = result.details.get("resim")
+        if result.ok and resim is not None and resim.track_t_s is not None and solver is not None \
+                and resim.track_t_s.size == len(solver.scheme.sample_groups()) * acfg.resim_points_per_interval + 1:
+            lat, lon, t = resim.track_lat_rad, resim.track_lon_rad, resim.track_t_s   # already dense
+        elif result.ok and spec is not None:
+            if solver is None:   # the plan's own (cached) solver: its samples and intervals
+                solver = self.solvers.get(spec, wind, max_wall_time_s)
+            key = (tuple(solver.sample_s), wind.structure_key(), "dense", acfg.resim_points_per_interval)
+            r = self._resims.get(key)
+            if r is None:
+                r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config,
+                                                    acfg.resim_points_per_interval)
+            dense = r.run(tr.thrust_N, tr.pitch_rad, tr.roll_rad, float(t[0]), float(t[-1] - t[0]),
+                          float(lat[0]), float(lon[0]), float(tr.airspeed_mps[0]),
+                          float(tr.heading_rad[0]), wind, float(lat[-1]), float(lon[-1]), 1.0)
+            lat, lon, t = dense.track_lat_rad, dense.track_lon_rad, dense.track_t_s
+        chk = frame.check_track(lat, lon, t, acfg.check_step_m)
+        extra.update(min_zone_clearance_m=chk.min_clearance_m, closest_zone=chk.closest_zone,
+                     airspace_violations=chk.violations)
+        if result.ok and not chk.ok:
+            name, depth = chk.violations[0]
+            msg = (f"the re-simulated path enters active zone {name!r} by {depth:.1f} m; plan rejected "
+                   f"({result.message})")
+            summary = dataclasses.replace(result.summary, solver_status="AIRSPACE_VIOLATION") if result.summary else None
+            return dataclasses.replace(result, status="AIRSPACE_VIOLATION", message=msg, summary=summary,
+                                       details={**result.details, **extra})
+        return dataclasses.replace(result, details={**result.details, **extra})
