@@ -222,7 +222,8 @@ def test_path_between_collocation_points_inside_a_zone_is_rejected(config, geo):
     assert res.status == "AIRSPACE_VIOLATION" and not res.ok, res.message
     assert "'TFR'" in res.message
     depth = float(res.message.split(" by ")[1].split(" m")[0])
-    assert depth > 1.0 and res.details["min_zone_clearance_m"] == pytest.approx(-depth, abs=0.1)
+    # (the sagitta between samples: 0.7 m since the banked-disk power fix, 1.2 m before)
+    assert depth > 0.2 and res.details["min_zone_clearance_m"] == pytest.approx(-depth, abs=0.1)
     # the re-simulated track measured independently (pyproj's Geod) comes inside by that depth
     d = _distance_to_centre(geo, res.details["resim"])
     assert 3000.0 - d.min() == pytest.approx(depth, abs=0.06)   # the message rounds to 0.1 m
