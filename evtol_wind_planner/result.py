@@ -6,7 +6,7 @@ callers report failures instead of catching exceptions from the solver.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -114,6 +114,20 @@ class PlanResult:
         base = self.summary.as_dict() if self.summary else {k: None for k in SUMMARY_KEYS}
         base["solver_status"] = base["solver_status"] or self.status
         return {**base, "mode": self.mode, "speed": self.speed}
+
+    @property
+    def warnings(self) -> list[str]:
+        """The warnings attached with :meth:`with_warning` (``details["warnings"]``), oldest first."""
+        return list(self.details.get("warnings", ()))
+
+    def with_warning(self, text: str, **details) -> "PlanResult":
+        """This result with one more warning, the one mechanism for every caveat on a plan (a stale wind
+        field, a rejected ``wind_field``, ...): ``text`` is appended to ``details["warnings"]`` and named in
+        the message (``"<message>; WARN <text>"``), ``details`` (e.g. ``wind_rejected=<reason>``) are merged
+        in. The status is unchanged; the ROS report makes an OK-class result with warnings level WARN (a
+        failure stays ERROR)."""
+        return replace(self, message=f"{self.message}; WARN {text}",
+                       details={**self.details, **details, "warnings": [*self.warnings, text]})
 
     @classmethod
     def failure(cls, status: str, message: str, mode: str, speed: str, wind_source: str,

@@ -15,6 +15,16 @@ all here and nowhere else:
   past is ``DEPARTURE_IN_PAST`` (:meth:`PlanService.departure_failure`, checked by the caller at intake);
 * **wind age**: a plan made with a field from the topic carries ``details["wind_age_s"]``, and a 'stale
   wind' warning (level WARN) beyond ``params["max_wind_age_s"]`` (0 = no limit);
+* **rejected wind**: while the LAST ``wind_field`` received was rejected (:meth:`PlanService.reject_wind`;
+  cleared by the next good one, :meth:`PlanService.set_wind`), jobs are still planned - and topic plans
+  published - in the kept field (the last good one, else the embedded default): a field that is known and
+  was good beats no plan at all, and the consumer decides. Every result of such a job, whatever its status,
+  carries ``details["wind_rejected"]`` (the reason) and the warning ``"last wind_field rejected (<reason>);
+  planned in <kept field>"`` (level at least WARN). The state is read when the worker TAKES a job, together
+  with the field: a rejection (or a good cloud) arriving during a solve changes the next job, not the one in
+  flight, whose report describes the field it was really planned in. Requests refused before the worker
+  took them (INACTIVE, QUEUE_OVERFLOW, SUPERSEDED, DEPARTURE_IN_PAST, INVALID_MISSION at intake) were not
+  planned in any field and do not name it (they are WARN or ERROR anyway);
 * **one worker**: :meth:`PlanService.configure` refuses to start a worker while the previous one is still
   inside a solve; a stopped worker is never revived.
 
@@ -39,10 +49,13 @@ from .mission import Mission
 from .result import TIMING_KEYS, PlanResult
 from .wind import paper_wind
 
-__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "wind_age"]
+__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "wind_age", "wind_rejected_warning"]
 
 KINDS = ("topic", "service", "warmup")
 NOT_AN_ID = ("", "0.000000000")            # request ids that identify nothing (an unset stamp)
+
+# details a failure to publish a plan keeps from the plan, besides TIMING_KEYS and its warnings
+_KEPT_KEYS = ("wind_age_s", "wind_rejected")
 
 PlanFn = Callable[..., PlanResult]          # plan(mission, wind, mode, speed, max_wall_time_s=...) -> PlanResult
 
@@ -99,6 +112,12 @@ class ServiceStatus:
         return limit > 0 and age is not None and age > limit
 
 
+def wind_rejected_warning(reason: str, kept) -> str:
+    """The warning on a plan made while the last ``wind_field`` was rejected for ``reason``; ``kept`` is the
+    field it was planned in."""
+    return f"last wind_field rejected ({reason}); planned in {kept.describe()}"
+
+
 def wind_age(wind, from_topic: bool, received_s: float, at_s: float) -> tuple[float | None, str]:
     """How old a wind field is at time ``at_s`` (a departure, or now; s): ``at_s`` minus its valid time, or
     the time since it arrived when it has no stamp; (None, "") for an embedded default."""
@@ -132,7 +151,7 @@ class PlanService:
         self._wind = paper_wind(self._params["default_wind"])
         self._wind_from_topic = False
         self._wind_received_s = math.nan
-        self._wind_error = ""
+        self._wind_rejected = ""           # why the last wind_field was rejected ("" after a good one)
         self._winds_rejected = 0
 
     # -- parameters and wind ------------------------------------------------------------------------
@@ -155,7 +174,7 @@ class PlanService:
         """A field from the topic, arrived at ``received_s`` (now_s clock): jobs the worker has not started
         yet plan with it. Returns a 'stale wind' warning when it is already older than ``max_wind_age_s``."""
         with self._cv:
-            self._wind, self._wind_from_topic, self._wind_error = wind, True, ""
+            self._wind, self._wind_from_topic, self._wind_rejected = wind, True, ""
             self._wind_received_s = received_s
             limit = self._params["max_wind_age_s"]
         age, _ = wind_age(wind, True, received_s, received_s)
@@ -164,9 +183,11 @@ class PlanService:
         return None
 
     def reject_wind(self, reason: str) -> str:
-        """Count a rejected field and keep the current one; returns the kept field's description."""
+        """Count a rejected field and keep the current one; returns the kept field's description. Until the
+        next good field (:meth:`set_wind`), jobs the worker takes carry the 'last wind_field rejected'
+        warning (module docstring, "rejected wind")."""
         with self._cv:
-            self._wind_error = f"last wind_field rejected: {reason}"
+            self._wind_rejected = reason
             self._winds_rejected += 1
             return self._wind.describe()
 
@@ -175,7 +196,8 @@ class PlanService:
         with self._cv:
             return ServiceStatus(self._state, len(self._queue), self._counts["received"], self._counts["ok"],
                                  self._counts["failed"], self._last, dict(self._params), self._wind,
-                                 self._wind_from_topic, self._wind_received_s, self._wind_error,
+                                 self._wind_from_topic, self._wind_received_s,
+                                 f"last wind_field rejected: {self._wind_rejected}" if self._wind_rejected else "",
                                  self._winds_rejected, now)
 
     # -- lifecycle ------------------------------------------------------------------------------------
@@ -324,16 +346,18 @@ class PlanService:
                 job.started_s = time.monotonic()
                 wind, params, active, state = self._wind, dict(self._params), self._active, self._state
                 from_topic, received_s = self._wind_from_topic, self._wind_received_s
+                rejected = self._wind_rejected      # with the field: what this job is planned in
             if job.kind == "warmup":
-                wind = paper_wind(params["default_wind"])
+                wind, rejected = paper_wind(params["default_wind"]), ""
             elif not active:
-                self._finish(job, self.failure(job.mission, "INACTIVE", f"the planner is {state}", params=params))
+                self._finish(job, self._noted(self.failure(job.mission, "INACTIVE", f"the planner is {state}",
+                                                           wind=wind, params=params), rejected, wind))
                 continue
             age = time.monotonic() - job.received_s
             if job.kind != "warmup" and params["max_request_age_s"] > 0 and age > params["max_request_age_s"]:
-                self._finish(job, self.failure(job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, "
-                                               f"more than max_request_age_s {params['max_request_age_s']:g} s",
-                                               wind=wind, params=params))
+                self._finish(job, self._noted(self.failure(
+                    job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, more than max_request_age_s "
+                    f"{params['max_request_age_s']:g} s", wind=wind, params=params), rejected, wind))
                 continue
             try:
                 if plan is None:
@@ -346,12 +370,20 @@ class PlanService:
                 result = self.failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind,
                                       params=params)
             try:
-                self._finish(job, result, wind)
+                self._finish(job, self._noted(result, rejected, wind), wind)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
                 job.complete()
                 if stop.is_set() or not self._running():
                     return
                 self._log_error(f"request {job.mission.request_id}: could not publish: {e}")
+
+    @staticmethod
+    def _noted(result: PlanResult, rejected: str, wind) -> PlanResult:
+        """``result`` with the 'last wind_field rejected' warning when the job was taken while the last
+        ``wind_field`` stood rejected for ``rejected`` (its reason; "" = not rejected)."""
+        if not rejected:
+            return result
+        return result.with_warning(wind_rejected_warning(rejected, wind), wind_rejected=rejected)
 
     def _with_wind_age(self, result: PlanResult, wind, from_topic: bool, received_s: float, params: Mapping,
                        mission: Mission) -> PlanResult:
@@ -363,14 +395,12 @@ class PlanService:
         age, basis = wind_age(wind, from_topic, received_s, at)
         if age is None:
             return result
-        details = {**result.details, "wind_age_s": age}
-        message = result.message
+        result = dataclasses.replace(result, details={**result.details, "wind_age_s": age})
         limit = params["max_wind_age_s"]
         if limit > 0 and age > limit:
-            warning = f"stale wind: {wind.describe()} is {age:.1f} s old ({basis}); max_wind_age_s {limit:g} s"
-            details["warnings"] = [*details.get("warnings", []), warning]
-            message = f"{message}; WARN {warning}"
-        return dataclasses.replace(result, message=message, details=details)
+            return result.with_warning(f"stale wind: {wind.describe()} is {age:.1f} s old ({basis}); "
+                                       f"max_wind_age_s {limit:g} s")
+        return result
 
     def _finish(self, job: Job, result: PlanResult, wind=None):
         """Publish (topic jobs that planned OK), report, and wake whoever waits for the job."""
@@ -392,9 +422,11 @@ class PlanService:
                 except Exception as e:  # noqa: BLE001 - ValueError (a stamp a Time cannot hold), or any bug
                     reason = str(e) if isinstance(e, ValueError) else f"{type(e).__name__}: {e}"
                     failed = self.failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {reason}", wind=wind)
-                    timing = {k: result.details[k] for k in TIMING_KEYS if k in result.details}
-                    result = dataclasses.replace(failed, details={**failed.details, **timing})
-                    job.result = result
+                    kept = {k: result.details[k] for k in (*TIMING_KEYS, *_KEPT_KEYS) if k in result.details}
+                    failed = dataclasses.replace(failed, details={**failed.details, **kept})
+                    for warning in result.warnings:   # the caveats of the plan hold for its failure too
+                        failed = failed.with_warning(warning)
+                    result = job.result = failed
         finally:  # every request gets its report, whatever publishing did
             self.report(result)
             job.complete()

@@ -3,11 +3,15 @@
 Also the planner's ``/diagnostics`` entries from a :class:`~evtol_wind_planner.service.ServiceStatus`
 (:func:`service_diagnostics`).
 
-One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED, or an OK plan
-whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
-``message`` ``"<STATUS>: <readable reason>"``; ``hardware_id`` the node name; key-values :data:`REPORT_KEYS`
-(numbers with 17 significant digits; absent values as empty strings), among them the latency breakdown
-:data:`TIMING_KEYS`.
+One DiagnosticStatus per request: ``level`` from :func:`report_level`: OK (status OK or OK_RETRIED without
+warnings), WARN (SUPERSEDED, or an OK-class result with warnings: ``PlanResult.warnings``, attached with
+``PlanResult.with_warning``, e.g. a stale wind field or a rejected last ``wind_field``) or ERROR (every other
+status, with or without warnings, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name``
+``"<node>: plan"``; ``message`` ``"<STATUS>: <readable reason>"`` (each warning is named there as
+``"; WARN <text>"``); ``hardware_id`` the node name; key-values :data:`REPORT_KEYS` (numbers with 17
+significant digits; absent values as empty strings), among them ``warnings`` (their number),
+``wind_rejected`` (why the last ``wind_field`` was rejected, empty when it was not) and the latency
+breakdown :data:`TIMING_KEYS`.
 """
 
 from __future__ import annotations
@@ -25,7 +29,8 @@ from .stamps import s_to_time
 
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
-               "plan_time_ms", "queue_wait_ms", "publish_ms")
+               "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected")
+_TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected")
 _WARN = ("SUPERSEDED",)
 
 
@@ -35,6 +40,12 @@ def level_of(status: str) -> bytes:
     if status in ("OK", "OK_RETRIED"):
         return DiagnosticStatus.OK
     return DiagnosticStatus.WARN if status in _WARN else DiagnosticStatus.ERROR
+
+
+def report_level(result: PlanResult) -> bytes:
+    """The report's level: :func:`level_of` the status, raised from OK to WARN when warnings are attached."""
+    level = level_of(result.status)
+    return DiagnosticStatus.WARN if level == DiagnosticStatus.OK and result.warnings else level
 
 
 def _fmt(v) -> str:
@@ -48,11 +59,9 @@ def _fmt(v) -> str:
 def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
               "wind_source": result.wind_source,
-              **{k: result.details.get(k) for k in ("wind_age_s", *TIMING_KEYS)}}
-    level = level_of(result.status)
-    if level == DiagnosticStatus.OK and result.details.get("warnings"):
-        level = DiagnosticStatus.WARN      # e.g. a plan made with a stale wind field
-    return DiagnosticStatus(level=level, name=f"{node_name}: plan",
+              **{k: result.details.get(k) for k in ("wind_age_s", "wind_rejected", *TIMING_KEYS)},
+              "warnings": len(result.warnings)}
+    return DiagnosticStatus(level=report_level(result), name=f"{node_name}: plan",
                             message=f"{result.status}: {result.message}", hardware_id=node_name,
                             values=[KeyValue(key=k, value=_fmt(values.get(k))) for k in REPORT_KEYS])
 
@@ -99,8 +108,7 @@ def status_values(status: DiagnosticStatus) -> dict:
     out = {}
     for kv in status.values:
         try:
-            out[kv.key] = float(kv.value) if kv.key not in ("request_id", "status", "mode", "speed", "solver_status",
-                                                            "wind_source") and kv.value != "" else kv.value
+            out[kv.key] = float(kv.value) if kv.key not in _TEXT_KEYS and kv.value != "" else kv.value
         except ValueError:
             out[kv.key] = kv.value
     return out

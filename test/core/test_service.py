@@ -287,3 +287,99 @@ def test_job_kind_is_checked():
     with pytest.raises(ValueError, match=r"Job.kind: 'email' unknown"):
         Job(_mission("1"), "email")
     assert math.isnan(Job(_mission("1"), "topic").started_s)
+
+
+# -- a rejected wind_field (issue 10, item 2) -------------------------------------------------------------
+CALM = "calm (uniform W_N=0 m/s, W_E=0 m/s)"       # how the embedded default (PARAMS) describes itself
+MISSING = "fields: missing field 'wind_east'; the cloud has ['latitude', 'longitude', 'wind_north']"
+
+
+def test_while_the_last_wind_field_is_rejected_every_plan_names_it_and_a_good_field_clears_it():
+    def plan(mission, *a, **kw):   # request 3 fails in the solver: the rejection is named on failures too
+        r = _ok(mission, *a, **kw)
+        return PlanResult.failure("INFEASIBLE", "no", r.mode, r.speed, r.wind_source,
+                                  request_id=r.request_id) if mission.request_id == "3.000000000" else r
+
+    h = Host(plan=plan)
+    h.start()
+    h.service.submit(Job(_mission("1.000000000"), "topic"))
+    h.wait_reports(1)
+    assert h.reported[0].details.get("warnings") is None and "wind_rejected" not in h.reported[0].details
+    assert h.service.reject_wind(MISSING) == CALM
+    for k in (2, 3):
+        h.service.submit(Job(_mission(f"{k}.000000000"), "topic"))
+    h.wait_reports(3)
+    ok, failed = h.reported[1:3]
+    warning = f"last wind_field rejected ({MISSING}); planned in {CALM}"
+    assert ok.status == "OK" and ok.details["warnings"] == [warning] and ok.details["wind_rejected"] == MISSING
+    assert ok.message == f"planned with {CALM}; WARN {warning}"
+    assert h.published == [("1.000000000", "calm"), ("2.000000000", "calm")]   # still planned and published
+    assert failed.status == "INFEASIBLE" and failed.message == f"no; WARN {warning}"
+    assert h.service.status().wind_error == f"last wind_field rejected: {MISSING}"   # /diagnostics: ERROR
+    good = uniform(0.0, 3.0, name="wind_field")
+    h.service.set_wind(good, NOW_S)
+    h.service.submit(Job(_mission("4.000000000"), "topic"))
+    h.wait_reports(4)
+    clean = h.reported[3]
+    assert clean.status == "OK" and "warnings" not in clean.details and "wind_rejected" not in clean.details
+    assert "WARN" not in clean.message and h.service.status().wind_error == ""
+    h.service.reject_wind("data: 6720 bytes, expected 6760")   # now the kept field is the good topic field
+    h.service.submit(Job(_mission("5.000000000"), "service"))
+    h.wait_reports(5)
+    assert h.reported[4].details["warnings"] == [
+        "last wind_field rejected (data: 6720 bytes, expected 6760); planned in wind_field (uniform W_N=0 m/s, "
+        "W_E=3 m/s)"]
+    h.service.stop()
+
+
+def test_a_rejection_during_a_solve_changes_the_next_request_not_the_one_in_flight():
+    entered, release = threading.Event(), threading.Event()
+
+    def held(mission, *a, **kw):
+        if mission.request_id in ("1.000000000", "3.000000000"):
+            entered.set()
+            release.wait(30)
+        return _ok(mission, *a, **kw)
+
+    h = Host(plan=held)
+    h.start()
+    h.service.submit(Job(_mission("1.000000000"), "topic"))
+    assert entered.wait(10)
+    h.service.reject_wind("bad cloud")                 # arrives while request 1 is being solved
+    h.service.submit(Job(_mission("2.000000000"), "topic"))
+    entered.clear()
+    release.set()
+    h.wait_reports(2)
+    assert "warnings" not in h.reported[0].details      # planned in a field nobody had rejected yet
+    assert h.reported[1].details["wind_rejected"] == "bad cloud"
+    # the other way round: taken while the rejection stood, a good field arrives during its solve
+    release.clear()
+    h.service.submit(Job(_mission("3.000000000"), "topic"))
+    assert entered.wait(10)
+    h.service.set_wind(uniform(1.0, 0.0, name="wind_field"), NOW_S)
+    h.service.submit(Job(_mission("4.000000000"), "topic"))
+    release.set()
+    h.wait_reports(4)
+    assert h.reported[2].details["warnings"] == [f"last wind_field rejected (bad cloud); planned in {CALM}"]
+    assert h.reported[2].wind_source == CALM
+    assert h.reported[3].wind_source == "wind_field (uniform W_N=1 m/s, W_E=0 m/s)"
+    assert "warnings" not in h.reported[3].details
+    h.service.stop()
+
+
+def test_a_plan_that_cannot_be_published_keeps_its_warnings():
+    def bad_publish(result, wind):
+        raise ValueError("stamp 1e30 s does not fit a Time")
+
+    h = Host()
+    h.service = PlanService(PARAMS, publish=bad_publish, report=h.report, now_s=lambda: NOW_S)
+    h.start()
+    h.service.reject_wind("bad cloud")
+    h.service.submit(Job(_mission("1.000000000"), "topic"))
+    h.wait_reports(1)
+    r = h.reported[0]
+    warning = f"last wind_field rejected (bad cloud); planned in {CALM}"
+    assert r.status == "SOLVER_ERROR" and r.message == f"plan not publishable: stamp 1e30 s does not fit a Time; " \
+                                                       f"WARN {warning}"
+    assert r.details["warnings"] == [warning] and r.details["wind_rejected"] == "bad cloud"
+    h.service.stop()
