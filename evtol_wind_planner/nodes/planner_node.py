@@ -144,7 +144,7 @@ class PlannerNode(LifecycleNode):
             grid = cloud_to_grid(msg, name="wind_field" + (f"@{request_id(stamp)}" if time_to_s(stamp) > 0 else ""))
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything a malformed cloud provokes: never fatal
             keep = self.service.reject_wind(_reason(e))
-            self.get_logger().error(f"wind_field rejected, keeping {keep}: {_reason(e)}")
+            self.get_logger().error(f"wind_field rejected, keeping {keep} (plans WARN until a good one): {_reason(e)}")
             return
         stale = self.service.set_wind(grid, self._now_s())
         self.get_logger().info(f"wind_field: now {grid.describe()} (applies to requests not yet started)")
@@ -217,7 +217,7 @@ class PlannerNode(LifecycleNode):
 
     def _report(self, result: PlanResult):
         text = f"request {result.request_id or '-'}: {result.status}: {result.message}"
-        if result.ok:  # rclpy loggers insist on one severity per call site
+        if result.ok and not result.warnings:  # rclpy loggers insist on one severity per call site
             self.get_logger().info(text)
         else:
             self.get_logger().warning(text)

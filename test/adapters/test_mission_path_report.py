@@ -204,6 +204,25 @@ def test_report_levels(status):
     assert s.message == f"{status}: why"
 
 
+@pytest.mark.parametrize("status", sorted(STATUS_CODES))
+def test_warnings_raise_an_ok_report_to_warn_and_are_named_in_it(status):
+    # issue 10 item 2: a plan made while the last wind_field stood rejected; the same rule for every warning
+    base = PlanResult.failure(status, "why", "wind_optimal", "fixed", "calm", request_id="3.000000000")
+    clean = status_values(result_to_status(base, "p"))
+    assert (clean["warnings"], clean["wind_rejected"]) == (0.0, "")
+    r = base.with_warning("stale wind: x is 4000.0 s old").with_warning(
+        "last wind_field rejected (fields: missing field 'wind_east'); planned in calm", wind_rejected="inf")
+    s = result_to_status(r, "wind_optimal_planner")
+    # OK and OK_RETRIED become WARN; SUPERSEDED is WARN anyway; a failure stays ERROR
+    assert s.level == (DiagnosticStatus.ERROR if status not in ("OK", "OK_RETRIED", "SUPERSEDED")
+                       else DiagnosticStatus.WARN)
+    assert s.message == (f"{status}: why; WARN stale wind: x is 4000.0 s old; WARN last wind_field rejected "
+                         f"(fields: missing field 'wind_east'); planned in calm")
+    v = status_values(s)
+    assert v["warnings"] == 2.0 and v["wind_rejected"] == "inf"   # a reason stays text, even one like a number
+    assert r.status == status and base.details == {}                       # warnings change neither
+
+
 def test_markers_line_strip_and_wind_arrows():
     r = _result()
     origin = enu_origin(r, ALT)
