@@ -1,12 +1,13 @@
 """Launch fixtures: the three nodes as real processes (installed console scripts), one set per test module,
-and a probe node in this process on the same private domain (LOCALHOST discovery)."""
+and a probe node in this process on the same private domain (LOCALHOST discovery). A module may set
+``NODE_PARAMS`` (per executable: ``-p`` overrides) and ``NODE_EXECUTABLES`` (a subset of the three)."""
 
 import os
 import zlib
 
 import pytest
 
-from evtol_wind_planner.nodes.client import Probe, start_nodes, stop_nodes
+from evtol_wind_planner.nodes.client import EXECUTABLES, Probe, start_nodes, stop_nodes
 
 
 def _domain_id(module_name: str) -> int:
@@ -23,7 +24,7 @@ def domain_id(request):
 def procs(domain_id, tmp_path_factory, request):
     params = getattr(request.module, "NODE_PARAMS", None)
     log_dir = tmp_path_factory.mktemp("node_logs")
-    ps = start_nodes(domain_id, log_dir, params)
+    ps = start_nodes(domain_id, log_dir, params, names=getattr(request.module, "NODE_EXECUTABLES", EXECUTABLES))
     ps["_log_dir"] = log_dir
     yield ps
     stop_nodes({k: v for k, v in ps.items() if not k.startswith("_")})
