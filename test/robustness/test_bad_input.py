@@ -250,14 +250,21 @@ def test_malformed_wind_fields_are_rejected_with_the_reason_and_the_last_good_fi
         for pat in pats:
             assert re.search(pat, d.message), (name, pat, d.message)
         assert {kv.key: kv.value for kv in d.values}["wind source"] == kept.describe()
-    # ... and the node keeps serving with it
+    # ... and the node keeps serving with it, each report WARN and naming the last rejection (issue 10)
     r = rid()
     live.node._on_mission(ny_path(r))
     rep = live.wait_report(r)
     v = status_values(rep)
     assert v["status"] == "OK" and v["wind_source"] == kept.describe(), rep.message
+    last = live.node.service.status().wind_error.removeprefix("last wind_field rejected: ")
+    assert rep.level == WARN and v["wind_rejected"] == last
+    assert rep.message.endswith(f"; WARN last wind_field rejected ({last}); planned in {kept.describe()}")
     live.node._on_wind(good)                                    # a good field clears the error
     assert live.diagnostics()["wind field"].level == OK
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    assert rep.level == OK and status_values(rep)["wind_rejected"] == "", rep.message
 
 
 @pytest.mark.timeout(300)
