@@ -25,13 +25,28 @@ all here and nowhere else:
   flight, whose report describes the field it was really planned in. Requests refused before the worker
   took them (INACTIVE, QUEUE_OVERFLOW, SUPERSEDED, DEPARTURE_IN_PAST, INVALID_MISSION at intake) were not
   planned in any field and do not name it (they are WARN or ERROR anyway);
+* **airspace**: every job is planned with the zones in force when the worker TAKES it (like the wind: a
+  zone set arriving during a solve changes the next job, not the one in flight), passed to the planner as
+  ``airspace=`` - an empty :class:`~evtol_wind_planner.airspace.Airspace` when there are none, so every plan
+  report carries ``zones_considered``; the warm-up plans with an empty one (a zone on the warm-up route must
+  not fail ``configure``). The zones in force are the UNION of two sets: the ``airspace_file`` parameter's
+  (:meth:`PlanService.load_airspace_file`: the standing zones configured with the node, e.g. airports) and
+  the ``airspace`` topic's (:meth:`PlanService.set_topic_airspace`: the ones that change at run time, e.g.
+  TFRs; an empty collection clears them, never the file's). A union because the two sources are owned by
+  different people: a run-time publisher that restarts or clears its set must not lift the standing zones,
+  and an extra zone errs on the safe side. Names must be unique across both (an update repeating a name of
+  the other set is rejected with the reason). A rejected update (:meth:`PlanService.reject_airspace`, or a
+  file that does not load) keeps the zones in force; while the LAST ``airspace`` message stands rejected,
+  every job the worker takes carries ``details["airspace_rejected"]`` and the warning ``"last airspace
+  message rejected (<reason>); planned with <zones in force>"`` (level at least WARN), as for the wind;
 * **one worker**: :meth:`PlanService.configure` refuses to start a worker while the previous one is still
   inside a solve; a stopped worker is never revived.
 
-The caller supplies the edges as callables: ``publish(result, wind) -> float`` (puts a planned topic request
-out; returns ``time.monotonic()`` when the latency-relevant part was out), ``report(result)`` (every job's
-one report), ``now_s()`` (the clock departure times and wind stamps are on, epoch s), ``log_error(text)``
-and ``running()`` (False once the host is shutting down: the worker then ends instead of logging).
+The caller supplies the edges as callables: ``publish(result, wind, zones) -> float`` (puts a planned topic
+request out, ``zones`` the Airspace it was planned with; returns ``time.monotonic()`` when the
+latency-relevant part was out), ``report(result)`` (every job's one report), ``now_s()`` (the clock
+departure times and wind stamps are on, epoch s), ``log_error(text)`` and ``running()`` (False once the
+host is shutting down: the worker then ends instead of logging).
 The ROS node (``nodes/planner_node.py``) passes publishers; the tests pass lists.
 """
 
@@ -45,19 +60,21 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
+from .airspace import Airspace, AirspaceError
 from .mission import Mission
 from .result import TIMING_KEYS, PlanResult
 from .wind import paper_wind
 
-__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "wind_age", "wind_rejected_warning"]
+__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "AirspaceStatus", "wind_age",
+           "wind_rejected_warning", "airspace_rejected_warning"]
 
 KINDS = ("topic", "service", "warmup")
 NOT_AN_ID = ("", "0.000000000")            # request ids that identify nothing (an unset stamp)
 
 # details a failure to publish a plan keeps from the plan, besides TIMING_KEYS and its warnings
-_KEPT_KEYS = ("wind_age_s", "wind_rejected")
+_KEPT_KEYS = ("wind_age_s", "wind_rejected", "airspace_rejected")
 
-PlanFn = Callable[..., PlanResult]          # plan(mission, wind, mode, speed, max_wall_time_s=...) -> PlanResult
+PlanFn = Callable[..., PlanResult]   # plan(mission, wind, mode, speed, max_wall_time_s=..., airspace=...) -> PlanResult
 
 
 @dataclass
@@ -100,6 +117,8 @@ class ServiceStatus:
     wind_error: str                    # why the last topic field was rejected ("" after a good one)
     winds_rejected: int
     now_s: float
+    airspace: "AirspaceStatus | None" = None
+
 
     @property
     def wind_age_s(self) -> float | None:
@@ -110,6 +129,32 @@ class ServiceStatus:
     def wind_stale(self) -> bool:
         limit, age = self.params["max_wind_age_s"], self.wind_age_s
         return limit > 0 and age is not None and age > limit
+
+
+@dataclass(frozen=True)
+class AirspaceStatus:
+    """The zones in force (module docstring, "airspace") and where they came from."""
+
+    zones: Airspace                    # what the next job plans with: the file's zones, then the topic's
+    file: str                          # the airspace_file they were read from ("" = none)
+    file_zones: int
+    topic_zones: int
+    from_topic: bool                   # an airspace message was accepted since the start
+    error: str                         # why the LAST airspace message was rejected ("" after a good one)
+    rejected: int                      # airspace messages and airspace_file values rejected
+    last_rejection: str                # the latest of them, with its source ("" = none yet)
+
+    def describe(self) -> str:
+        where = [f"{self.file_zones} from airspace_file {self.file}" if self.file else "",
+                 f"{self.topic_zones} from the airspace topic" if self.from_topic else ""]
+        where = ", ".join(w for w in where if w)
+        return f"{len(self.zones)} zone(s)" + (f" ({where})" if where else " (no airspace_file, no airspace message)")
+
+
+def airspace_rejected_warning(reason: str, kept: str) -> str:
+    """The warning on a plan made while the last ``airspace`` message was rejected for ``reason``; ``kept``
+    describes the zones it was planned with."""
+    return f"last airspace message rejected ({reason}); planned with {kept}"
 
 
 def wind_rejected_warning(reason: str, kept) -> str:
@@ -153,6 +198,11 @@ class PlanService:
         self._wind_received_s = math.nan
         self._wind_rejected = ""           # why the last wind_field was rejected ("" after a good one)
         self._winds_rejected = 0
+        # zones (module docstring, "airspace"): the file's and the topic's set, and their union in force
+        self._zones = {"file": Airspace(source="airspace_file"), "topic": Airspace(source="airspace topic")}
+        self._airspace_file, self._airspace_from_topic = "", False
+        self._airspace_rejected, self._airspaces_rejected, self._airspace_last_rejection = "", 0, ""
+        self._airspace = Airspace()
 
     # -- parameters and wind ------------------------------------------------------------------------
     @property
@@ -163,7 +213,11 @@ class PlanService:
 
     def update_params(self, changes: Mapping) -> None:
         """Apply (already validated) parameter values; the embedded default wind follows ``default_wind``
-        until a field came from the topic. Queued jobs see the new values when the worker takes them."""
+        until a field came from the topic. Queued jobs see the new values when the worker takes them. An
+        ``airspace_file`` is (re)loaded first (:meth:`load_airspace_file`): if it raises AirspaceError,
+        nothing changes."""
+        if "airspace_file" in changes:
+            self.load_airspace_file(changes["airspace_file"])
         with self._cv:
             old_default = self._params["default_wind"]
             self._params.update(changes)
@@ -191,6 +245,57 @@ class PlanService:
             self._winds_rejected += 1
             return self._wind.describe()
 
+    # -- airspace (module docstring, "airspace") -------------------------------------------------------
+    def load_airspace_file(self, path: str) -> Airspace:
+        """Read ``path`` ("" = no file) as the file's zones (jobs not yet started plan with them); returns the
+        zones in force. Raises :class:`AirspaceError` (the file does not load, or repeats a topic zone's
+        name), counted as a rejection; the zones in force are then unchanged."""
+        try:
+            zones = Airspace.load(path) if path else Airspace(source="airspace_file")
+            return self._set_zones("file", zones, path)
+        except AirspaceError as e:
+            self._note_rejection(f"airspace_file {path!r}: {e}")
+            raise
+
+    def set_topic_airspace(self, zones: Airspace) -> Airspace:
+        """An accepted ``airspace`` message: its zones replace the topic's set (an empty one clears it) and
+        clear a standing rejection; returns the zones in force. Raises :class:`AirspaceError` when a name
+        repeats one of the file's zones (then nothing changes: call :meth:`reject_airspace`)."""
+        return self._set_zones("topic", zones)
+
+    def reject_airspace(self, reason: str) -> str:
+        """A rejected ``airspace`` message: the zones in force stay, jobs the worker takes carry the 'last
+        airspace message rejected' warning until the next good one; returns the kept zones' description."""
+        self._note_rejection(f"airspace message: {reason}")
+        with self._cv:
+            self._airspace_rejected = reason
+        return self.airspace_status().describe()
+
+    def airspace_status(self) -> AirspaceStatus:
+        with self._cv:
+            return AirspaceStatus(self._airspace, self._airspace_file, len(self._zones["file"]),
+                                  len(self._zones["topic"]), self._airspace_from_topic, self._airspace_rejected,
+                                  self._airspaces_rejected, self._airspace_last_rejection)
+
+    def _set_zones(self, which: str, zones: Airspace, path: str = "") -> Airspace:
+        with self._cv:
+            sets = {**self._zones, which: zones}
+            file = path if which == "file" else self._airspace_file
+            # the union in force; Airspace raises AirspaceError naming a zone name both sets use
+            union = Airspace(sets["file"].zones + sets["topic"].zones,
+                             source=f"airspace_file {file!r} + airspace topic" if file else "airspace topic")
+            self._zones, self._airspace = sets, union
+            if which == "file":
+                self._airspace_file = path
+            else:
+                self._airspace_from_topic, self._airspace_rejected = True, ""
+            return union
+
+    def _note_rejection(self, text: str) -> None:
+        with self._cv:
+            self._airspaces_rejected += 1
+            self._airspace_last_rejection = text
+
     def status(self) -> ServiceStatus:
         now = self._now_s()
         with self._cv:
@@ -198,7 +303,7 @@ class PlanService:
                                  self._counts["failed"], self._last, dict(self._params), self._wind,
                                  self._wind_from_topic, self._wind_received_s,
                                  f"last wind_field rejected: {self._wind_rejected}" if self._wind_rejected else "",
-                                 self._winds_rejected, now)
+                                 self._winds_rejected, now, airspace=self.airspace_status())
 
     # -- lifecycle ------------------------------------------------------------------------------------
     def configure(self, make_planner: Callable[[], PlanFn], warmup: Mission,
@@ -347,30 +452,35 @@ class PlanService:
                 wind, params, active, state = self._wind, dict(self._params), self._active, self._state
                 from_topic, received_s = self._wind_from_topic, self._wind_received_s
                 rejected = self._wind_rejected      # with the field: what this job is planned in
+                zones, zones_rejected = self._airspace, self._airspace_rejected   # and the zones in force
             if job.kind == "warmup":
                 wind, rejected = paper_wind(params["default_wind"]), ""
+                zones, zones_rejected = Airspace(), ""
             elif not active:
-                self._finish(job, self._noted(self.failure(job.mission, "INACTIVE", f"the planner is {state}",
-                                                           wind=wind, params=params), rejected, wind))
+                self._finish(job, self._zones_noted(self._noted(self.failure(
+                    job.mission, "INACTIVE", f"the planner is {state}", wind=wind, params=params), rejected, wind),
+                    zones_rejected, zones))
                 continue
             age = time.monotonic() - job.received_s
             if job.kind != "warmup" and params["max_request_age_s"] > 0 and age > params["max_request_age_s"]:
-                self._finish(job, self._noted(self.failure(
+                self._finish(job, self._zones_noted(self._noted(self.failure(
                     job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, more than max_request_age_s "
-                    f"{params['max_request_age_s']:g} s", wind=wind, params=params), rejected, wind))
+                    f"{params['max_request_age_s']:g} s", wind=wind, params=params), rejected, wind),
+                    zones_rejected, zones))
                 continue
             try:
                 if plan is None:
                     raise RuntimeError(broken)
                 result = plan(job.mission, wind, params["mode"], params["speed"],
-                              max_wall_time_s=params["solve_time_limit_s"])
+                              max_wall_time_s=params["solve_time_limit_s"], airspace=zones)
                 if job.kind != "warmup":
                     result = self._with_wind_age(result, wind, from_topic, received_s, params, job.mission)
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
                 result = self.failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind,
                                       params=params)
             try:
-                self._finish(job, self._noted(result, rejected, wind), wind)
+                self._finish(job, self._zones_noted(self._noted(result, rejected, wind), zones_rejected, zones),
+                             wind, zones)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
                 job.complete()
                 if stop.is_set() or not self._running():
@@ -384,6 +494,15 @@ class PlanService:
         if not rejected:
             return result
         return result.with_warning(wind_rejected_warning(rejected, wind), wind_rejected=rejected)
+
+    @staticmethod
+    def _zones_noted(result: PlanResult, rejected: str, zones: Airspace) -> PlanResult:
+        """``result`` with the 'last airspace message rejected' warning when the job was taken while the
+        last ``airspace`` message stood rejected for ``rejected`` ("" = not rejected)."""
+        if not rejected:
+            return result
+        return result.with_warning(airspace_rejected_warning(rejected, f"{len(zones)} zone(s) in force"),
+                                   airspace_rejected=rejected)
 
     def _with_wind_age(self, result: PlanResult, wind, from_topic: bool, received_s: float, params: Mapping,
                        mission: Mission) -> PlanResult:
@@ -402,7 +521,7 @@ class PlanService:
                                        f"max_wind_age_s {limit:g} s")
         return result
 
-    def _finish(self, job: Job, result: PlanResult, wind=None):
+    def _finish(self, job: Job, result: PlanResult, wind=None, zones: Airspace | None = None):
         """Publish (topic jobs that planned OK), report, and wake whoever waits for the job."""
         if math.isfinite(job.started_s):  # the latency breakdown of the report (TIMING_KEYS)
             result = dataclasses.replace(result, details={
@@ -415,7 +534,7 @@ class PlanService:
             if job.kind == "topic" and result.ok:
                 try:
                     t = time.monotonic()
-                    paths_out = self._publish(result, wind)
+                    paths_out = self._publish(result, wind, zones if zones is not None else Airspace())
                     result = dataclasses.replace(result, details={**result.details,
                                                                   "publish_ms": (paths_out - t) * 1e3})
                     job.result = result

@@ -7,8 +7,8 @@ pointing where the air moves, its length proportional to the speed (the stronges
 
 :func:`zone_markers` draws keep-out zones (namespace ``zones``: one closed LINE_STRIP outline per zone at
 the cruise altitude, red while active at the given time, grey otherwise; namespace ``zone_names``: the name
-as a TEXT_VIEW_FACING at the zone's centre). Append them to a plan's array, or publish them alone with
-``clear=True``.
+as a TEXT_VIEW_FACING at the zone's centre). :func:`plan_markers` appends them to a plan's array when given
+``zones``; or publish them alone with ``clear=True``.
 """
 
 from __future__ import annotations
@@ -39,7 +39,10 @@ def _wind_samples(wind: WindField, lat_rad: np.ndarray, lon_rad: np.ndarray, t_s
 
 
 def plan_markers(result, wind: WindField, origin, altitude_m: float, stamp_s: float = 0.0,
-                 arrow_max_m: float = 5000.0, line_width_m: float = 200.0) -> MarkerArray:
+                 arrow_max_m: float = 5000.0, line_width_m: float = 200.0,
+                 zones: Airspace | None = None) -> MarkerArray:
+    """The plan's path and wind arrows; with ``zones`` (the Airspace it was planned with) also their
+    :func:`zone_markers`, coloured as active or not at the departure."""
     header = Header(stamp=s_to_time(stamp_s), frame_id=ENU_FRAME)
     out = MarkerArray(markers=[Marker(header=header, action=Marker.DELETEALL)])
     path = result_to_enu_path(result, origin, altitude_m)
@@ -66,6 +69,8 @@ def plan_markers(result, wind: WindField, origin, altitude_m: float, stamp_s: fl
         a.scale.x, a.scale.y, a.scale.z = 150.0, 400.0, 400.0   # shaft and head diameter, head length (m)
         a.color = ColorRGBA(r=1.0, g=0.5, b=0.0, a=0.8)
         out.markers.append(a)
+    if zones is not None:
+        out.markers += zone_markers(zones, origin, altitude_m, stamp_s, float(tr.t_s[0])).markers
     return out
 
 

@@ -11,8 +11,8 @@ them AIRSPACE_VIOLATION and AIRSPACE_CONFLICT, whose message names the zone); ``
 ``"<node>: plan"``; ``message`` ``"<STATUS>: <readable reason>"`` (each warning is named there as
 ``"; WARN <text>"``); ``hardware_id`` the node name; key-values :data:`REPORT_KEYS` (numbers with 17
 significant digits; absent values as empty strings), among them ``warnings`` (their number),
-``wind_rejected`` (why the last ``wind_field`` was rejected, empty when it was not) and the latency
-breakdown :data:`TIMING_KEYS`.
+``wind_rejected`` (why the last ``wind_field`` was rejected, empty when it was not), ``airspace_rejected``
+(the same for the last ``airspace`` message) and the latency breakdown :data:`TIMING_KEYS`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 
 from evtol_wind_planner.result import STATUS_CODES, TIMING_KEYS, PlanResult
-from evtol_wind_planner.service import ServiceStatus
+from evtol_wind_planner.service import AirspaceStatus, ServiceStatus
 
 from .errors import AdapterError
 from .stamps import s_to_time
@@ -33,11 +33,14 @@ from .stamps import s_to_time
 # zone along the re-simulated path (m, negative inside), which zone that was, and every candidate way around
 # as JSON [{label, status, path_length_m, energy_MJ}]; empty when the request had no airspace
 AIRSPACE_KEYS = ("zones_considered", "min_zone_clearance_m", "closest_zone", "airspace_candidates")
+# why the last `airspace` message was rejected when the worker took the request (service.py; empty otherwise)
+AIRSPACE_REJECTED_KEY = "airspace_rejected"
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
-               "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS)
+               "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
+               AIRSPACE_REJECTED_KEY)
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
-              "closest_zone", "airspace_candidates")
+              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY)
 _WARN = ("SUPERSEDED",)
 
 
@@ -66,7 +69,8 @@ def _fmt(v) -> str:
 def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
               "wind_source": result.wind_source,
-              **{k: result.details.get(k) for k in ("wind_age_s", "wind_rejected", *TIMING_KEYS, *AIRSPACE_KEYS[:3])},
+              **{k: result.details.get(k) for k in ("wind_age_s", "wind_rejected", *TIMING_KEYS, *AIRSPACE_KEYS[:3],
+                                                    AIRSPACE_REJECTED_KEY)},
               "warnings": len(result.warnings)}
     if "airspace_candidates" in result.details:
         values["airspace_candidates"] = json.dumps(
@@ -82,9 +86,10 @@ def report_array(statuses, stamp_s: float) -> DiagnosticArray:
 
 
 def service_diagnostics(s: ServiceStatus, node_name: str) -> list[DiagnosticStatus]:
-    """The planner's two /diagnostics entries: ``"<node>: planner"`` (lifecycle state, queue, counters, the
-    last plan; level OK when active, else WARN) and ``"<node>: wind field"`` (source, age, rejections; WARN
-    when stale, ERROR after a rejected cloud)."""
+    """The planner's /diagnostics entries: ``"<node>: planner"`` (lifecycle state, queue, counters, the
+    last plan; level OK when active, else WARN), ``"<node>: wind field"`` (source, age, rejections; WARN
+    when stale, ERROR after a rejected cloud) and, when the status has one, ``"<node>: airspace"``
+    (:func:`airspace_diagnostic`)."""
     kv = lambda k, v: KeyValue(key=k, value=str(v))  # noqa: E731
     last, p = s.last, s.params
     planner = DiagnosticStatus(
@@ -111,7 +116,22 @@ def service_diagnostics(s: ServiceStatus, node_name: str) -> list[DiagnosticStat
                 kv("wind age (s)", f"{age:.1f}" if age is not None else ""),
                 kv("received (s ago)", f"{since:.1f}" if since is not None else ""),
                 kv("clouds rejected", s.winds_rejected)])
-    return [planner, wind]
+    return [planner, wind] + ([airspace_diagnostic(s.airspace, node_name)] if s.airspace is not None else [])
+
+
+def airspace_diagnostic(a: AirspaceStatus, node_name: str) -> DiagnosticStatus:
+    """``"<node>: airspace"``: the zones in force (count, their names, the file and the topic's share) and
+    the last rejection; level ERROR while the last ``airspace`` message stands rejected, else OK."""
+    kv = lambda k, v: KeyValue(key=k, value=str(v))  # noqa: E731
+    text = a.describe()
+    if a.error:
+        text = f"last airspace message rejected: {a.error}; keeping {text}"
+    return DiagnosticStatus(
+        level=DiagnosticStatus.ERROR if a.error else DiagnosticStatus.OK, name=f"{node_name}: airspace",
+        hardware_id=node_name, message=text,
+        values=[kv("zones", len(a.zones)), kv("zone names", ", ".join(z.name for z in a.zones.zones)),
+                kv("airspace_file", a.file), kv("file zones", a.file_zones), kv("topic zones", a.topic_zones),
+                kv("from topic", a.from_topic), kv("rejected", a.rejected), kv("last rejection", a.last_rejection)])
 
 
 def status_values(status: DiagnosticStatus) -> dict:

@@ -17,6 +17,7 @@ from typing import Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
+from evtol_wind_planner.airspace import Airspace, AirspaceError
 from evtol_wind_planner.config import ConfigError, load_aircraft, load_planner
 from evtol_wind_planner.mission import OPTIMISATION_MODES, SPEEDS
 from evtol_wind_planner.wind import WIND_NAMES
@@ -79,13 +80,14 @@ def _solve_limit(v):
     return None if math.isfinite(v) and 0 < v <= 3600 else f"solve_time_limit_s: {v!r} must be in (0, 3600]"
 
 
-def _config_file(name: str, loader: Callable) -> Callable:
+def _config_file(name: str, loader: Callable, error: type = ConfigError) -> Callable:
+    """Empty, or a file that ``loader`` reads without raising ``error`` (whose message is the reason)."""
     def reason(v):
         if not v:
             return None
         try:
             loader(v)
-        except ConfigError as e:
+        except error as e:
             return f"{name}: {e}"
         return None
     return reason
@@ -122,6 +124,10 @@ PARAMS: tuple[Param, ...] = (
     Param("aircraft_config", "", "path of the core's aircraft.yaml; empty = the installed config/ "
                                  "(or $EVTOL_WIND_PLANNER_CONFIG_DIR); read at configure",
           _config_file("aircraft_config", load_aircraft)),
+    Param("airspace_file", "", "keep-out zones: a GeoJSON FeatureCollection (README 'Airspace'); \"\" = none. "
+                               "Read at configure and on every set (a file that does not load is refused with "
+                               "the reason, the zones in force stay); planned with the airspace topic's zones "
+                               "(the union)", _config_file("airspace_file", Airspace.load, AirspaceError)),
     Param("autostart", True, "walk the lifecycle to active at start-up (configure + activate)", read_only=True),
 )
 _BY_NAME = {p.name: p for p in PARAMS}

@@ -27,15 +27,17 @@ from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.task import Future
 from sensor_msgs.msg import NavSatFix, PointCloud2
-from std_msgs.msg import Header
+from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 
+from evtol_wind_planner.airspace import AirspaceError
 from evtol_wind_planner.config import ConfigError, load_config
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from evtol_wind_planner.result import PlanResult
 from evtol_wind_planner.service import Job, PlanService
 from msg_adapters import GEODETIC_FRAME, AdapterError
+from msg_adapters.airspace import string_to_airspace
 from msg_adapters.markers import plan_markers
 from msg_adapters.mission import get_plan_to_mission, path_to_mission
 from msg_adapters.path import plan_messages, result_to_geodetic_path
@@ -48,9 +50,8 @@ from .process import StartupError, run_node
 from .qos import LATCHED, REQUEST_BUFFER
 
 
-
 def _reason(e: Exception) -> str:
-    return str(e) if isinstance(e, AdapterError) else f"{type(e).__name__}: {e}"
+    return str(e) if isinstance(e, (AdapterError, AirspaceError)) else f"{type(e).__name__}: {e}"
 
 
 class PlannerNode(LifecycleNode):
@@ -73,6 +74,7 @@ class PlannerNode(LifecycleNode):
         self._report_pub = self.create_publisher(DiagnosticArray, "~/plan_report", REQUEST_BUFFER)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PointCloud2, "wind_field", self._on_wind, LATCHED)
+        self.create_subscription(String, "airspace", self._on_airspace, LATCHED)
         self.create_subscription(Path, "mission_request", self._on_mission, REQUEST_BUFFER)
         # its own group: a coroutine holds its callback group until it returns, and in the node's default
         # (mutually exclusive) group a pending ~/get_plan would hold back every other callback
@@ -80,19 +82,21 @@ class PlannerNode(LifecycleNode):
         self.create_timer(1.0, self._publish_diagnostics)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
-        for p in params:
-            reason = parameters.check(p.name, p.value)
-            if reason:
-                return SetParametersResult(successful=False, reason=reason)
-        self.service.update_params({p.name: p.value for p in params if p.name in self.service.params})
-        return SetParametersResult(successful=True)
+        reason = next(filter(None, (parameters.check(p.name, p.value) for p in params)), "")
+        try:  # an airspace_file is (re)loaded here: refused with the reason, the zones in force stay
+            if not reason:
+                self.service.update_params({p.name: p.value for p in params if p.name in self.service.params})
+        except AirspaceError as e:
+            reason = f"airspace_file: {e}"
+        return SetParametersResult(successful=not reason, reason=reason)
 
     # -- lifecycle ----------------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
         params = self.service.params
         try:
             config = self._config = load_config(params["aircraft_config"] or None, params["planner_config"] or None)
-        except ConfigError as e:
+            self.service.load_airspace_file(params["airspace_file"])
+        except (ConfigError, AirspaceError) as e:
             self.config_error = str(e)
             if not self.quiet_config_errors:
                 self.get_logger().error(f"configure: {e}")
@@ -151,6 +155,15 @@ class PlannerNode(LifecycleNode):
         if stale:
             self.get_logger().warning(stale)
 
+    def _on_airspace(self, msg: String):
+        try:
+            self.service.set_topic_airspace(string_to_airspace(msg))
+        except Exception as e:  # noqa: BLE001 - AdapterError, a name repeated from the file, anything: never fatal
+            keep = self.service.reject_airspace(_reason(e))
+            self.get_logger().error(f"airspace rejected, keeping {keep} (plans WARN until a good one): {_reason(e)}")
+            return
+        self.get_logger().info(f"airspace: now {self.service.airspace_status().describe()} (requests not yet started)")
+
     def _intake(self, mission: Mission, label: str, job: Job) -> bool:
         """Submit ``job`` unless its departure lies too far in the past (then: its report)."""
         late = self.service.departure_failure(mission, label)
@@ -193,8 +206,8 @@ class PlannerNode(LifecycleNode):
         return response
 
     # -- outputs ------------------------------------------------------------------------------------
-    def _publish_plan(self, result: PlanResult, wind) -> float:
-        """Publish the paths, then the markers; returns when the paths were out (time.monotonic)."""
+    def _publish_plan(self, result: PlanResult, wind, zones) -> float:
+        """Publish the paths, then the markers (with ``zones``, the plan's); returns when the paths were out."""
         h = self._config.aircraft.cruise_altitude_m
         origin, fix, enu, geo = plan_messages(result, h, self._now_s())
         # the origin first (small: a consumer usually has it when ~/path lands; DDS orders nothing across
@@ -208,7 +221,7 @@ class PlannerNode(LifecycleNode):
         # the markers (121 wind arrows, ~6 ms to build) are for people: after the paths, off the latency
         # path; the paths are out, so a failure here is logged and does not change the plan's status
         try:
-            markers = plan_markers(result, wind, origin, h, stamp_s=self._now_s())
+            markers = plan_markers(result, wind, origin, h, stamp_s=self._now_s(), zones=zones)
             with self._pub_lock:
                 self._marker_pub.publish(markers)
         except Exception as e:  # noqa: BLE001

@@ -37,26 +37,28 @@ def _mission(rid, lon=-73.5, departure_s=NOW_S):
     return Mission.from_degrees((40.7, -74.2), (40.7, lon), departure_time_s=departure_s, request_id=rid)
 
 
-def _ok(mission, wind, mode, speed, max_wall_time_s=None):
+def _ok(mission, wind, mode, speed, max_wall_time_s=None, airspace=None):
     """A stand-in planner: an OK result that records what it was asked (no solve)."""
     return PlanResult(status="OK", message=f"planned with {wind.describe()}", mode=mode, speed=speed,
                       wind_source=wind.describe(), request_id=mission.request_id,
-                      details={"asked": (mission.destination_deg[1], max_wall_time_s)})
+                      details={"asked": (mission.destination_deg[1], max_wall_time_s),
+                               "zones": tuple(z.name for z in airspace.zones) if airspace is not None else None})
 
 
 class Host:
     """What the node would be: lists instead of publishers, a fixed clock."""
 
     def __init__(self, plan=_ok, **params):
-        self.published, self.reported, self.errors = [], [], []
+        self.published, self.reported, self.errors, self.published_zones = [], [], [], []
         self.plan = plan
         self.cv = threading.Condition()
         self.now = NOW_S
         self.service = PlanService({**PARAMS, **params}, publish=self.publish, report=self.report,
                                    now_s=lambda: self.now, log_error=self.errors.append, name="test")
 
-    def publish(self, result, wind):
+    def publish(self, result, wind, zones=None):
         self.published.append((result.request_id, wind.name))
+        self.published_zones.append(tuple(z.name for z in zones.zones) if zones is not None else None)
         return time.monotonic()
 
     def report(self, result):
@@ -230,7 +232,7 @@ def test_a_solver_exception_and_a_publish_failure_become_reports():
     assert h.statuses() == [("1.000000000", "SOLVER_ERROR")] and h.reported[0].message == "ZeroDivisionError: boom"
     h.service.stop()
 
-    def bad_publish(result, wind):
+    def bad_publish(result, wind, zones):
         raise ValueError("stamp 1e30 s does not fit a Time")
 
     g = Host()
@@ -368,7 +370,7 @@ def test_a_rejection_during_a_solve_changes_the_next_request_not_the_one_in_flig
 
 
 def test_a_plan_that_cannot_be_published_keeps_its_warnings():
-    def bad_publish(result, wind):
+    def bad_publish(result, wind, zones):
         raise ValueError("stamp 1e30 s does not fit a Time")
 
     h = Host()
