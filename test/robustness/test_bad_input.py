@@ -395,8 +395,10 @@ def test_a_failed_solve_with_a_last_iterate_is_reported_and_never_published(live
 
     real = Planner.plan
 
-    def failing(self, mission, wind, mode="wind_optimal", speed="fixed", **kw):
-        r = real(self, mission, wind, mode, speed, **kw)
+    # the node passes airspace= (an empty one here), and Planner.plan with an airspace re-enters plan
+    # (positionally) for the zone-free solve: the stand-in takes what plan takes
+    def failing(self, mission, wind, mode="wind_optimal", speed="fixed", *a, **kw):
+        r = real(self, mission, wind, mode, speed, *a, **kw)
         assert r.trajectory is not None                    # a full "last iterate" comes with the failure
         return dataclasses.replace(r, status=status, message=f"injected {status} (last iterate attached)")
     monkeypatch.setattr(Planner, "plan", failing)
