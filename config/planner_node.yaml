@@ -14,6 +14,7 @@ wind_optimal_planner:
     max_wind_grid_points: 40401 # a wind_field with more points (height x width) is rejected; 201 x 201
     planner_config: ""          # the core's planner.yaml ("" = installed config/ or $EVTOL_WIND_PLANNER_CONFIG_DIR)
     aircraft_config: ""         # the core's aircraft.yaml (same default)
+    airspace_file: ""           # standing keep-out zones, GeoJSON ("" = none); with the airspace topic's: the union
     autostart: true             # configure + activate at start-up (read-only)
 great_circle_planner:
   ros__parameters:
@@ -28,6 +29,7 @@ great_circle_planner:
     max_wind_grid_points: 40401
     planner_config: ""
     aircraft_config: ""
+    airspace_file: ""
     autostart: true
 wind_field_source:
   ros__parameters:
