@@ -119,7 +119,6 @@ class ServiceStatus:
     now_s: float
     airspace: "AirspaceStatus | None" = None
 
-
     @property
     def wind_age_s(self) -> float | None:
         """The current field's age now (:func:`wind_age`); None for an embedded default."""
@@ -456,17 +455,18 @@ class PlanService:
             if job.kind == "warmup":
                 wind, rejected = paper_wind(params["default_wind"]), ""
                 zones, zones_rejected = Airspace(), ""
-            elif not active:
-                self._finish(job, self._zones_noted(self._noted(self.failure(
-                    job.mission, "INACTIVE", f"the planner is {state}", wind=wind, params=params), rejected, wind),
-                    zones_rejected, zones))
+
+            def noted(r: PlanResult) -> PlanResult:   # the caveats of what this job was taken with
+                return self._zones_noted(self._noted(r, rejected, wind), zones_rejected, zones)
+            if job.kind != "warmup" and not active:
+                self._finish(job, noted(self.failure(job.mission, "INACTIVE", f"the planner is {state}",
+                                                     wind=wind, params=params)))
                 continue
             age = time.monotonic() - job.received_s
             if job.kind != "warmup" and params["max_request_age_s"] > 0 and age > params["max_request_age_s"]:
-                self._finish(job, self._zones_noted(self._noted(self.failure(
+                self._finish(job, noted(self.failure(
                     job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, more than max_request_age_s "
-                    f"{params['max_request_age_s']:g} s", wind=wind, params=params), rejected, wind),
-                    zones_rejected, zones))
+                    f"{params['max_request_age_s']:g} s", wind=wind, params=params)))
                 continue
             try:
                 if plan is None:
@@ -479,8 +479,7 @@ class PlanService:
                 result = self.failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind,
                                       params=params)
             try:
-                self._finish(job, self._zones_noted(self._noted(result, rejected, wind), zones_rejected, zones),
-                             wind, zones)
+                self._finish(job, noted(result), wind, zones)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
                 job.complete()
                 if stop.is_set() or not self._running():
