@@ -158,10 +158,11 @@ def test_a_zone_arriving_during_a_solve_changes_the_next_request_not_the_one_in_
         h.start()
         h.service.submit(Job(_mission("1.000000000"), "topic"))
         assert entered.wait(10)
+        h.service.submit(Job(_mission("2.000000000"), "topic"))    # queued before the zone arrives
         h.service.set_topic_airspace(Airspace.from_geojson(_doc(("tfr", -73.9)), "airspace topic"))  # mid-solve
-        h.service.submit(Job(_mission("2.000000000"), "topic"))
         release.set()
         h.wait_reports(2)
+        # the one in flight keeps what it started with; the queued one gets the zone: read at take, not intake
         assert [_zones_of(h, 0), _zones_of(h, 1)] == [(), ("tfr",)]
         assert h.published_zones == [(), ("tfr",)]
     finally:
