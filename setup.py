@@ -36,6 +36,7 @@ setup(
         "netCDF4>=1.6,<2",
         "cfgrib>=0.9.14,<0.10",
         "eccodes>=2.37,<3",
+        "pyproj>=3.7,<3.8",
         "dask[distributed]>=2024.1",
         "tqdm>=4.66,<5",
         "matplotlib>=3.8,<4",

@@ -3,7 +3,7 @@ regular latitude/longitude grid (:class:`WindData`) that the planner and the ana
 
 The pipeline (``read_wind`` in :mod:`.readers`): native levels -> the cruise altitude (linear in height,
 per column and epoch, between the two levels that bracket it) -> earth-relative components (rotation of
-grid-relative u/v, :mod:`.lambert`) -> crop to the region -> resample to a regular lat/lon grid (10 km by
+grid-relative u/v by the projection's meridian convergence, :mod:`.projection`) -> crop to the region -> resample to a regular lat/lon grid (10 km by
 default, as the paper) by linear interpolation on a Delaunay triangulation of the native points.
 
 Units: m/s toward north/east, degrees at the edges (axes), seconds since the UNIX epoch for times.
@@ -12,14 +12,15 @@ Units: m/s toward north/east, degrees at the edges (axes), seconds since the UNI
 from __future__ import annotations
 
 import datetime as _dt
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.interpolate import LinearNDInterpolator
+from scipy.spatial import Delaunay
 
 from ..geodesy import EARTH_RADIUS_M
 from ..wind import GridWind, WindError
-from .lambert import LambertConformal, grid_to_earth
+from .projection import GridProjection, grid_to_earth
 
 CRUISE_ALTITUDE_M = 487.68  # 1600 ft MSL (the paper's cruise level)
 KM_PER_DEG = EARTH_RADIUS_M * np.pi / 180 / 1000.0
@@ -46,9 +47,11 @@ def parse_iso(text: str, what: str = "time") -> float:
 class NativeWind:
     """Winds on the file's own grid, all levels: arrays (time, level, y, x), rows ordered south to north.
 
-    ``heights_m`` holds the height MSL of every sample (geopotential height for isobaric levels) or is None
-    when the levels are heights MSL themselves (``level_values`` in m). ``grid_relative``: u/v along the
-    grid axes (needs ``projection``)."""
+    ``heights_m`` holds the height MSL of every sample (geopotential height for isobaric levels, or their
+    ISA pressure altitude when the file has no gh) or is None when the levels are heights MSL themselves
+    (``level_values`` in m); ``vertical`` says which. ``grid_relative``: u/v along the grid axes (rotated
+    with ``projection``). ``level_type``: the file's name of the levels (GRIB typeOfLevel or the NetCDF
+    vertical dimension); ``notes``: what the reader chose (ensemble member, levels skipped)."""
 
     source: str
     times_s: np.ndarray
@@ -61,8 +64,11 @@ class NativeWind:
     v: np.ndarray
     heights_m: np.ndarray | None
     grid_relative: bool
-    projection: LambertConformal | None = None
+    projection: GridProjection | None = None
     grid_name: str = "regular_ll"
+    vertical: str = ""
+    level_type: str = ""
+    notes: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,11 +152,17 @@ def to_altitude(nw: NativeWind, altitude_m: float) -> tuple[np.ndarray, np.ndarr
     pairs = sorted({(float(lev[a]), float(lev[a + 1])) for a in np.unique(below)})
     pair_txt = ", ".join(f"{a:g}-{b:g}" for a, b in pairs)
     if nw.heights_m is not None:
-        how = (f"linear in geopotential height between {nw.level_kind} levels {pair_txt} {nw.level_units} "
-               f"(their heights {float(z0.min()):.0f}..{float(z1.max()):.0f} m)")
+        how = (f"linear in height between {nw.level_type or nw.level_kind} levels {pair_txt} {nw.level_units} "
+               f"via {nw.vertical or 'geopotential height'} (their heights {float(z0.min()):.0f}.."
+               f"{float(z1.max()):.0f} m)")
     else:
         how = f"linear in height between levels {pair_txt} {nw.level_units} MSL"
     return ui, vi, f"{alt_ft:.0f} ft MSL ({altitude_m:.2f} m): {how}"
+
+
+# the largest regular grid a read produces (points per epoch and level): a continental file at 10 km
+# would be ~1e7 points and gigabytes of interpolated values - ask for a region or a coarser grid instead
+MAX_GRID_POINTS = 1_000_000
 
 
 def regular_axes(region_deg, resolution_km: float) -> tuple[np.ndarray, np.ndarray]:
@@ -163,6 +175,10 @@ def regular_axes(region_deg, resolution_km: float) -> tuple[np.ndarray, np.ndarr
     nlon = int(np.floor((lon1 - lon0) / dlon + 1e-9)) + 1
     if nlat < 2 or nlon < 2:
         raise WindError(f"region {region_deg}: smaller than two {resolution_km:g} km grid cells")
+    if nlat * nlon > MAX_GRID_POINTS:
+        raise WindError(f"region {lat0:.4g},{lat1:.4g},{lon0:.4g},{lon1:.4g} deg at {resolution_km:g} km is "
+                        f"{nlat} x {nlon} grid points (more than {MAX_GRID_POINTS:.0e}): give a smaller region "
+                        f"(--region) or a coarser grid (--resolution-km)")
     return lat0 + dlat * np.arange(nlat), lon0 + dlon * np.arange(nlon)
 
 
@@ -171,9 +187,8 @@ def inner_region_deg(lat2d: np.ndarray, lon2d: np.ndarray) -> tuple[float, float
     return (float(np.max(lat2d[0])), float(np.min(lat2d[-1])), float(np.max(lon2d[:, 0])), float(np.min(lon2d[:, -1])))
 
 
-def finish(nw: NativeWind, region_deg=None, altitude_m: float = CRUISE_ALTITUDE_M,
-           resolution_km: float = 10.0) -> WindData:
-    """Cruise level, earth-relative, cropped, resampled: the :class:`WindData` of a :class:`NativeWind`."""
+def _crop(nw: NativeWind, region_deg) -> tuple[NativeWind, tuple[float, float, float, float]]:
+    """The native grid cut to the region plus a margin of two native cells, and the region (checked)."""
     if nw.times_s.size == 0:
         raise WindError(f"{nw.source}: no epochs with u and v (in the time window)")
     inner = inner_region_deg(nw.lat_deg, nw.lon_deg)
@@ -186,41 +201,114 @@ def finish(nw: NativeWind, region_deg=None, altitude_m: float = CRUISE_ALTITUDE_
     if lat0 < inner[0] - tol or lat1 > inner[1] + tol or lon0 < inner[2] - tol or lon1 > inner[3] + tol:
         raise WindError(f"{nw.source}: region {lat0:g},{lat1:g},{lon0:g},{lon1:g} deg is not covered by the data "
                         f"(covered: {inner[0]:.4f},{inner[1]:.4f},{inner[2]:.4f},{inner[3]:.4f})")
-    # crop the native grid to the region plus a margin of two native cells before any heavy work
     margin = 2.5 * max(np.nanmax(np.abs(np.diff(nw.lat_deg, axis=0))), np.nanmax(np.abs(np.diff(nw.lon_deg, axis=1))))
     inside = ((nw.lat_deg >= lat0 - margin) & (nw.lat_deg <= lat1 + margin)
               & (nw.lon_deg >= lon0 - margin) & (nw.lon_deg <= lon1 + margin))
     rows, cols = np.nonzero(inside.any(axis=1))[0], np.nonzero(inside.any(axis=0))[0]
     rs, cs = slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
     sub = lambda a: a[..., rs, cs]  # noqa: E731
-    la, lo = nw.lat_deg[rs, cs], nw.lon_deg[rs, cs]
-    nw_c = NativeWind(nw.source, nw.times_s, la, lo, nw.level_kind, nw.level_values, nw.level_units,
-                      sub(nw.u), sub(nw.v), None if nw.heights_m is None else sub(nw.heights_m),
-                      nw.grid_relative, nw.projection, nw.grid_name)
-    u, v, level = to_altitude(nw_c, altitude_m)
-    rotation = "earth-relative u/v in the file"
-    if nw.grid_relative:
-        if nw.projection is None:
-            raise WindError(f"{nw.source}: grid-relative u/v on a {nw.grid_name} grid without its projection")
-        alpha = nw.projection.rotation_angle_rad(np.radians(lo))
-        u, v = grid_to_earth(u, v, alpha[None])
-        rotation = (f"grid-relative u/v rotated to earth-relative (Lambert conformal, cone constant "
-                    f"{nw.projection.n:.4f}, angle {np.degrees(alpha.min()):.2f}..{np.degrees(alpha.max()):.2f} deg)")
-    lat_ax, lon_ax = regular_axes((lat0, lat1, lon0, lon1), resolution_km)
-    # linear interpolation on a triangulation of the native points (any curvilinear grid), in a local
-    # equirectangular plane so that triangles are not stretched by the longitude convergence
+    return (replace(nw, lat_deg=nw.lat_deg[rs, cs], lon_deg=nw.lon_deg[rs, cs], u=sub(nw.u), v=sub(nw.v),
+                    heights_m=None if nw.heights_m is None else sub(nw.heights_m)), (lat0, lat1, lon0, lon1))
+
+
+def _to_earth(nw: NativeWind, u, v) -> tuple[np.ndarray, np.ndarray, str]:
+    """Earth-relative u, v (..., y, x) of the cropped grid's winds, and how."""
+    if not nw.grid_relative:
+        return u, v, "earth-relative u/v in the file"
+    if nw.projection is None or nw.projection.is_latlon:
+        raise WindError(f"{nw.source}: grid-relative u/v on a {nw.grid_name} grid without its projection")
+    gamma = nw.projection.convergence_deg(nw.lat_deg, nw.lon_deg)
+    if not np.all(np.isfinite(gamma)):
+        raise WindError(f"{nw.source}: the {nw.projection.describe()} projection is undefined at some grid points")
+    ue, vn = grid_to_earth(u, v, np.radians(gamma))
+    return ue, vn, (f"grid-relative u/v rotated to earth-relative ({nw.projection.kind}, meridian convergence "
+                    f"{gamma.min():.2f}..{gamma.max():.2f} deg from PROJ)")
+
+
+def _resample(nw: NativeWind, region, resolution_km: float, *fields):
+    """Each field (..., y, x) of the cropped grid linearly interpolated onto the regular axes of ``region``
+    (on one Delaunay triangulation of the native points in a local equirectangular plane, so that triangles
+    are not stretched by the longitude convergence). Returns (lat axis, lon axis, fields (..., lat, lon))."""
+    lat0, lat1, lon0, lon1 = region
+    lat_ax, lon_ax = regular_axes(region, resolution_km)
     c = np.cos(np.radians(0.5 * (lat0 + lat1)))
-    pts = np.column_stack([lo.ravel() * c, la.ravel()])
-    nt = u.shape[0]
-    vals = np.concatenate([v.reshape(nt, -1).T, u.reshape(nt, -1).T], axis=1)  # (points, 2*nt)
+    tri = Delaunay(np.column_stack([nw.lon_deg.ravel() * c, nw.lat_deg.ravel()]))
     qlat, qlon = np.meshgrid(lat_ax, lon_ax, indexing="ij")
-    out = LinearNDInterpolator(pts, vals)(np.column_stack([qlon.ravel() * c, qlat.ravel()]))
-    if not np.all(np.isfinite(out)):
-        raise WindError(f"{nw.source}: missing values inside the region {lat0:g},{lat1:g},{lon0:g},{lon1:g}")
-    out = out.reshape(lat_ax.size, lon_ax.size, 2 * nt)
-    wn = np.moveaxis(out[..., :nt], -1, 0)
-    we = np.moveaxis(out[..., nt:], -1, 0)
+    q = np.column_stack([qlon.ravel() * c, qlat.ravel()])
+    out = []
+    for f in fields:
+        lead = f.shape[:-2]
+        vals = f.reshape(-1, f.shape[-2] * f.shape[-1]).T            # (points, n)
+        r = LinearNDInterpolator(tri, vals)(q)                       # (queries, n)
+        if not np.all(np.isfinite(r)):
+            raise WindError(f"{nw.source}: missing values inside the region {lat0:g},{lat1:g},{lon0:g},{lon1:g}")
+        out.append(np.moveaxis(r.reshape(lat_ax.size, lon_ax.size, -1), -1, 0).reshape(*lead, lat_ax.size, lon_ax.size))
+    return lat_ax, lon_ax, out
+
+
+def _notes(nw: NativeWind, rotation: str, resolution_km: float) -> dict:
+    notes = {"rotation": rotation, "native_grid": f"{nw.grid_name} {nw.lat_deg.shape[0]}x{nw.lat_deg.shape[1]}",
+             "resolution_km": resolution_km, "vertical": nw.vertical or nw.level_kind}
+    if nw.notes:
+        notes["reader"] = nw.notes
+    return notes
+
+
+def finish(nw: NativeWind, region_deg=None, altitude_m: float = CRUISE_ALTITUDE_M,
+           resolution_km: float = 10.0) -> WindData:
+    """Cruise level, earth-relative, cropped, resampled: the :class:`WindData` of a :class:`NativeWind`."""
+    nw_c, region = _crop(nw, region_deg)
+    regular_axes(region, resolution_km)      # refuse an oversized grid before any heavy work
+    u, v, level = to_altitude(nw_c, altitude_m)
+    u, v, rotation = _to_earth(nw_c, u, v)
+    lat_ax, lon_ax, (wn, we) = _resample(nw_c, region, resolution_km, v, u)
     return WindData(source=nw.source, level=level, times_s=np.asarray(nw.times_s, float), lat_deg=lat_ax,
-                    lon_deg=lon_ax, wind_north_mps=wn, wind_east_mps=we,
-                    notes={"rotation": rotation, "native_grid": f"{nw.grid_name} {nw.lat_deg.shape[0]}x{nw.lat_deg.shape[1]}",
-                           "resolution_km": resolution_km})
+                    lon_deg=lon_ax, wind_north_mps=wn, wind_east_mps=we, notes=_notes(nw, rotation, resolution_km))
+
+
+@dataclass(frozen=True, eq=False)
+class WindLevels:
+    """Winds at several heights MSL on a regular lat/lon grid: ``wind_*_mps`` of shape
+    (time, level, lat, lon), m/s toward north/east (earth-relative); ``altitudes_m`` ascending, m MSL;
+    ``times_s`` UNIX s; ``level`` one line saying how the heights were obtained."""
+
+    source: str
+    level: str
+    times_s: np.ndarray
+    altitudes_m: np.ndarray
+    lat_deg: np.ndarray
+    lon_deg: np.ndarray
+    wind_north_mps: np.ndarray
+    wind_east_mps: np.ndarray
+    notes: dict = field(default_factory=dict)
+
+
+def default_levels_m(nw: NativeWind) -> np.ndarray:
+    """The native levels' mean heights (m MSL) that every column and epoch brackets."""
+    z = (np.broadcast_to(nw.level_values[None, :, None, None].astype(float), nw.u.shape)
+         if nw.heights_m is None else nw.heights_m)
+    lo, hi = float(np.nanmax(np.nanmin(z, axis=1))), float(np.nanmin(np.nanmax(z, axis=1)))
+    mean = np.sort(np.nanmean(z, axis=(0, 2, 3)))
+    return mean[(mean >= lo) & (mean <= hi)]
+
+
+def finish_levels(nw: NativeWind, region_deg=None, levels_m=None, resolution_km: float = 10.0) -> WindLevels:
+    """Every epoch at ``levels_m`` (m MSL; default :func:`default_levels_m` of the cropped grid),
+    earth-relative, cropped and resampled: the :class:`WindLevels` of a :class:`NativeWind`."""
+    nw_c, region = _crop(nw, region_deg)
+    regular_axes(region, resolution_km)
+    alts = default_levels_m(nw_c) if levels_m is None else np.asarray(levels_m, float).ravel()
+    if alts.size == 0 or not np.all(np.isfinite(alts)) or np.any(np.diff(alts) <= 0):
+        raise WindError(f"{nw.source}: levels_m {levels_m if levels_m is not None else list(alts)}: expected "
+                        f"finite heights (m MSL), ascending, at least one")
+    pairs = [to_altitude(nw_c, float(a)) for a in alts]
+    u = np.stack([p[0] for p in pairs], axis=1)                     # (time, level, y, x)
+    v = np.stack([p[1] for p in pairs], axis=1)
+    u, v, rotation = _to_earth(nw_c, u, v)
+    lat_ax, lon_ax, (wn, we) = _resample(nw_c, region, resolution_km, v, u)
+    level = (f"{alts.size} heights {alts[0]:.0f}..{alts[-1]:.0f} m MSL, linear in height between "
+             f"{nw.level_type or nw.level_kind} levels {nw.level_values.min():g}..{nw.level_values.max():g} "
+             f"{nw.level_units} via {nw.vertical or 'their heights'}")
+    return WindLevels(source=nw.source, level=level, times_s=np.asarray(nw.times_s, float), altitudes_m=alts,
+                      lat_deg=lat_ax, lon_deg=lon_ax, wind_north_mps=wn, wind_east_mps=we,
+                      notes=_notes(nw, rotation, resolution_km))

@@ -4,15 +4,24 @@
 1600 ft MSL on a regular lat/lon grid. Every unreadable or unsuitable file raises
 :class:`~evtol_wind_planner.wind.WindError` whose one-line message names the file and what is missing.
 
-GRIB2: messages ``u``, ``v`` (and ``gh`` geopotential height, or ``z`` geopotential, for isobaric levels)
-on ``isobaricInhPa`` / ``isobaricInPa`` / ``heightAboveSea`` levels; grids ``regular_ll`` or ``lambert``
-(with ``uvRelativeToGrid`` honoured and the rotation computed from ``LoV``, ``Latin1``, ``Latin2``).
+``read_wind_levels(path, region_deg, levels_m, ...)`` returns every epoch at several heights MSL
+(:class:`.data.WindLevels`, arrays (time, level, lat, lon)).
+
+GRIB (editions 1 and 2): messages ``u`` / ``v`` (paramId 131 / 132; and ``gh`` geopotential height 156, or
+``z`` geopotential 129, for isobaric levels) on ``isobaricInhPa`` / ``isobaricInPa`` / ``heightAboveSea``
+levels. Without gh on isobaric levels the heights are the ISA pressure altitudes (:mod:`.isa`), said in the
+``level`` description. Grids ``regular_ll``, ``regular_gg``, ``lambert``, ``polar_stereographic`` and
+``mercator`` (the projection from the grid description through pyproj, :mod:`.projection`; grid-relative
+u/v, ``uvRelativeToGrid = 1``, rotated by the meridian convergence); spherical harmonics, reduced and
+unstructured grids are refused with one line. An ensemble is read at its lowest member number (the
+control), said in the notes.
 
 NetCDF: u/v found by CF ``standard_name`` (``eastward_wind``/``northward_wind`` earth-relative,
 ``x_wind``/``y_wind`` grid-relative) or by name (u, v, ugrd, vgrd; then a ``uvRelativeToGrid`` attribute
 decides, default earth-relative on lat/lon grids); vertical coordinate in hPa/Pa (with geopotential height
 ``gh``/``z``/``hgt``) or in m above mean sea level (``standard_name: altitude``); 1-D or 2-D
-latitude/longitude; a ``lambert_conformal_conic`` grid mapping for projected grids.
+latitude/longitude; a CF ``grid_mapping`` (any that ``pyproj.CRS.from_cf`` reads: Lambert conformal,
+polar stereographic, Mercator, ...) for projected grids. Without gh on pressure levels: ISA, as for GRIB.
 """
 
 from __future__ import annotations
@@ -23,12 +32,13 @@ import os
 import numpy as np
 
 from ..wind import WindError
-from .data import CRUISE_ALTITUDE_M, NativeWind, WindData, finish
-from .lambert import LambertConformal
+from .data import CRUISE_ALTITUDE_M, NativeWind, WindData, WindLevels, finish, finish_levels, iso_utc
+from .isa import pressure_altitude_m
+from .projection import from_cf, from_grib, grid_spacing_error
 
 G0 = 9.80665  # m/s^2, standard gravity: geopotential (m^2/s^2) -> geopotential height (m)
 
-__all__ = ["read_wind", "read_native", "read_grib", "read_netcdf", "detect_format"]
+__all__ = ["read_wind", "read_wind_levels", "read_native", "read_grib", "read_netcdf", "detect_format"]
 
 
 def detect_format(path) -> str:
@@ -58,20 +68,35 @@ def read_wind(path, region_deg=None, start_s: float | None = None, end_s: float 
     return finish(read_native(path, start_s, end_s), region_deg, altitude_m, resolution_km)
 
 
+def read_wind_levels(path, region_deg=None, levels_m=None, start_s: float | None = None,
+                     end_s: float | None = None, resolution_km: float = 10.0) -> WindLevels:
+    """Every epoch in [start_s, end_s] of a GRIB2/NetCDF file at the heights ``levels_m`` (m MSL, ascending;
+    default: the file's own levels whose mean height lies where every column brackets it), earth-relative,
+    on a regular lat/lon grid ``resolution_km`` apart over ``region_deg`` = (lat0, lat1, lon0, lon1) deg
+    (default: all the data covers). Arrays (time, level, lat, lon) in :class:`.data.WindLevels`."""
+    return finish_levels(read_native(path, start_s, end_s), region_deg, levels_m, resolution_km)
+
+
 def _in_window(t, start_s, end_s) -> bool:
     return (start_s is None or t >= start_s - 1e-6) and (end_s is None or t <= end_s + 1e-6)
 
 
 def _orient(lat, lon, *arrays):
-    """Rows south->north and columns west->east; the same flips applied to ``arrays`` (last two axes)."""
+    """Rows south->north and columns west->east; the same reordering applied to ``arrays`` (last two axes).
+
+    On a lat/lon grid (one longitude per column) the columns are sorted by longitude in [-180, 180), so a
+    global 0..360 grid starts at -180; a meridian given twice (0 and 360 deg) is kept once."""
     flip_r = lat[-1].mean() < lat[0].mean()
-    flip_c = lon[:, -1].mean() < lon[:, 0].mean()
+    if np.allclose(lon, lon[:1], atol=1e-9):
+        order = np.argsort(lon[0], kind="stable")
+        keep = np.concatenate([[True], np.diff(lon[0][order]) > 1e-9])
+        cols = order[keep]
+    else:
+        cols = slice(None, None, -1) if lon[:, -1].mean() < lon[:, 0].mean() else slice(None)
+
     def f(a):
-        if flip_r:
-            a = a[..., ::-1, :]
-        if flip_c:
-            a = a[..., :, ::-1]
-        return np.ascontiguousarray(a)
+        a = a[..., cols]
+        return np.ascontiguousarray(a[..., ::-1, :] if flip_r else a)
     return (f(lat), f(lon), *(f(a) for a in arrays))
 
 
@@ -82,6 +107,76 @@ def _wrap_lon(lon):
 # -- GRIB2 -------------------------------------------------------------------------------------------------
 _LEVELS = {"isobaricInhPa": ("isobaric", "hPa"), "isobaricInPa": ("isobaric", "Pa"),
            "heightAboveSea": ("height_msl", "m")}
+# what the readers look for, by GRIB shortName, with the paramId (ECMWF/WMO) named in errors
+_WANTED = {"u": "u-wind (u / 131 / eastward or grid-x component)",
+           "v": "v-wind (v / 132 / northward or grid-y component)",
+           "gh": "geopotential height (gh / 156)", "z": "geopotential (z / 129)"}
+_WIND_PARAMS = {131: "u", 132: "v", 156: "gh", 129: "z"}
+
+
+class _Message:
+    """Key access of one eccodes handle: ``get(key)`` -> value, or None when the key is not defined."""
+
+    def __init__(self, ec, h, path):
+        self.ec, self.h, self.path = ec, h, path
+
+    def get(self, key):
+        ec = self.ec
+        if not ec.codes_is_defined(self.h, key):
+            return None
+        try:
+            return ec.codes_get(self.h, key)
+        except ec.GribInternalError as exc:
+            raise WindError(f"{self.path}: GRIB key {key} cannot be read ({exc})") from None
+
+    def need(self, key):
+        v = self.get(key)
+        if v is None:
+            raise WindError(f"{self.path}: GRIB key {key} missing in a {self.get('shortName')} message "
+                            f"(gridType {self.get('gridType')})")
+        return v
+
+
+def _inventory(seen) -> str:
+    """'u, t on isobaricInhPa; 10u, 10v on heightAboveGround' of {(shortName, typeOfLevel)}."""
+    by_level: dict = {}
+    for short, tol in sorted(seen):
+        by_level.setdefault(tol, []).append(short)
+    return "; ".join(f"{', '.join(v)} on {k}" for k, v in by_level.items()) or "no GRIB messages"
+
+
+def _grib_grid(msg: _Message) -> dict:
+    """Grid of a message: its projection, shape, latitudes/longitudes (ny, nx) in [-180, 180)."""
+    ec, h = msg.ec, msg.h
+    gtype = str(msg.get("gridType"))
+    try:
+        proj = from_grib(msg.get)
+    except WindError as exc:
+        raise type(exc)(f"{msg.path}: {exc}") from None
+    nx = msg.get("Ni") or msg.get("Nx")
+    ny = msg.get("Nj") or msg.get("Ny")
+    if not nx or not ny or int(nx) * int(ny) != int(msg.need("numberOfPoints")):
+        raise WindError(f"{msg.path}: gridType {gtype}: Ni x Nj ({nx} x {ny}) does not match numberOfPoints "
+                        f"{msg.get('numberOfPoints')}")
+    nx, ny = int(nx), int(ny)
+    lat = ec.codes_get_array(h, "latitudes").astype(float)
+    lon = _wrap_lon(ec.codes_get_array(h, "longitudes"))
+    consecutive = bool(msg.get("jPointsAreConsecutive"))
+    g = {"gridType": gtype, "ny": ny, "nx": nx, "consecutive": consecutive, "projection": proj,
+         "md5": msg.get("md5GridSection"), "lat": _shape(lat, ny, nx, consecutive),
+         "lon": _shape(lon, ny, nx, consecutive)}
+    if not proj.is_latlon:
+        dx, dy = msg.get("DxInMetres"), msg.get("DyInMetres")
+        if dx and dy:
+            err = grid_spacing_error(proj, g["lat"], g["lon"], float(dx), float(dy))
+            if err > 1e-3:
+                raise WindError(f"{msg.path}: the {proj.describe()} projection does not reproduce the grid's points "
+                                f"(spacing off by {100 * err:.2g} % of Dx/Dy)")
+    return g
+
+
+def _shape(a, ny, nx, consecutive):
+    return a.reshape(nx, ny).T if consecutive else a.reshape(ny, nx)
 
 
 def read_grib(path, start_s=None, end_s=None) -> NativeWind:
@@ -90,7 +185,8 @@ def read_grib(path, start_s=None, end_s=None) -> NativeWind:
     path = os.fspath(path)
     fields: dict[tuple, np.ndarray] = {}   # (shortName, typeOfLevel, level, time) -> values (ny, nx)
     grid = None
-    seen_levels: set = set()
+    seen: set = set()            # (shortName, typeOfLevel) of every message, for the errors
+    members: set = set()
     with open(path, "rb") as fh:
         while True:
             try:
@@ -99,74 +195,102 @@ def read_grib(path, start_s=None, end_s=None) -> NativeWind:
                 raise WindError(f"{path}: corrupt GRIB message ({exc})") from None
             if h is None:
                 break
+            msg = _Message(ec, h, path)
             try:
-                short = ec.codes_get(h, "shortName")
-                tol = ec.codes_get(h, "typeOfLevel")
-                seen_levels.add(tol)
-                if short not in ("u", "v", "gh", "z") or tol not in _LEVELS:
+                short, tol = str(msg.get("shortName")), str(msg.get("typeOfLevel"))
+                seen.add((short, tol))
+                pid = msg.get("paramId")
+                short = _WIND_PARAMS.get(int(pid), short) if pid is not None else short
+                if short not in _WANTED or tol not in _LEVELS:
                     continue
-                date, hhmm = ec.codes_get(h, "validityDate"), ec.codes_get(h, "validityTime")
+                date, hhmm = int(msg.need("validityDate")), int(msg.need("validityTime"))
                 t = float(calendar.timegm((date // 10000, date // 100 % 100, date % 100,
                                            hhmm // 100, hhmm % 100, 0)))
                 if not _in_window(t, start_s, end_s):
                     continue
-                level = float(ec.codes_get_double(h, "level"))
-                gtype = ec.codes_get(h, "gridType")
+                member = int(msg.get("number") or 0)
+                members.add(member)
+                level = float(msg.need("level"))
                 if grid is None:
-                    ny = ec.codes_get(h, "Ny" if gtype == "lambert" else "Nj")
-                    nx = ec.codes_get(h, "Nx" if gtype == "lambert" else "Ni")
-                    g = {"gridType": gtype, "ny": ny, "nx": nx,
-                         "lat": ec.codes_get_array(h, "latitudes").reshape(ny, nx),
-                         "lon": _wrap_lon(ec.codes_get_array(h, "longitudes")).reshape(ny, nx)}
-                    if gtype == "lambert":
-                        g.update({k: ec.codes_get_double(h, k + "InDegrees") for k in ("LoV", "Latin1", "Latin2", "LaD")})
-                        g["radius"] = ec.codes_get_double(h, "radius") if ec.codes_is_defined(h, "radius") else 6371229.0
-                    grid = g
-                elif gtype != grid["gridType"] or ec.codes_get(h, "numberOfPoints") != grid["ny"] * grid["nx"]:
-                    raise WindError(f"{path}: messages on different grids ({gtype} vs {grid['gridType']})")
+                    grid = _grib_grid(msg)
+                elif (msg.get("gridType") != grid["gridType"] or msg.get("md5GridSection") != grid["md5"]
+                      or int(msg.need("numberOfPoints")) != grid["ny"] * grid["nx"]):
+                    raise WindError(f"{path}: {short} messages on different grids ({msg.get('gridType')} "
+                                    f"{msg.get('numberOfPoints')} points vs {grid['gridType']} "
+                                    f"{grid['ny'] * grid['nx']}); the readers take one grid per file")
                 if short in ("u", "v"):
-                    rel = int(ec.codes_get(h, "uvRelativeToGrid")) if ec.codes_is_defined(h, "uvRelativeToGrid") else 0
-                    grid.setdefault("uvrel", set()).add(rel)
+                    grid.setdefault("uvrel", set()).add(int(msg.get("uvRelativeToGrid") or 0))
                 vals = ec.codes_get_values(h).astype(float)
-                if ec.codes_get(h, "bitmapPresent"):
-                    vals[vals == ec.codes_get_double(h, "missingValue")] = np.nan
+                if msg.get("bitmapPresent"):
+                    vals[vals == float(msg.need("missingValue"))] = np.nan
                 if short == "z":
                     short, vals = "gh", vals / G0
-                fields[(short, tol, level, t)] = vals.reshape(grid["ny"], grid["nx"])
+                key = (short, tol, level, t, member)
+                if key in fields:
+                    raise WindError(f"{path}: two {short} messages for {tol} {level:g} at {iso_utc(t)} "
+                                    f"(member {member}); expected one per level and epoch")
+                fields[key] = _shape(vals, grid["ny"], grid["nx"], grid["consecutive"])
             finally:
                 ec.codes_release(h)
-    if grid is None or not any(k[0] == "u" for k in fields):
-        what = f"typeOfLevel {sorted(seen_levels)}" if seen_levels else "no GRIB messages"
-        raise WindError(f"{path}: no u/v wind messages on isobaric or heightAboveSea levels "
-                        f"{'in the time window ' if start_s is not None or end_s is not None else ''}({what})")
+    window = " in the time window" if start_s is not None or end_s is not None else ""
+    notes = []
+    if len(members) > 1:    # an ensemble: the control (lowest member number), said in the notes
+        m0 = min(members)
+        fields = {k: v for k, v in fields.items() if k[4] == m0}
+        notes.append(f"ensemble member {m0} of {len(members)}")
+    fields = {k[:4]: v for k, v in fields.items()}
+    have = {k[0] for k in fields}
+    if not have & {"u", "v"}:
+        raise WindError(f"{path}: no wind: neither {_WANTED['u']} nor {_WANTED['v']} on isobaric or "
+                        f"heightAboveSea levels{window} (found: {_inventory(seen)})")
+    for a, b in (("u", "v"), ("v", "u")):
+        if a not in have:
+            tols = sorted({k[1] for k in fields if k[0] == b})
+            raise WindError(f"{path}: {_WANTED[a]} missing{window}: {b} on {', '.join(tols)} but no {a} "
+                            f"(found: {_inventory(seen)})")
     # the level type with the most u messages
-    tols = sorted({k[1] for k in fields if k[0] == "u"}, key=lambda s: -sum(k[1] == s and k[0] == "u" for k in fields))
-    tol = tols[0]
+    tol = max(sorted({k[1] for k in fields if k[0] == "u"}), key=lambda s: sum(k[1] == s and k[0] == "u" for k in fields))
     kind, units = _LEVELS[tol]
-    need = ("u", "v", "gh") if kind == "isobaric" else ("u", "v")
     times = sorted({k[3] for k in fields if k[1] == tol and k[0] == "u"})
-    levels = sorted({k[2] for k in fields if k[1] == tol and k[0] == "u"})
-    levels = [lv for lv in levels if all((s, tol, lv, t) in fields for s in need for t in times)]
+    u_levels = sorted({k[2] for k in fields if k[1] == tol and k[0] == "u"})
+    levels = [lv for lv in u_levels if all((s, tol, lv, t) in fields for s in ("u", "v") for t in times)]
     if not levels:
-        missing = "geopotential height (gh) for the isobaric levels" if kind == "isobaric" else "v beside u"
-        raise WindError(f"{path}: {missing} missing: no level has {', '.join(need)} at every epoch")
+        v_levels = sorted({k[2] for k in fields if k[1] == tol and k[0] == "v"})
+        raise WindError(f"{path}: no {tol} level has both u and v at every epoch{window} (u at "
+                        f"{_fmt_levels(u_levels)}, v at {_fmt_levels(v_levels)} {units}; {len(times)} epochs)")
+    if len(levels) < len(u_levels):
+        notes.append(f"u without v at every epoch skipped at {_fmt_levels(sorted(set(u_levels) - set(levels)))} {units}")
     stack = lambda s: np.array([[fields[(s, tol, lv, t)] for lv in levels] for t in times])  # noqa: E731
     u, v = stack("u"), stack("v")
-    z = stack("gh") if kind == "isobaric" else None
+    z, vertical = None, "heights MSL"
+    if kind == "isobaric":
+        if all(("gh", tol, lv, t) in fields for lv in levels for t in times):
+            z, vertical = stack("gh"), "geopotential height (gh)"
+        else:
+            z, vertical = _isa_heights(levels, units, u.shape), "ISA pressure altitude (no gh)"
     uvrel = grid.get("uvrel", {0})
     if len(uvrel) > 1:
         raise WindError(f"{path}: u/v messages disagree on uvRelativeToGrid ({sorted(uvrel)})")
-    rel = bool(uvrel.pop()) and grid["gridType"] != "regular_ll"
-    proj = None
-    if grid["gridType"] == "lambert":
-        proj = LambertConformal(np.radians(grid["LoV"]), np.radians(grid["Latin1"]), np.radians(grid["Latin2"]),
-                                np.radians(grid["LaD"]), grid["radius"])
-    elif grid["gridType"] != "regular_ll" and rel:
-        raise WindError(f"{path}: grid-relative u/v on a {grid['gridType']} grid; only lambert and regular_ll are "
-                        f"supported")
+    proj = grid["projection"]
+    rel = bool(uvrel.pop()) and not proj.is_latlon
     lat, lon, u, v, *zz = _orient(grid["lat"], grid["lon"], u, v, *([z] if z is not None else []))
     return NativeWind(path, np.array(times), lat, lon, kind, np.array(levels), units, u, v,
-                      zz[0] if zz else None, rel, proj, grid["gridType"])
+                      zz[0] if zz else None, rel, proj, grid["gridType"], vertical=vertical, level_type=tol,
+                      notes="; ".join(notes))
+
+
+def _fmt_levels(levels) -> str:
+    return ", ".join(f"{lv:g}" for lv in levels) or "none"
+
+
+def _isa_heights(levels, units, shape) -> np.ndarray:
+    """Heights (m) of isobaric ``levels`` (``units`` hPa or Pa) from ISA pressure altitude, broadcast to ``shape``."""
+    p_Pa = np.asarray(levels, float) * (100.0 if units in ("hPa", "mbar", "millibar") else 1.0)
+    try:
+        z = pressure_altitude_m(p_Pa)
+    except ValueError as exc:
+        raise WindError(f"isobaric levels {_fmt_levels(levels)} {units}: {exc}") from None
+    return np.broadcast_to(np.asarray(z)[None, :, None, None], shape).copy()
 
 
 # -- NetCDF ------------------------------------------------------------------------------------------------
@@ -185,6 +309,15 @@ def _find(ds, std_names, names):
     return None, None
 
 
+def _one_line(exc) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+_NC_U = "u-wind (standard_name eastward_wind / x_wind, or a variable u, ugrd, uwnd)"
+_NC_V = "v-wind (standard_name northward_wind / y_wind, or a variable v, vgrd, vwnd)"
+
+
 def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
     import xarray as xr
 
@@ -192,20 +325,26 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
     try:
         ds = xr.open_dataset(path)
     except Exception as exc:  # noqa: BLE001 - netCDF4/h5py raise many kinds
-        raise WindError(f"{path}: cannot be opened as NetCDF ({exc})") from None
+        raise WindError(f"{path}: cannot be opened as NetCDF ({_one_line(exc)})") from None
     with ds:
         un, ustd = _find(ds, ("eastward_wind", "x_wind", "grid_eastward_wind"), _U_NAMES)
         vn, vstd = _find(ds, ("northward_wind", "y_wind", "grid_northward_wind"), _V_NAMES)
+        found = f"variables: {', '.join(sorted(map(str, ds.data_vars))) or 'none'}"
+        if un is None and vn is None:
+            raise WindError(f"{path}: no wind: neither {_NC_U} nor {_NC_V} ({found})")
         if un is None or vn is None:
-            raise WindError(f"{path}: no {'u' if un is None else 'v'} wind variable (standard_name "
-                            f"eastward_wind/x_wind or a name like u, ugrd; found {sorted(ds.data_vars)})")
+            have, miss = (vn, _NC_U) if un is None else (un, _NC_V)
+            raise WindError(f"{path}: {miss} missing: found {have} but not its partner ({found})")
         U, V = ds[un], ds[vn]
-        # coordinates
+        if U.dims != V.dims:
+            raise WindError(f"{path}: {un} has dims {U.dims} but {vn} {V.dims}; expected the same")
         lat = next((ds[c] for c in ("latitude", "lat", "gridlat_0") if c in ds.variables), None)
         lon = next((ds[c] for c in ("longitude", "lon", "gridlon_0") if c in ds.variables), None)
         if lat is None or lon is None:
-            raise WindError(f"{path}: no latitude/longitude coordinates (latitude, lat)")
-        tdim = next((d for d in U.dims if np.issubdtype(ds[d].dtype, np.datetime64)), None) if U.dims else None
+            raise WindError(f"{path}: no latitude/longitude coordinates (latitude, lat, longitude, lon)")
+        if U.ndim < 3:
+            raise WindError(f"{path}: {un} has dims {U.dims}; expected (time, level, y, x) or (level, y, x)")
+        tdim = next((d for d in U.dims if d in ds.variables and np.issubdtype(ds[d].dtype, np.datetime64)), None)
         hdims = U.dims[-2:]
         vdims = [d for d in U.dims if d not in hdims and d != tdim]
         if len(vdims) != 1:
@@ -215,16 +354,19 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
         vcoord = ds[vd] if vd in ds.variables else None
         vunits = (vcoord.attrs.get("units", "") if vcoord is not None else "").strip()
         vstdn = vcoord.attrs.get("standard_name", "") if vcoord is not None else ""
+        vertical = "heights MSL"
         if vunits in ("hPa", "Pa", "mbar", "millibar") or vstdn == "air_pressure":
             kind = "isobaric"
             zn = next((n for n, var in ds.data_vars.items()
                        if var.attrs.get("standard_name") in ("geopotential_height", "geopotential")), None)
             zn = zn or next((n for n in _Z_NAMES if n in ds.data_vars), None)
-            if zn is None:
-                raise WindError(f"{path}: isobaric levels ({vd}) but no geopotential height variable (gh, z, hgt)")
-            Z = ds[zn]
-            zscale = 1 / G0 if (Z.attrs.get("standard_name") == "geopotential"
-                                or Z.attrs.get("units", "").replace(" ", "") in ("m2s-2", "m**2s**-2", "m^2/s^2")) else 1.0
+            Z = ds[zn] if zn is not None else None
+            if Z is not None and Z.dims != U.dims:
+                raise WindError(f"{path}: geopotential {zn} has dims {Z.dims} but {un} {U.dims}")
+            zscale = 1 / G0 if Z is not None and (
+                Z.attrs.get("standard_name") == "geopotential"
+                or Z.attrs.get("units", "").replace(" ", "") in ("m2s-2", "m**2s**-2", "m^2/s^2")) else 1.0
+            vertical = f"geopotential height ({zn})" if Z is not None else "ISA pressure altitude (no gh)"
         elif vunits in ("m", "metre", "meters") and (vstdn == "altitude" or "sea level" in vcoord.attrs.get("long_name", "")
                                                      or vd in ("heightAboveSea", "altitude")):
             kind, Z, zscale = "height_msl", None, 1.0
@@ -243,21 +385,26 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
         else:
             t_attr = U.attrs.get("valid_time_s", 0.0)
             times = np.array([float(t_attr)])
+
         def arr(var):
             a = var.transpose(*[d for d in order if d in var.dims]).isel({k: v for k, v in sel.items() if k in var.dims})
             a = np.asarray(a.values, float)
             return a if tdim is not None else a[None]
         u, v = arr(U), arr(V)
-        z = arr(Z) * zscale if Z is not None else None
         levels = np.asarray(vcoord.values, float) if vcoord is not None else np.arange(u.shape[1], dtype=float)
+        if kind == "isobaric":
+            z = arr(Z) * zscale if Z is not None else _isa_heights(levels, vunits or "Pa", u.shape)
+        else:
+            z = None
         la, lo = np.asarray(lat.values, float), _wrap_lon(lon.values)
         if la.ndim == 1:
-            la, lo = np.meshgrid(la, lo, indexing="ij")
             if not (lat.dims[0] == hdims[0] and lon.dims[0] == hdims[1]):
                 raise WindError(f"{path}: latitude/longitude dims {lat.dims + lon.dims} do not match {un}'s {hdims}")
+            la, lo = np.meshgrid(la, lo, indexing="ij")
+        elif la.shape != u.shape[-2:]:
+            raise WindError(f"{path}: latitude {lat.dims} does not match {un}'s {hdims}")
         # grid-relative?
         gm = ds[U.attrs["grid_mapping"]] if U.attrs.get("grid_mapping") in ds.variables else None
-        gm_name = gm.attrs.get("grid_mapping_name", "") if gm is not None else ("regular_ll" if lat.ndim == 1 else "")
         if ustd in ("x_wind", "grid_eastward_wind"):
             rel = True
         elif ustd == "eastward_wind":
@@ -269,17 +416,17 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
                                 f"set standard_name (x_wind or eastward_wind) or attribute uvRelativeToGrid")
             rel = bool(int(flag or 0))
         proj = None
-        if rel and lat.ndim == 2:
-            if gm_name != "lambert_conformal_conic":
-                raise WindError(f"{path}: grid-relative u/v need a lambert_conformal_conic grid_mapping "
-                                f"(found {gm_name or 'none'})")
-            sp = np.atleast_1d(np.asarray(gm.attrs["standard_parallel"], float))
-            proj = LambertConformal(np.radians(float(gm.attrs["longitude_of_central_meridian"])),
-                                    np.radians(sp[0]), np.radians(sp[-1]),
-                                    np.radians(float(gm.attrs.get("latitude_of_projection_origin", sp[0]))),
-                                    float(gm.attrs.get("earth_radius", 6371229.0)))
-        elif lat.ndim == 1:
+        if gm is not None:
+            try:
+                proj = from_cf(gm.attrs)
+            except WindError as exc:
+                raise type(exc)(f"{path}: {exc}") from None
+        if rel and lat.ndim == 2 and (proj is None or proj.is_latlon):
+            raise WindError(f"{path}: grid-relative u/v ({un}, {vn}) need a projected grid_mapping "
+                            f"(found {gm.attrs.get('grid_mapping_name', '?') if gm is not None else 'none'})")
+        if lat.ndim == 1 and (proj is None or proj.is_latlon):
             rel = False  # on a lat/lon grid the grid axes are east and north
+        grid_name = proj.kind if proj is not None else ("regular_ll" if lat.ndim == 1 else "curvilinear")
         la, lo, u, v, *zz = _orient(la, lo, u, v, *([z] if z is not None else []))
         return NativeWind(path, times, la, lo, kind, levels, vunits, u, v, zz[0] if zz else None, rel, proj,
-                          "lambert" if proj is not None else (gm_name or "curvilinear"))
+                          grid_name, vertical=vertical, level_type=vd)

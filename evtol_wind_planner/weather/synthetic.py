@@ -7,8 +7,8 @@ The file looks like NCEP's Rapid Refresh: a Lambert conformal grid (LoV 265 deg,
 13.545 km), isobaric levels with geopotential height, grid-relative u/v (``uvRelativeToGrid = 1``).
 
 The grid-relative components are computed *numerically* here (finite differences of the projection along
-the local meridian and parallel), not with the reader's analytic angle n*(lon - LoV), so the read-back test
-checks the rotation against an independent construction.
+the local meridian and parallel, with a pyproj transformer of the same Lambert grid), not with the reader's
+meridian convergence, so the read-back test checks the rotation against an independent construction.
 
 Writers: :func:`write_grib` (eccodes, from the ``GRIB2`` sample), :func:`write_netcdf` (xarray; the same
 Lambert grid with CF ``x_wind``/``y_wind`` and a ``lambert_conformal_conic`` grid mapping, or with
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .data import CRUISE_ALTITUDE_M, iso_utc, parse_iso
-from .lambert import LambertConformal
+import pyproj
 
 __all__ = ["SyntheticSpec", "Synthetic", "make_synthetic", "write_grib", "write_netcdf"]
 
@@ -68,7 +68,7 @@ class SyntheticSpec:
 @dataclass
 class Synthetic:
     spec: SyntheticSpec
-    projection: LambertConformal
+    projection: "_Lambert"
     times_s: np.ndarray
     lat_deg: np.ndarray          # (ny, nx)
     lon_deg: np.ndarray
@@ -82,7 +82,23 @@ class Synthetic:
     truth: dict = field(default_factory=dict)
 
 
-def _local_axes(proj: LambertConformal, lat, lon, d=1e-6):
+class _Lambert:
+    """The synthetic grid's spherical Lambert conformal projection (pyproj): radians in, metres out."""
+
+    def __init__(self, lov_deg: float, latin_deg: tuple[float, float], radius_m: float = 6371229.0):
+        self.crs = pyproj.CRS.from_proj4(f"+proj=lcc +lat_1={latin_deg[0]} +lat_2={latin_deg[1]} +lat_0={latin_deg[0]} "
+                                         f"+lon_0={lov_deg} +x_0=0 +y_0=0 +R={radius_m} +units=m +no_defs")
+        self._fwd = pyproj.Transformer.from_crs(self.crs.geodetic_crs, self.crs, always_xy=True)
+
+    def forward(self, lat_rad, lon_rad):
+        return self._fwd.transform(np.degrees(lon_rad), np.degrees(lat_rad))
+
+    def inverse(self, x_m, y_m):
+        lon, lat = self._fwd.transform(x_m, y_m, direction="INVERSE")
+        return np.radians(lat), np.radians(lon)
+
+
+def _local_axes(proj: _Lambert, lat, lon, d=1e-6):
     """Unit vectors of true north and true east in grid (x, y) coordinates, by finite differences."""
     x, y = proj.forward(lat, lon)
     xn, yn = proj.forward(lat + d, lon)
@@ -95,7 +111,7 @@ def _local_axes(proj: LambertConformal, lat, lon, d=1e-6):
 def make_synthetic(spec: SyntheticSpec = SyntheticSpec()) -> Synthetic:
     if len(spec.epoch_scale) != spec.n_epochs or max(spec.epoch_scale) != spec.epoch_scale[spec.strongest_index]:
         raise ValueError("epoch_scale: one factor per epoch, the largest at strongest_index")
-    proj = LambertConformal(np.radians(spec.lov_deg), *np.radians(spec.latin_deg), None, 6371229.0)
+    proj = _Lambert(spec.lov_deg, spec.latin_deg)
     cx, cy = proj.forward(*np.radians(spec.center_deg))
     x = cx + spec.dx_m * (np.arange(spec.nx) - (spec.nx - 1) / 2)
     y = cy + spec.dx_m * (np.arange(spec.ny) - (spec.ny - 1) / 2)
