@@ -41,14 +41,17 @@ G0 = 9.80665  # m/s^2, standard gravity: geopotential (m^2/s^2) -> geopotential 
 __all__ = ["read_wind", "read_wind_levels", "read_native", "read_grib", "read_netcdf", "detect_format"]
 
 
+_GRIB_SEARCH_BYTES = 1024   # a WMO abbreviated heading before the first message is ~20-40 bytes
+
+
 def detect_format(path) -> str:
     path = os.fspath(path)
     try:
         with open(path, "rb") as fh:
-            head = fh.read(8)
+            head = fh.read(_GRIB_SEARCH_BYTES)
     except OSError as exc:
         raise WindError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if head[:4] == b"GRIB":
+    if b"GRIB" in head:     # at the start, or after a WMO bulletin header (eccodes skips such bytes)
         return "grib"
     if head[:4] == b"\x89HDF" or head[:3] == b"CDF":
         return "netcdf"
@@ -183,10 +186,21 @@ def read_grib(path, start_s=None, end_s=None) -> NativeWind:
     import eccodes as ec
 
     path = os.fspath(path)
-    fields: dict[tuple, np.ndarray] = {}   # (shortName, typeOfLevel, level, time) -> values (ny, nx)
-    grid = None
+    fields: dict[tuple, np.ndarray] = {}   # (shortName, typeOfLevel, level, time, member) -> values (ny, nx)
     seen: set = set()            # (shortName, typeOfLevel) of every message, for the errors
     members: set = set()
+    # NCEP packs u and v as two fields of one GRIB2 message: read every field as its own message
+    ec.codes_grib_multi_support_on()
+    try:
+        grid = _scan_grib(ec, path, start_s, end_s, fields, seen, members)
+    finally:
+        ec.codes_grib_multi_support_off()
+    return _assemble_grib(path, start_s, end_s, fields, seen, members, grid)
+
+
+def _scan_grib(ec, path, start_s, end_s, fields, seen, members):
+    """Every u/v/gh/z message on a supported level type into ``fields``; returns the first one's grid."""
+    grid = None
     with open(path, "rb") as fh:
         while True:
             try:
@@ -232,6 +246,10 @@ def read_grib(path, start_s=None, end_s=None) -> NativeWind:
                 fields[key] = _shape(vals, grid["ny"], grid["nx"], grid["consecutive"])
             finally:
                 ec.codes_release(h)
+    return grid
+
+
+def _assemble_grib(path, start_s, end_s, fields, seen, members, grid) -> NativeWind:
     window = " in the time window" if start_s is not None or end_s is not None else ""
     notes = []
     if len(members) > 1:    # an ensemble: the control (lowest member number), said in the notes

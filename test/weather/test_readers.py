@@ -4,6 +4,7 @@ Truth is the synthetic generator's planted field (``evtol_wind_planner.weather.s
 grid-relative winds are built by finite differences of the projection, not with the reader's angle."""
 
 import numpy as np
+import pyproj
 import pytest
 
 from evtol_wind_planner.weather import read_native, read_wind, synthetic
@@ -16,7 +17,10 @@ def test_grib_grid_matches_projection(files, syn):
     assert nw.grid_name == "lambert" and nw.grid_relative
     assert np.abs(nw.lat_deg - syn.lat_deg).max() < 1e-5
     assert np.abs(nw.lon_deg - syn.lon_deg).max() < 1e-5
-    assert nw.projection.n == pytest.approx(np.sin(np.radians(25.0)), abs=1e-12)
+    # the reader's CRS is the synthetic grid's Lambert (LoV -95, tangent at 25 N, R 6371229 m): same x, y
+    ref = pyproj.Proj("+proj=lcc +lat_1=25 +lat_2=25 +lat_0=25 +lon_0=-95 +R=6371229")
+    mine = pyproj.Proj(nw.projection.crs)
+    assert np.allclose(mine(nw.lon_deg, nw.lat_deg), ref(nw.lon_deg, nw.lat_deg), atol=1e-6, rtol=0)
     assert nw.u.shape == (5, 5, 14, 16) and list(nw.level_values) == [900, 925, 950, 975, 1000]
 
 
@@ -85,10 +89,12 @@ def test_errors_name_the_file(tmp_path, files):
     import xarray as xr
     ds = xr.open_dataset(files["nc"]).drop_vars("gh")
     ds.to_netcdf(tmp_path / "nogh.nc")
-    with pytest.raises(WindError, match="nogh.nc: isobaric levels .* no geopotential height"):
-        read_wind(tmp_path / "nogh.nc")
+    # without gh: ISA pressure altitude, said in the level (gh of the synthetic file is ISA + a wave of
+    # <= 25 m + 8 m per epoch, so the ISA read is close to the gh read; 2 m/s covers 33 m x 4 m/s/km shear)
+    d_isa, d_gh = read_wind(tmp_path / "nogh.nc"), read_wind(files["nc"])
+    assert "via ISA pressure altitude (no gh)" in d_isa.level
+    assert np.abs(d_isa.wind_north_mps - d_gh.wind_north_mps).max() < 0.2
     nogh = synthetic.write_grib(tmp_path / "nogh.grib2", synthetic.make_synthetic(), with_gh=False)
-    with pytest.raises(WindError, match=r"nogh.grib2: geopotential height \(gh\) for the isobaric levels missing"):
-        read_wind(nogh)
+    assert "isobaricInhPa levels 975-950 hPa via ISA pressure altitude (no gh)" in read_wind(nogh).level
     with pytest.raises(WindError, match="no epochs"):
         read_wind(files["nc"], start_s=0, end_s=10)
