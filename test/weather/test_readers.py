@@ -89,11 +89,11 @@ def test_errors_name_the_file(tmp_path, files):
     import xarray as xr
     ds = xr.open_dataset(files["nc"]).drop_vars("gh")
     ds.to_netcdf(tmp_path / "nogh.nc")
-    # without gh: ISA pressure altitude, said in the level (gh of the synthetic file is ISA + a wave of
-    # <= 25 m + 8 m per epoch, so the ISA read is close to the gh read; 2 m/s covers 33 m x 4 m/s/km shear)
+    # without gh: ISA pressure altitude, said in the level. The synthetic gh is ISA + a wave of <= 25 m + 8 m
+    # per epoch (<= 57 m), times the 4 m/s/km shear: <= 0.23 m/s apart; measured 0.18 m/s
     d_isa, d_gh = read_wind(tmp_path / "nogh.nc"), read_wind(files["nc"])
     assert "via ISA pressure altitude (no gh)" in d_isa.level
-    assert np.abs(d_isa.wind_north_mps - d_gh.wind_north_mps).max() < 0.2
+    assert np.abs(d_isa.wind_north_mps - d_gh.wind_north_mps).max() < 0.25
     nogh = synthetic.write_grib(tmp_path / "nogh.grib2", synthetic.make_synthetic(), with_gh=False)
     assert "isobaricInhPa levels 975-950 hPa via ISA pressure altitude (no gh)" in read_wind(nogh).level
     with pytest.raises(WindError, match="no epochs"):

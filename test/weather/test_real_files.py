@@ -207,3 +207,14 @@ def test_analysed_by_the_cli(name, capsys):
     import json
     out = json.loads(capsys.readouterr().out)
     assert out["level"].startswith("1600 ft MSL (487.68 m)") and np.isfinite(out["mean_speed_mps"])
+
+
+def test_unforeseen_library_error_is_one_line(monkeypatch, capsys):
+    """Whatever a decoding library raises that no reader check foresaw still ends in one line, exit 2."""
+    import evtol_wind_planner.weather as weather
+
+    def boom(*a, **k):
+        raise KeyError("some GRIB key")
+    monkeypatch.setattr(weather, "read_wind", boom)
+    err = _refused([data("bears.nc")], capsys)
+    assert "bears.nc: cannot be analysed (KeyError: 'some GRIB key')" in err
