@@ -80,11 +80,19 @@ def add_subcommands(sub) -> None:
 
 def cmd_wind_analyze(args, config) -> int:
     from ..weather import DEFAULT_STD_THRESHOLD_MPS, analyze, read_wind
+    from ..wind import WindError
 
-    data = read_wind(args.file, region_deg=args.region, start_s=args.start, end_s=args.end,
-                     altitude_m=config.aircraft.cruise_altitude_m, resolution_km=args.resolution_km)
     thr = DEFAULT_STD_THRESHOLD_MPS if args.std_threshold is None else args.std_threshold
-    result = analyze(data, args.start, args.end, thr)
+    try:
+        data = read_wind(args.file, region_deg=args.region, start_s=args.start, end_s=args.end,
+                         altitude_m=config.aircraft.cruise_altitude_m, resolution_km=args.resolution_km)
+        result = analyze(data, args.start, args.end, thr)
+    except WindError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a file no reader check foresaw (eccodes/netCDF/xarray internals):
+        # one line naming the file and the library's complaint, exit 2, never a traceback
+        text = (str(exc).strip().splitlines() or [""])[0]
+        raise WindError(f"{args.file}: cannot be analysed ({type(exc).__name__}: {text})") from None
     if args.figures:
         from . import figures
         figures.wind_data_figures(data, result, args.figures)
