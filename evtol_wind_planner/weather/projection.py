@@ -21,6 +21,7 @@ meridian of a northern Lambert grid, where gamma = n (lon - LoV). Earth-relative
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
@@ -92,7 +93,11 @@ class GridProjection:
         return grid_to_earth(u_grid, v_grid, np.radians(self.convergence_deg(lat_deg, lon_deg)))
 
     def describe(self) -> str:
-        return f"{self.kind} ({self.crs.to_proj4()})" if not self.is_latlon else self.kind
+        if self.is_latlon:
+            return self.kind
+        with warnings.catch_warnings():   # "you will likely lose information": a description, not a round trip
+            warnings.simplefilter("ignore", UserWarning)
+            return f"{self.kind} ({self.crs.to_proj4()})"
 
 
 def grid_spacing_error(proj: GridProjection, lat_deg, lon_deg, dx_m: float, dy_m: float) -> float:

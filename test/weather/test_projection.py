@@ -37,6 +37,7 @@ def _first_message(name):
 PROJECTED = ["nam_awp211_uvgh_1000-850hPa.grib2",            # Lambert, GRIB2, sphere 6371229 m
              "lambert_grid.grib",                            # Lambert, GRIB1, sphere 6367470 m
              "CMC_reg_WIND_ISBL_300_ps60km_2010052400_P012.grib",   # polar stereographic, GRIB1
+             "polar_stereo.grib2",                           # polar stereographic, GRIB2 (iris sample data)
              "dspr.temp.bin",                                # Mercator, GRIB2, sphere 6371200 m
              "no-radius-shapeOfEarth-7.grb2"]                # Lambert secant 46/49, ellipsoid (shape 7)
 
@@ -95,6 +96,26 @@ def test_polar_stereographic_and_mercator_convergence():
                     "longitude_of_projection_origin": 0.0, "earth_radius": 6371200.0})
     assert merc.convergence_deg(18.0, -70.0) == pytest.approx(0.0, abs=1e-12)
     assert from_cf({"grid_mapping_name": "latitude_longitude"}).is_latlon
+
+
+def test_cf_stereographic_reproduces_the_files_coordinates():
+    """Met Office/EUMETSAT MSG image (iris sample data): CF ``stereographic`` grid_mapping, x/y axes and 2-D
+    lat/lon in the file; the CRS from the grid_mapping maps the file's lat/lon onto its x/y."""
+    import xarray as xr
+    with xr.open_dataset(os.path.join(DATA, "toa_brightness_stereographic.nc")) as ds:
+        gp = from_cf(ds["stereographic"].attrs)
+        X, Y = np.meshgrid(ds.x.values.astype(float), ds.y.values.astype(float))
+        x, y = pyproj.Proj(gp.crs)(ds.lon.values.astype(float), ds.lat.values.astype(float))
+    # lat/lon are float32 in the file (~4e-6 deg, ~0.5 m); measured 1.2 m max
+    assert np.abs(x - X).max() < 3.0 and np.abs(y - Y).max() < 3.0
+    assert gp.convergence_deg(60.0, -35.0 + 20.0) == pytest.approx(20.0, abs=1e-6)  # north pole: lon - lon0
+
+
+def test_cf_rotated_pole_refused():
+    import xarray as xr
+    with xr.open_dataset(os.path.join(DATA, "rotated_pole.nc")) as ds:
+        with pytest.raises(UnsupportedGrid, match="rotated lat/lon"):
+            from_cf(ds["rotated_latitude_longitude"].attrs)
 
 
 def test_cf_lambert_matches_a_hand_written_proj_string():

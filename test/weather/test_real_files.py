@@ -189,6 +189,9 @@ def _refused(args, capsys):
     ("era5-levels-corrupted.grib", "corrupt GRIB message"),
     ("bears.nc", "no wind: neither u-wind (standard_name eastward_wind"),
     ("example_1.nc", "(variables: rh, temp)"),
+    ("polar_stereo.grib2", "(found: t on isobaricInhPa)"),
+    ("toa_brightness_stereographic.nc", "(variables: data, stereographic)"),
+    ("rotated_pole.nc", "no wind"),
 ])
 def test_refused_with_one_line(name, expect, capsys):
     err = _refused([data(name)], capsys)
