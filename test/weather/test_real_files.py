@@ -45,28 +45,36 @@ def _column_interp(z, f, alt):
 
 
 def _two_triangulations(lat2d, lon2d, f2d, qlat, qlon, fj, fi, c):
-    """Linear interpolation of f at the queries on each of the two triangulations of the native cell
-    (rows fj, columns fi fractional), in the plane (lon * c, lat). Returns (value_diag_a, value_diag_b)."""
-    j0 = np.clip(np.floor(fj).astype(int), 0, lat2d.shape[0] - 2)
-    i0 = np.clip(np.floor(fi).astype(int), 0, lat2d.shape[1] - 2)
-    P = {k: np.stack([lon2d[j0 + dj, i0 + di] * c, lat2d[j0 + dj, i0 + di]], -1)
-         for k, (dj, di) in {"00": (0, 0), "10": (0, 1), "01": (1, 0), "11": (1, 1)}.items()}
-    F = {k: f2d[j0 + dj, i0 + di] for k, (dj, di) in {"00": (0, 0), "10": (0, 1), "01": (1, 0), "11": (1, 1)}.items()}
+    """Linear interpolation of f at the queries on each of the two triangulations of the native cell that
+    holds them, in the plane (lon * c, lat). The cell is looked for around the fractional row fj / column fi
+    (the neighbours too: a projected grid's lines are curved in that plane, so a query near a cell edge may
+    sit in the next cell). Returns (value_diag_a, value_diag_b)."""
     q = np.stack([qlon * c, qlat], -1)
+    corners = {"00": (0, 0), "10": (0, 1), "01": (1, 0), "11": (1, 1)}
+    best = [(np.full(qlat.shape, -np.inf), np.zeros(qlat.shape)) for _ in range(2)]
+    for oj in (-1, 0, 1):
+        for oi in (-1, 0, 1):
+            j0 = np.clip(np.floor(fj).astype(int) + oj, 0, lat2d.shape[0] - 2)
+            i0 = np.clip(np.floor(fi).astype(int) + oi, 0, lat2d.shape[1] - 2)
+            P = {k: np.stack([lon2d[j0 + dj, i0 + di] * c, lat2d[j0 + dj, i0 + di]], -1)
+                 for k, (dj, di) in corners.items()}
+            F = {k: f2d[j0 + dj, i0 + di] for k, (dj, di) in corners.items()}
 
-    def tri(a, b, d):
-        v0, v1, v2 = P[b] - P[a], P[d] - P[a], q - P[a]
-        den = v0[..., 0] * v1[..., 1] - v0[..., 1] * v1[..., 0]
-        wb = (v2[..., 0] * v1[..., 1] - v2[..., 1] * v1[..., 0]) / den
-        wd = (v0[..., 0] * v2[..., 1] - v0[..., 1] * v2[..., 0]) / den
-        wa = 1 - wb - wd
-        return wa * F[a] + wb * F[b] + wd * F[d], np.minimum(np.minimum(wa, wb), wd)
+            def tri(a, b, d):
+                v0, v1, v2 = P[b] - P[a], P[d] - P[a], q - P[a]
+                den = v0[..., 0] * v1[..., 1] - v0[..., 1] * v1[..., 0]
+                wb = (v2[..., 0] * v1[..., 1] - v2[..., 1] * v1[..., 0]) / den
+                wd = (v0[..., 0] * v2[..., 1] - v0[..., 1] * v2[..., 0]) / den
+                wa = 1 - wb - wd
+                return np.minimum(np.minimum(wa, wb), wd), wa * F[a] + wb * F[b] + wd * F[d]
 
-    out = []
-    for t1, t2 in ((("00", "10", "11"), ("00", "11", "01")), (("00", "10", "01"), ("10", "11", "01"))):
-        (f1, m1), (f2, m2) = tri(*t1), tri(*t2)
-        out.append(np.where(m1 >= m2, f1, f2))
-    return out
+            for k, tris in enumerate(((("00", "10", "11"), ("00", "11", "01")),
+                                      (("00", "10", "01"), ("10", "11", "01")))):
+                for t in tris:
+                    m, f = tri(*t)
+                    better = m > best[k][0]      # the triangle that holds the query has min weight >= 0
+                    best[k] = (np.where(better, m, best[k][0]), np.where(better, f, best[k][1]))
+    return best[0][1], best[1][1]
 
 
 def _assert_matches(d_field, lat2d, lon2d, f2d, fj, fi, d, tol):
@@ -96,10 +104,9 @@ def test_nam_lambert_grid_relative_with_gh():
     x0, y0 = lcc(lon[0, 0], lat[0, 0])
     fi = lambda la, lo: (lcc(lo, la)[0] - x0) / 81271.0  # noqa: E731
     fj = lambda la, lo: (lcc(lo, la)[1] - y0) / 81271.0  # noqa: E731
-    # measured (under load, 2026-12-16): median ~3e-8 m/s, max 3.4e-5 m/s at a few points (cfgrib decodes to
-    # float32; the largest deviations are not explained further); 1e-4 is 3x the largest
-    _assert_matches(d.wind_north_mps[0], lat, lon, vn, fj, fi, d, 1e-4)
-    _assert_matches(d.wind_east_mps[0], lat, lon, ue, fj, fi, d, 1e-4)
+    # measured 3.3e-7 m/s (cfgrib decodes to float32); 3e-6 ~ 10x
+    _assert_matches(d.wind_north_mps[0], lat, lon, vn, fj, fi, d, 3e-6)
+    _assert_matches(d.wind_east_mps[0], lat, lon, ue, fj, fi, d, 3e-6)
     # without the rotation the east component would be off by ~|v| sin(gamma): gamma here is 8-10 deg
     assert np.abs(ue - ug).max() > 1.0
 
