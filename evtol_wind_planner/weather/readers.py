@@ -285,7 +285,10 @@ def _assemble_grib(path, start_s, end_s, fields, seen, members, grid) -> NativeW
         if all(("gh", tol, lv, t) in fields for lv in levels for t in times):
             z, vertical = stack("gh"), "geopotential height (gh)"
         else:
-            z, vertical = _isa_heights(levels, units, u.shape), "ISA pressure altitude (no gh)"
+            n_gh = sum(("gh", tol, lv, t) in fields for lv in levels for t in times)
+            z = _isa_heights(levels, units, u.shape)
+            vertical = ("ISA pressure altitude (no gh)" if n_gh == 0 else
+                        f"ISA pressure altitude (gh on {n_gh} of {len(levels) * len(times)} level-epochs only)")
     uvrel = grid.get("uvrel", {0})
     if len(uvrel) > 1:
         raise WindError(f"{path}: u/v messages disagree on uvRelativeToGrid ({sorted(uvrel)})")

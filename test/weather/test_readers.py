@@ -98,3 +98,21 @@ def test_errors_name_the_file(tmp_path, files):
     assert "isobaricInhPa levels 975-950 hPa via ISA pressure altitude (no gh)" in read_wind(nogh).level
     with pytest.raises(WindError, match="no epochs"):
         read_wind(files["nc"], start_s=0, end_s=10)
+
+
+def test_incomplete_gh_falls_back_to_isa_and_says_so(tmp_path):
+    """gh on some levels only: ISA for all, and the level text says how many gh fields there were."""
+    import eccodes as ec
+    full = synthetic.write_grib(tmp_path / "full.grib2", synthetic.make_synthetic())
+    part = tmp_path / "part.grib2"
+    dropped = 0
+    with open(full, "rb") as src, open(part, "wb") as dst:
+        while (h := ec.codes_grib_new_from_file(src)) is not None:
+            if ec.codes_get(h, "shortName") == "gh" and ec.codes_get(h, "level") == 950:
+                dropped += 1           # 950 hPa gh left out at every epoch
+            else:
+                ec.codes_write(h, dst)
+            ec.codes_release(h)
+    assert dropped == 5
+    d = read_wind(part)
+    assert "via ISA pressure altitude (gh on 20 of 25 level-epochs only)" in d.level
