@@ -116,3 +116,21 @@ def test_incomplete_gh_falls_back_to_isa_and_says_so(tmp_path):
     assert dropped == 5
     d = read_wind(part)
     assert "via ISA pressure altitude (gh on 20 of 25 level-epochs only)" in d.level
+
+
+def test_read_wind_levels_on_altitude_levels(files, syn):
+    """NetCDF on altitude levels 150/400/650/900 m MSL (noise-free planted plane + linear shear): by default
+    the file's own four heights, each read directly; values at 400 and 700 m equal the planted field there."""
+    from evtol_wind_planner.weather import read_wind_levels
+    wl = read_wind_levels(files["latlon"])
+    assert np.array_equal(wl.altitudes_m, [150.0, 400.0, 650.0, 900.0])
+    assert wl.wind_north_mps.shape[:2] == (5, 4)
+    wl = read_wind_levels(files["latlon"], levels_m=[400.0, 700.0])
+    k = syn.truth["strongest_index"]
+    la, lo = np.meshgrid(np.radians(wl.lat_deg), np.radians(wl.lon_deg), indexing="ij")
+    aN, bN, cN = syn.truth["north"]
+    for j, z in enumerate((400.0, 700.0)):
+        planted = aN + bN * la + cN * lo + syn.spec.shear_mps_per_km[0] * (z - 487.68) / 1000.0
+        assert np.abs(wl.wind_north_mps[k, j] - planted).max() < 1e-11  # a plane is interpolated exactly (3e-13)
+    with pytest.raises(WindError, match="levels_m"):
+        read_wind_levels(files["latlon"], levels_m=[700.0, 400.0])
