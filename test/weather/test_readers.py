@@ -4,6 +4,7 @@ Truth is the synthetic generator's planted field (``evtol_wind_planner.weather.s
 grid-relative winds are built by finite differences of the projection, not with the reader's angle."""
 
 import numpy as np
+import pyproj
 import pytest
 
 from evtol_wind_planner.weather import read_native, read_wind, synthetic
@@ -16,7 +17,10 @@ def test_grib_grid_matches_projection(files, syn):
     assert nw.grid_name == "lambert" and nw.grid_relative
     assert np.abs(nw.lat_deg - syn.lat_deg).max() < 1e-5
     assert np.abs(nw.lon_deg - syn.lon_deg).max() < 1e-5
-    assert nw.projection.n == pytest.approx(np.sin(np.radians(25.0)), abs=1e-12)
+    # the reader's CRS is the synthetic grid's Lambert (LoV -95, tangent at 25 N, R 6371229 m): same x, y
+    ref = pyproj.Proj("+proj=lcc +lat_1=25 +lat_2=25 +lat_0=25 +lon_0=-95 +R=6371229")
+    mine = pyproj.Proj(nw.projection.crs)
+    assert np.allclose(mine(nw.lon_deg, nw.lat_deg), ref(nw.lon_deg, nw.lat_deg), atol=1e-6, rtol=0)
     assert nw.u.shape == (5, 5, 14, 16) and list(nw.level_values) == [900, 925, 950, 975, 1000]
 
 
@@ -85,10 +89,48 @@ def test_errors_name_the_file(tmp_path, files):
     import xarray as xr
     ds = xr.open_dataset(files["nc"]).drop_vars("gh")
     ds.to_netcdf(tmp_path / "nogh.nc")
-    with pytest.raises(WindError, match="nogh.nc: isobaric levels .* no geopotential height"):
-        read_wind(tmp_path / "nogh.nc")
+    # without gh: ISA pressure altitude, said in the level. The synthetic gh is ISA + a wave of <= 25 m + 8 m
+    # per epoch (<= 57 m), times the 4 m/s/km shear: <= 0.23 m/s apart; measured 0.18 m/s
+    d_isa, d_gh = read_wind(tmp_path / "nogh.nc"), read_wind(files["nc"])
+    assert "via ISA pressure altitude (no gh)" in d_isa.level
+    assert np.abs(d_isa.wind_north_mps - d_gh.wind_north_mps).max() < 0.25
     nogh = synthetic.write_grib(tmp_path / "nogh.grib2", synthetic.make_synthetic(), with_gh=False)
-    with pytest.raises(WindError, match=r"nogh.grib2: geopotential height \(gh\) for the isobaric levels missing"):
-        read_wind(nogh)
+    assert "isobaricInhPa levels 975-950 hPa via ISA pressure altitude (no gh)" in read_wind(nogh).level
     with pytest.raises(WindError, match="no epochs"):
         read_wind(files["nc"], start_s=0, end_s=10)
+
+
+def test_incomplete_gh_falls_back_to_isa_and_says_so(tmp_path):
+    """gh on some levels only: ISA for all, and the level text says how many gh fields there were."""
+    import eccodes as ec
+    full = synthetic.write_grib(tmp_path / "full.grib2", synthetic.make_synthetic())
+    part = tmp_path / "part.grib2"
+    dropped = 0
+    with open(full, "rb") as src, open(part, "wb") as dst:
+        while (h := ec.codes_grib_new_from_file(src)) is not None:
+            if ec.codes_get(h, "shortName") == "gh" and ec.codes_get(h, "level") == 950:
+                dropped += 1           # 950 hPa gh left out at every epoch
+            else:
+                ec.codes_write(h, dst)
+            ec.codes_release(h)
+    assert dropped == 5
+    d = read_wind(part)
+    assert "via ISA pressure altitude (gh on 20 of 25 level-epochs only)" in d.level
+
+
+def test_read_wind_levels_on_altitude_levels(files, syn):
+    """NetCDF on altitude levels 150/400/650/900 m MSL (noise-free planted plane + linear shear): by default
+    the file's own four heights, each read directly; values at 400 and 700 m equal the planted field there."""
+    from evtol_wind_planner.weather import read_wind_levels
+    wl = read_wind_levels(files["latlon"])
+    assert np.array_equal(wl.altitudes_m, [150.0, 400.0, 650.0, 900.0])
+    assert wl.wind_north_mps.shape[:2] == (5, 4)
+    wl = read_wind_levels(files["latlon"], levels_m=[400.0, 700.0])
+    k = syn.truth["strongest_index"]
+    la, lo = np.meshgrid(np.radians(wl.lat_deg), np.radians(wl.lon_deg), indexing="ij")
+    aN, bN, cN = syn.truth["north"]
+    for j, z in enumerate((400.0, 700.0)):
+        planted = aN + bN * la + cN * lo + syn.spec.shear_mps_per_km[0] * (z - 487.68) / 1000.0
+        assert np.abs(wl.wind_north_mps[k, j] - planted).max() < 1e-11  # a plane is interpolated exactly (3e-13)
+    with pytest.raises(WindError, match="levels_m"):
+        read_wind_levels(files["latlon"], levels_m=[700.0, 400.0])
