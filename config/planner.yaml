@@ -29,5 +29,18 @@ checks:
   max_resim_energy_rel: 1.0e-3      # |re-simulated - planned energy| / planned above this: rejected too
   local_optimum_tolerance: 1.0e-6   # wind_optimal worse than the baseline by more than this (relative): retry
   baseline_samples: 401             # quadrature points along the geodesic for the optimizer-free baseline
+  outside_forecast: warn            # a flight departing/arriving outside a multi-epoch forecast's time span:
+                                    #   warn (wind held at the first/last epoch; report WARN) | error (WIND_COVERAGE)
 model:
   include_wind_rate_terms: false    # eqs. 1-2 dW/dt terms; the paper sets them to zero (Section III.B)
+wind_window:                        # gridded winds: the NLP sees a route-aligned window resampled at solve time
+  along_points: 12                  # uniform cubic B-spline coefficients along the track  } the NLP's structure:
+  cross_points: 7                   #   ... and across it                                   } independent of the grid
+  min_epochs: 2                     # time slices of a multi-epoch forecast (more if the flight spans more epochs)
+  along_margin: 0.1                 # window beyond each end point (route lengths)
+  half_width: 0.25                  # cross-track half width (route lengths); widened when the path presses on it
+  oversample: 3                     # least-squares fit samples per coefficient spacing
+  edge_fraction: 0.8                # a path beyond this fraction of the half width (or margin) outgrows the window
+  widen_factor: 2.0                 # ... and is re-solved in a window this much wider
+  max_widenings: 3                  # after that many widenings the plan carries a warning
+  span_factor: 1.5                  # epochs selected to cover this multiple of the great-circle flight time

@@ -25,6 +25,7 @@ __all__ = [
     "IpoptConfig",
     "ChecksConfig",
     "ModelConfig",
+    "WindWindowConfig",
     "PlannerConfig",
     "Config",
     "config_dir",
@@ -187,6 +188,25 @@ class ChecksConfig:
     max_resim_energy_rel: float = _spec(default=1e-3)
     local_optimum_tolerance: float = _spec(_nonnegative, ">= 0", default=1e-6)
     baseline_samples: int = _spec(lambda v: v >= 11, "an integer >= 11", default=401)
+    # a flight that departs or arrives outside a multi-epoch forecast's time span: "warn" (the wind is held
+    # at the first/last epoch, the plan is reported with a warning) or "error" (status WIND_COVERAGE)
+    outside_forecast: str = field(default="warn", metadata={"choices": ("warn", "error")})
+
+
+@dataclass(frozen=True)
+class WindWindowConfig:
+    """The route-aligned window through which the NLP sees a gridded wind (:mod:`..wind_window`)."""
+
+    along_points: int = _spec(lambda v: 5 <= v <= 64, "an integer in [5, 64]", default=12)
+    cross_points: int = _spec(lambda v: 5 <= v <= 64, "an integer in [5, 64]", default=7)
+    min_epochs: int = _spec(lambda v: 1 <= v <= 16, "an integer in [1, 16]", default=2)
+    along_margin: float = _spec(default=0.1)
+    half_width: float = _spec(default=0.25)
+    oversample: int = _spec(lambda v: 1 <= v <= 8, "an integer in [1, 8]", default=3)
+    edge_fraction: float = _spec(lambda v: 0 < v < 1, "in (0, 1)", default=0.8)
+    widen_factor: float = _spec(lambda v: v > 1, "> 1", default=2.0)
+    max_widenings: int = _spec(_nonnegative, ">= 0", default=3)
+    span_factor: float = _spec(lambda v: v >= 1, ">= 1", default=1.5)
 
 
 @dataclass(frozen=True)
@@ -201,9 +221,11 @@ class PlannerConfig:
     ipopt: IpoptConfig = field(default_factory=IpoptConfig)
     checks: ChecksConfig = field(default_factory=ChecksConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
+    wind_window: WindWindowConfig = field(default_factory=WindWindowConfig)
 
 
-_NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig)}
+_NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig,
+                                   WindWindowConfig)}
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,8 @@ from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import Resimulator
 from .solver import RawSolution, SolverCache
-from .wind import WindField
+from .wind import GridWind, WindField
+from .wind_window import RouteWindow, grid_crop, route_window
 
 
 class Planner:
@@ -79,13 +80,16 @@ class Planner:
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
              warm_start: PlanResult | None = None, max_wall_time_s: float | None = None) -> PlanResult:
         t_start = time.perf_counter()
+        wind = wind.at_altitude(self.config.aircraft.cruise_altitude_m)  # a multi-level forecast: the cruise level
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
             return failure
         if mode == "baseline":
-            return fly_great_circle(mission, wind, self.config, speed)
+            return self._forecast_span(fly_great_circle(mission, wind, self.config, speed), mission, wind)
         # the guard's yardstick: the great circle at the held airspeed is feasible for every mode and policy
         yardstick = fly_great_circle(mission, wind, self.config, "fixed")
+        field = wind                  # the original field: the baseline, the bounds and the re-simulation
+        wind = self._nlp_wind(field, mission, yardstick)  # what the NLP sees (a gridded field: its window)
         spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms)
         solver = self.solvers.get(spec, wind, max_wall_time_s)
         warm = self._usable_warm_start(warm_start, self.solvers.structure(spec))
@@ -95,7 +99,7 @@ class Planner:
             nonlocal guess_base
             if guess_base is None:
                 guess_base = yardstick if speed == "fixed" else fly_great_circle(
-                    mission, wind, self.config, speed, samples=solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05)
+                    mission, field, self.config, speed, samples=solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05)
             return guess_base
 
         if warm is None and guess().trajectory is None:
@@ -116,7 +120,97 @@ class Planner:
                     again.iterations += raw.iterations + gc.iterations
                     again.solve_time_s += raw.solve_time_s + gc.solve_time_s
                     raw = again
-        return self._assemble(solver, raw, mission, wind, mode, speed, yardstick, retried, t_start)
+        window_report = None
+        if wind is not field:
+            raw, wind, window_report = self._fit_window(solver, raw, mission, field, wind, yardstick)
+        result = self._assemble(solver, raw, mission, field, mode, speed, yardstick, retried, t_start)
+        if window_report is not None:
+            result.details["wind_window"] = window_report
+            if window_report.get("warning"):
+                result.details.setdefault("warnings", []).append(window_report["warning"])
+        return self._forecast_span(result, mission, field)
+
+    # -- gridded winds: the window the NLP sees, its edges, the forecast's span -----------------------
+    def _nlp_wind(self, field: WindField, mission: Mission, yardstick: PlanResult,
+                  half_width: float | None = None, along_margin: float | None = None) -> WindField:
+        """A gridded field's route window (fixed NLP structure); any other field as it is."""
+        if not isinstance(field, GridWind):
+            return field
+        ww = self.config.planner.wind_window
+        span = (yardstick.summary.duration_s if yardstick.ok else mission.distance_m(
+            self.config.aircraft.cruise_altitude_m) / self.config.aircraft.cruise_airspeed_mps) * ww.span_factor
+        return route_window(field, mission, span, ww.along_points, ww.cross_points, ww.min_epochs,
+                            ww.along_margin if along_margin is None else along_margin,
+                            ww.half_width if half_width is None else half_width, ww.oversample)
+
+    def _fit_window(self, solver, raw: RawSolution, mission: Mission, field: GridWind, window: RouteWindow,
+                    yardstick: PlanResult):
+        """Re-solve in a wider window (same NLP, new parameters, warm from the last solution) while the path
+        presses on the window's edge; report what was done."""
+        ww = self.config.planner.wind_window
+        report = {"size": [window.n_a, window.n_c, window.n_k], "widenings": 0,
+                  "half_width": window.geometry.half_width, "along_margin": window.geometry.along_margin}
+        if raw.status != "OK":
+            return raw, window, report
+        for _ in range(ww.max_widenings + 1):
+            X, U, z = solver.unpack(raw.w)
+            out = np.asarray(solver.outputs(X.T, U.T, z, raw.p, solver.sample_s[None, :]))  # rows: lat, lon, ...
+            why = window.outgrown(out[0], out[1], ww.edge_fraction)
+            report["reason"] = why
+            if not why:
+                return raw, window, report
+            if report["widenings"] == ww.max_widenings:
+                report["warning"] = (f"the path still presses on the wind window's edge after "
+                                     f"{ww.max_widenings} widenings ({why}); the wind beyond it is held")
+                return raw, window, report
+            g = window.geometry
+            wider = self._nlp_wind(field, mission, yardstick, g.half_width * ww.widen_factor,
+                                   g.along_margin * ww.widen_factor)
+            if wider.structure_key() != window.structure_key():
+                report["warning"] = f"the wind window cannot be widened in place ({why})"
+                return raw, window, report
+            p = solver.ocp.parameters(mission, wider, float(raw.p[P["t_ref"]]), float(raw.p[P["V_ref"]]))
+            again = solver.solve(p, raw.w, *self._bounds(solver, mission, wider, p), raw.lam_x, raw.lam_g)
+            report["widenings"] += 1
+            report["half_width"], report["along_margin"] = wider.geometry.half_width, wider.geometry.along_margin
+            if again.status != "OK":
+                report["warning"] = f"the re-solve in a wider wind window failed ({again.ipopt_status}; {why})"
+                return raw, window, report
+            again.iterations += raw.iterations
+            again.solve_time_s += raw.solve_time_s
+            raw, window = again, wider
+        return raw, window, report
+
+    def _forecast_span(self, result: PlanResult, mission: Mission, field: WindField) -> PlanResult:
+        """Which epochs and levels the plan used; a flight outside a multi-epoch forecast's span is a
+        warning or a WIND_COVERAGE failure (``checks.outside_forecast``)."""
+        levels = list(field.levels_used_m())
+        result.details["wind_levels_used_m"] = levels
+        epochs = getattr(field, "epochs_s", None)
+        if epochs is None or result.trajectory is None:
+            result.details["wind_epochs_used_s"] = [] if epochs is None else [float(e) for e in epochs]
+            return result
+        t = result.trajectory.t_s
+        t0, t1 = float(t[0]), float(t[-1])
+        if epochs.size == 1:
+            used = [float(epochs[0])]
+        else:  # the epochs whose weight (linear in time, held beyond the ends) is non-zero during the flight
+            dt = float(epochs[1] - epochs[0])
+            s0, s1 = (float(np.clip((x - epochs[0]) / dt, 0, epochs.size - 1)) for x in (t0, t1))
+            used = [float(e) for e in epochs[int(math.floor(s0 + 1e-9)): int(math.ceil(s1 - 1e-9)) + 1]]
+        result.details["wind_epochs_used_s"] = used
+        if epochs.size < 2 or (t0 >= epochs[0] - 1e-6 and t1 <= epochs[-1] + 1e-6):
+            return result
+        from .weather.data import iso_utc
+
+        why = (f"the flight ({iso_utc(t0)} .. {iso_utc(t1)}) lies partly outside the forecast's time span "
+               f"({iso_utc(float(epochs[0]))} .. {iso_utc(float(epochs[-1]))})")
+        if self.config.planner.checks.outside_forecast == "error" and result.ok:
+            return PlanResult.failure("WIND_COVERAGE", f"{why} (checks.outside_forecast: error)", result.mode,
+                                      result.speed, result.wind_source, result.request_id, **result.details)
+        if result.ok:
+            result.details.setdefault("warnings", []).append(f"{why}: the wind is held at the first/last epoch")
+        return result
 
     @staticmethod
     def _usable_warm_start(warm_start: PlanResult | None, structure: tuple) -> RawSolution | None:
@@ -204,9 +298,12 @@ class Planner:
         status, message = raw.status, f"IPOPT: {raw.ipopt_status}"
         resim = None
         if raw.status == "OK":
-            resim = self._resimulator(solver, wind).run(
+            flown = wind
+            if isinstance(wind, GridWind):  # the original field where the plan goes, in pure SX
+                flown = grid_crop(wind, o["lat"], o["lon"], float(o["t"][0]), float(o["t"][-1])) or wind
+            resim = self._resimulator(solver, flown).run(
                 o["thrust"], o["pitch"], o["roll"], mission.departure_time_s, duration, mission.origin_lat,
-                mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), wind,
+                mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), flown,
                 mission.destination_lat, mission.destination_lon, energy)
             checks = self.config.planner.checks
             tol_m = checks.max_resim_miss_fraction * route

@@ -10,7 +10,9 @@ model itself. The check reports the miss distance at the destination and the rel
 
 The integrator is built once per (sample grid, wind structure) and takes the controls, end time and wind
 as parameters; for analytic (linear/uniform) winds the right-hand side is a plain SX expression, so a
-check costs a few milliseconds.
+check costs a few milliseconds. A gridded field is flown as the block of its own spline where the plan
+goes (:func:`~evtol_wind_planner.wind_window.grid_crop`: the same field, exactly, in pure SX), never as the
+window the optimizer saw.
 """
 
 from __future__ import annotations
@@ -66,7 +68,9 @@ class Resimulator:
         rho = density_kgpm3(ac.cruise_altitude_m)
         R = geodesy.EARTH_RADIUS_M + ac.cruise_altitude_m
         n_wind = len(wind_template.parameter_vector())
-        sym = ca.SX if wind_template.kind == "linear" else ca.MX  # the grid's spline is an MX function
+        # a GridWind's full spline is an MX function; analytic fields and the pure-SX grid crops
+        # (:func:`~evtol_wind_planner.wind_window.grid_crop`, the original field where the path goes) are SX
+        sym = ca.MX if wind_template.kind == "grid" else ca.SX
         y = sym.sym("y", 5)             # lat, lon (rad), V (m/s), psi (rad), E (MJ)
         s = sym.sym("s")                # normalised time (the integrator's own time variable)
         p = sym.sym("p", 3 * n + 2 + n_wind)

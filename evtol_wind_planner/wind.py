@@ -27,6 +27,7 @@ Kinds
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -48,6 +49,17 @@ class WindField:
     kind: str = "abstract"
     name: str = "wind"
     varies_in_time: bool = False
+    #: ascending altitude levels (m MSL) of a multi-level field, or None (one level: the field as it is)
+    levels_m: np.ndarray | None = None
+
+    def at_altitude(self, altitude_m: float) -> "WindField":
+        """The field at ``altitude_m`` (m MSL): a multi-level grid interpolates linearly in height between
+        its levels (clamped beyond the ends); every other field is the same at every height (self)."""
+        return self
+
+    def levels_used_m(self) -> tuple:
+        """The altitude levels (m MSL) this field was interpolated from, () if it was not."""
+        return ()
 
     def structure_key(self) -> tuple:
         raise NotImplementedError
@@ -221,11 +233,16 @@ def _regular_axis(values, what: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class GridWind(WindField):
-    """Wind samples on a regular latitude/longitude grid, optionally at several epochs.
+    """Wind samples on a regular latitude/longitude grid, optionally at several epochs and altitude levels.
 
     ``lat_deg`` (n_lat,), ``lon_deg`` (n_lon,) ascending and evenly spaced; ``wind_north_mps`` and
-    ``wind_east_mps`` of shape (n_lat, n_lon) or (n_time, n_lat, n_lon); ``times_s`` (n_time,) epoch
-    seconds when there is a time axis; ``valid_time_s`` the epoch the field is valid for (or None).
+    ``wind_east_mps`` of shape (n_lat, n_lon) or (n_time, n_lat, n_lon) - or, with ``levels_m``,
+    (n_level, n_lat, n_lon) or (n_time, n_level, n_lat, n_lon); ``times_s`` (n_time,) UNIX seconds when
+    there is a time axis (evenly spaced); ``levels_m`` (n_level,) strictly ascending altitudes (m MSL, any
+    spacing); ``valid_time_s`` the epoch a single-epoch field is valid for (or None).
+
+    A multi-level field is a forecast, not yet a wind: :meth:`at_altitude` gives the (time, lat, lon)
+    field at one height, and only that is evaluated or planned in.
     """
 
     lat_deg: np.ndarray
@@ -235,6 +252,8 @@ class GridWind(WindField):
     times_s: np.ndarray | None = None
     valid_time_s: float | None = None
     name: str = "grid"
+    levels_m: np.ndarray | None = None
+    interpolated_from_m: tuple = ()   # the levels an at_altitude() result was interpolated from
 
     kind = "grid"
 
@@ -247,18 +266,36 @@ class GridWind(WindField):
             raise WindError(f"{self.name}: longitude {lon[0] if lon[0] < -180 else lon[-1]!r} deg outside [-180, 360]")
         wn = np.asarray(self.wind_north_mps, float)
         we = np.asarray(self.wind_east_mps, float)
-        if wn.ndim == 2:
-            wn, we = wn[None], we[None]
-        expected = (lat.size, lon.size)
+        levels = None
+        if self.levels_m is not None:
+            levels = np.asarray(self.levels_m, float).ravel()
+            if levels.size < 1 or not np.all(np.isfinite(levels)):
+                raise WindError(f"{self.name}: levels_m {self.levels_m!r} must be finite altitudes (m MSL)")
+            if np.any(np.diff(levels) <= 0):
+                i = int(np.argmax(np.diff(levels) <= 0))
+                raise WindError(f"{self.name}: levels_m not strictly ascending at index {i + 1} "
+                                f"({levels[i]!r} then {levels[i + 1]!r} m)")
+            if wn.ndim == 3:
+                wn, we = wn[None], we[None]
+            expected = (levels.size, lat.size, lon.size)
+            for label, w in (("wind_north", wn), ("wind_east", we)):
+                if w.ndim != 4 or w.shape[1:] != expected:
+                    raise WindError(f"{self.name}: {label} has shape {np.shape(w)}, expected {expected} "
+                                    f"(levels x latitudes x longitudes) or (times, {', '.join(map(str, expected))})")
+        else:
+            if wn.ndim == 2:
+                wn, we = wn[None], we[None]
+            expected = (lat.size, lon.size)
+            for label, w in (("wind_north", wn), ("wind_east", we)):
+                if w.ndim != 3 or w.shape[1:] != expected:
+                    raise WindError(f"{self.name}: {label} has shape {np.shape(w)}, expected {expected} "
+                                    f"(latitudes x longitudes) or (times, {expected[0]}, {expected[1]})")
         for label, w in (("wind_north", wn), ("wind_east", we)):
-            if w.ndim != 3 or w.shape[1:] != expected:
-                raise WindError(f"{self.name}: {label} has shape {np.shape(w)}, expected {expected} "
-                                f"(latitudes x longitudes) or (times, {expected[0]}, {expected[1]})")
             bad = ~np.isfinite(w)
             if bad.any():
-                k, i, j = np.argwhere(bad)[0]
-                raise WindError(f"{self.name}: {label} value {w[k, i, j]!r} at latitude {lat[i]:g} deg, "
-                                f"longitude {lon[j]:g} deg is not finite")
+                idx = np.argwhere(bad)[0]
+                raise WindError(f"{self.name}: {label} value {w[tuple(idx)]!r} at latitude {lat[idx[-2]]:g} deg, "
+                                f"longitude {lon[idx[-1]]:g} deg is not finite")
         if wn.shape != we.shape:
             raise WindError(f"{self.name}: wind_north shape {wn.shape} differs from wind_east shape {we.shape}")
         times = None
@@ -268,11 +305,14 @@ class GridWind(WindField):
             times = _regular_axis(self.times_s, f"{self.name}: times_s")
             if times.size != wn.shape[0]:
                 raise WindError(f"{self.name}: times_s has {times.size} values for {wn.shape[0]} epochs")
+        elif self.times_s is not None and np.size(self.times_s) == 1 and self.valid_time_s is None:
+            object.__setattr__(self, "valid_time_s", float(np.ravel(self.times_s)[0]))
         object.__setattr__(self, "lat_deg", lat)
         object.__setattr__(self, "lon_deg", lon)
         object.__setattr__(self, "wind_north_mps", wn)
         object.__setattr__(self, "wind_east_mps", we)
         object.__setattr__(self, "times_s", times)
+        object.__setattr__(self, "levels_m", levels)
 
     @property
     def n_time(self) -> int:
@@ -283,13 +323,56 @@ class GridWind(WindField):
         return self.n_time > 1
 
     @property
+    def epochs_s(self) -> np.ndarray | None:
+        """The epochs (UNIX s) of the samples: ``times_s``, ``[valid_time_s]``, or None."""
+        if self.times_s is not None:
+            return self.times_s
+        return None if self.valid_time_s is None else np.array([float(self.valid_time_s)])
+
+    @property
     def shape(self) -> tuple:
         return (self.n_time, self.lat_deg.size, self.lon_deg.size)
 
+    def _flat(self) -> None:
+        if self.levels_m is not None:
+            raise WindError(f"{self.name}: a field with {self.levels_m.size} altitude levels is evaluated at one "
+                            f"height: call at_altitude(altitude_m) first")
+
+    # -- heights ----------------------------------------------------------------------------------
+    def at_altitude(self, altitude_m: float) -> "GridWind":
+        """The (time, lat, lon) field at ``altitude_m`` (m MSL): linear in height between the bracketing
+        levels, the nearest level beyond the ends (clamped). A single-level field is returned as it is."""
+        if self.levels_m is None:
+            return self
+        z = self.levels_m
+        h = float(altitude_m)
+        if not math.isfinite(h):
+            raise WindError(f"{self.name}: altitude {altitude_m!r} m is not finite")
+        if z.size == 1 or h <= z[0]:
+            k0 = k1 = 0
+            w = 0.0
+        elif h >= z[-1]:
+            k0 = k1 = z.size - 1
+            w = 0.0
+        else:
+            k0 = int(np.searchsorted(z, h, side="right") - 1)
+            k1 = k0 + 1
+            w = (h - z[k0]) / (z[k1] - z[k0])
+        wn = (1 - w) * self.wind_north_mps[:, k0] + w * self.wind_north_mps[:, k1]
+        we = (1 - w) * self.wind_east_mps[:, k0] + w * self.wind_east_mps[:, k1]
+        used = (float(z[k0]),) if (k0 == k1 or w == 0.0) else (float(z[k0]), float(z[k1]))
+        return GridWind(self.lat_deg, self.lon_deg, wn, we, times_s=self.times_s, valid_time_s=self.valid_time_s,
+                        name=self.name, interpolated_from_m=used)
+
+    def levels_used_m(self) -> tuple:
+        return self.interpolated_from_m
+
+    # -- the spline ------------------------------------------------------------------------------
     def _degrees(self) -> tuple[int, int]:
         return min(3, self.lat_deg.size - 1), min(3, self.lon_deg.size - 1)
 
     def structure_key(self) -> tuple:
+        self._flat()
         return ("grid", self.shape)
 
     @cached_property
@@ -301,14 +384,21 @@ class GridWind(WindField):
         return (make_interp_spline(np.arange(n_lat, dtype=float), np.zeros(n_lat), k=k1).t,
                 make_interp_spline(np.arange(n_lon, dtype=float), np.zeros(n_lon), k=k2).t)
 
-    def _coefficients(self, values: np.ndarray) -> np.ndarray:
-        """B-spline coefficients of one (n_lat, n_lon) slice, first axis fastest (CasADi's order)."""
+    @cached_property
+    def _coefs(self) -> np.ndarray:
+        """B-spline coefficients (2 components, n_time, n_lat, n_lon) on the index grid, fitted once."""
         from scipy.interpolate import make_interp_spline
 
+        self._flat()
         (n_lat, n_lon), (k1, k2) = self.shape[1:], self._degrees()
-        c = make_interp_spline(np.arange(n_lat, dtype=float), values, k=k1, axis=0).c      # (n_lat, n_lon)
-        c = make_interp_spline(np.arange(n_lon, dtype=float), c, k=k2, axis=1).c           # (n_lon, n_lat)
-        return np.ascontiguousarray(c).ravel()
+        w = np.stack([self.wind_north_mps, self.wind_east_mps])              # (2, n_t, n_lat, n_lon)
+        c = make_interp_spline(np.arange(n_lat, dtype=float), w, k=k1, axis=2).c   # (n_lat, 2, n_t, n_lon)
+        c = make_interp_spline(np.arange(n_lon, dtype=float), c, k=k2, axis=3).c   # (n_lon, n_lat, 2, n_t)
+        return np.ascontiguousarray(np.transpose(c, (2, 3, 1, 0)))
+
+    def _coefficients(self, component: int, epoch: int) -> np.ndarray:
+        """One slice's coefficients, first axis fastest (CasADi's order)."""
+        return self._coefs[component, epoch].T.ravel()
 
     def parameter_vector(self) -> np.ndarray:
         return self._parameters
@@ -322,7 +412,7 @@ class GridWind(WindField):
             head += [self.times_s[0], self.times_s[1] - self.times_s[0]]
         else:
             head += [0.0, 1.0]
-        coefs = [self._coefficients(w[k]) for w in (self.wind_north_mps, self.wind_east_mps) for k in range(self.n_time)]
+        coefs = [self._coefficients(c, k) for c in (0, 1) for k in range(self.n_time)]
         return np.concatenate([np.asarray(head, float), *coefs])
 
     @cached_property
@@ -337,6 +427,7 @@ class GridWind(WindField):
         return ca.Function("wind_bspline", [x, c], [y], {"never_inline": True})
 
     def symbolic(self, lat, lon, t, p):
+        self._flat()
         n_t, n_lat, n_lon = self.shape
         m = n_lat * n_lon
         # fractional grid indices, clamped: CasADi's bspline is 0 outside its knots, so without the clamp
@@ -361,6 +452,65 @@ class GridWind(WindField):
             we += w * we_k[k]
         return wn, we
 
+    @cached_property
+    def uniform_coefficients(self) -> np.ndarray:
+        """The same spline in the *uniform* cubic B-spline basis B(u + 1 - j), j = 0..n+1, on each index axis
+        u (2 components, n_time, n_lat + 2, n_lon + 2), or None for an axis with fewer than 4 points.
+
+        A not-a-knot cubic spline is a C2 cubic with breakpoints at (some of) the integers, so it lies in
+        the span of the uniform B-splines on the integer knots: the conversion (a least-squares solve on
+        3 samples per cell, exact to rounding) loses nothing, and any block of these coefficients
+        evaluates to the original field wherever the block's basis is complete (see
+        :func:`~evtol_wind_planner.wind_window.grid_crop`)."""
+        from scipy.interpolate import BSpline
+
+        if min(self.shape[1:]) < 4:
+            return None
+        from .wind_window import bspline_basis
+
+        T = []
+        for n, t in zip(self.shape[1:], self._knots):
+            u = np.linspace(0.0, n - 1.0, 3 * (n - 1) + 1)
+            T.append(np.linalg.lstsq(bspline_basis(u + 1.0, n + 2), BSpline.design_matrix(u, t, 3).toarray(),
+                                     rcond=None)[0])
+        return np.einsum("ai,qkij,bj->qkab", T[0], self._coefs, T[1], optimize=True)
+
+    # -- the same spline in numpy (resampling, checks): no CasADi call, no parameter vector ----------
+    def _design(self, lat_rad, lon_rad):
+        from scipy.interpolate import BSpline
+
+        n_lat, n_lon = self.shape[1:]
+        (k1, k2), (t1, t2) = self._degrees(), self._knots
+        i = np.clip((lat_rad - math.radians(self.lat_deg[0])) / math.radians(self.lat_deg[1] - self.lat_deg[0]),
+                    0, n_lat - 1)
+        j = np.clip((lon_rad - math.radians(self.lon_deg[0])) / math.radians(self.lon_deg[1] - self.lon_deg[0]),
+                    0, n_lon - 1)
+        return BSpline.design_matrix(i, t1, k1), BSpline.design_matrix(j, t2, k2)
+
+    def slice_mps(self, epoch: int, lat_rad, lon_rad):
+        """(W_N, W_E) of epoch ``epoch`` at points (1-D arrays, rad), from the same spline as the NLP's."""
+        Bi, Bj = self._design(np.asarray(lat_rad, float).ravel(), np.asarray(lon_rad, float).ravel())
+        c = self._coefs[:, epoch]                       # (2, n_lat, n_lon)
+        return tuple(np.asarray(Bj.multiply(Bi @ c[q]).sum(axis=1)).ravel() for q in (0, 1))
+
+    def wind_mps(self, lat, lon, t_s=0.0):
+        self._flat()
+        lat, lon, t = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float), np.asarray(t_s, float))
+        shape = lat.shape
+        la, lo, tt = lat.ravel(), lon.ravel(), t.ravel()
+        if self.n_time == 1:
+            wn, we = self.slice_mps(0, la, lo)
+            return wn.reshape(shape), we.reshape(shape)
+        s = np.clip((tt - self.times_s[0]) / (self.times_s[1] - self.times_s[0]), 0, self.n_time - 1)
+        wn, we = np.zeros(la.size), np.zeros(la.size)
+        for k in np.unique(np.concatenate([np.floor(s), np.ceil(s)])).astype(int):
+            w = np.maximum(0.0, 1 - np.abs(s - k))
+            if np.any(w > 0):
+                a, b = self.slice_mps(k, la, lo)
+                wn += w * a
+                we += w * b
+        return wn.reshape(shape), we.reshape(shape)
+
     def bounds_rad(self):
         return (np.radians(self.lat_deg[0]), np.radians(self.lat_deg[-1]),
                 np.radians(self.lon_deg[0]), np.radians(self.lon_deg[-1]))
@@ -369,8 +519,13 @@ class GridWind(WindField):
         return float(np.max(np.hypot(self.wind_north_mps, self.wind_east_mps)))
 
     def describe(self) -> str:
+        extra = f"x{self.n_time} epochs" if self.n_time > 1 else ""
+        if self.levels_m is not None:
+            extra += f"x{self.levels_m.size} levels"
+        if self.interpolated_from_m:
+            extra += f" at levels {'/'.join(f'{z:g}' for z in self.interpolated_from_m)} m"
         return (f"{self.name} (grid {self.lat_deg.size}x{self.lon_deg.size}"
-                f"{f'x{self.n_time} epochs' if self.n_time > 1 else ''}, lat {self.lat_deg[0]:.4f}..{self.lat_deg[-1]:.4f}, "
+                f"{extra}, lat {self.lat_deg[0]:.4f}..{self.lat_deg[-1]:.4f}, "
                 f"lon {self.lon_deg[0]:.4f}..{self.lon_deg[-1]:.4f} deg)")
 
     @classmethod
