@@ -488,10 +488,26 @@ class GridWind(WindField):
         return BSpline.design_matrix(i, t1, k1), BSpline.design_matrix(j, t2, k2)
 
     def slice_mps(self, epoch: int, lat_rad, lon_rad):
-        """(W_N, W_E) of epoch ``epoch`` at points (1-D arrays, rad), from the same spline as the NLP's."""
-        Bi, Bj = self._design(np.asarray(lat_rad, float).ravel(), np.asarray(lon_rad, float).ravel())
-        c = self._coefs[:, epoch]                       # (2, n_lat, n_lon)
-        return tuple(np.asarray(Bj.multiply(Bi @ c[q]).sum(axis=1)).ravel() for q in (0, 1))
+        """(W_N, W_E) of epoch ``epoch`` at points (1-D arrays, rad), from the same spline as the NLP's
+        (evaluated locally in its uniform B-spline form: 16 coefficients a point)."""
+        lat_rad, lon_rad = np.asarray(lat_rad, float).ravel(), np.asarray(lon_rad, float).ravel()
+        D = self.uniform_coefficients
+        if D is None:  # an axis of < 4 points: the lower-degree spline through scipy's design matrices
+            Bi, Bj = self._design(lat_rad, lon_rad)
+            c = self._coefs[:, epoch]
+            return tuple(np.asarray(Bj.multiply(Bi @ c[q]).sum(axis=1)).ravel() for q in (0, 1))
+        idx, wts = [], []
+        for x, x0, dx, n in ((lat_rad, self.lat_deg[0], self.lat_deg[1] - self.lat_deg[0], self.shape[1]),
+                             (lon_rad, self.lon_deg[0], self.lon_deg[1] - self.lon_deg[0], self.shape[2])):
+            u = np.clip((x - math.radians(x0)) / math.radians(dx), 0, n - 1)
+            i = np.minimum(np.floor(u), n - 2).astype(int)
+            f = u - i
+            g = 1 - f
+            idx.append(i[:, None] + np.arange(4))
+            wts.append(np.column_stack([g ** 3, 3 * f ** 3 - 6 * f ** 2 + 4, 3 * g ** 3 - 6 * g ** 2 + 4, f ** 3]) / 6)
+        rows, cols = idx[0][:, :, None], idx[1][:, None, :]
+        w = wts[0][:, :, None] * wts[1][:, None, :]
+        return tuple((D[q, epoch][rows, cols] * w).sum(axis=(1, 2)) for q in (0, 1))
 
     def wind_mps(self, lat, lon, t_s=0.0):
         self._flat()

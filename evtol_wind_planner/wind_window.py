@@ -54,6 +54,30 @@ def bspline_basis(u, n: int):
     return [_basis_1d(ca.fmin(ca.fmax(u - j + 2, 0), 4)) for j in range(n)]
 
 
+def truncated_power_basis(u, n: int):
+    """n functions spanning the same cubic splines as :func:`bspline_basis` on u in [1, n-2]: 1, x, x^2, x^3
+    (x = u - (n-1)/2, centred for conditioning) and (u - j)_+^3 for the interior knots j = 2..n-3. About a
+    tenth of the operations of the B-spline form (4 per function), so the route window uses it."""
+    x = u - 0.5 * (n - 1)
+    if isinstance(u, np.ndarray):
+        x = x[:, None]
+        tp = np.maximum(u[:, None] - np.arange(2, n - 2)[None, :], 0)
+        return np.hstack([np.ones_like(x), x, x * x, x * x * x, tp * tp * tp])
+    x2 = x * x
+    out = [1, x, x2, x2 * x]
+    for j in range(2, n - 2):
+        y = ca.fmax(u - j, 0)
+        out.append(y * y * y)
+    return out
+
+
+@lru_cache(maxsize=16)
+def _to_truncated_power(n: int) -> np.ndarray:
+    """M with bspline_basis(u) = truncated_power_basis(u) @ M on [1, n-2] (exact: the same spline space)."""
+    u = np.linspace(1.0, n - 2.0, 3 * (n - 3) + 1)
+    return np.linalg.lstsq(truncated_power_basis(u, n), bspline_basis(u, n), rcond=None)[0]
+
+
 @lru_cache(maxsize=16)
 def _fit_operator(n: int, oversample: int) -> tuple[np.ndarray, np.ndarray]:
     """(sample positions u in [1, n-2], least-squares operator (n x samples)) of one window axis."""
@@ -120,10 +144,14 @@ class RouteWindow(WindField):
     kind = "window"
 
     def __init__(self, n_a: int, n_c: int, n_k: int, params: np.ndarray | None = None,
-                 geometry: WindowGeometry | None = None, source: GridWind | None = None):
+                 geometry: WindowGeometry | None = None, source: GridWind | None = None,
+                 truncated_power: bool = True):
         if n_a < 5 or n_c < 5 or n_k < 1:
             raise ValueError(f"window size {n_a} x {n_c} x {n_k}: need >= 5 x 5 coefficients and >= 1 epoch")
         self.n_a, self.n_c, self.n_k = int(n_a), int(n_c), int(n_k)
+        # coefficients in the truncated-power basis (the route window: few coefficients, cheap basis) or
+        # in the B-spline basis (a crop of a grid's own spline: many coefficients, well conditioned)
+        self.truncated_power = bool(truncated_power)
         self.n_params = 6 + self.n_k + 2 * self.n_k * self.n_a * self.n_c
         self._p = np.zeros(self.n_params) if params is None else np.asarray(params, float)
         self.geometry = geometry
@@ -135,7 +163,7 @@ class RouteWindow(WindField):
         return self.n_k > 1
 
     def structure_key(self) -> tuple:
-        return ("window", self.n_a, self.n_c, self.n_k)
+        return ("window", self.n_a, self.n_c, self.n_k, "tp" if self.truncated_power else "bspline")
 
     def parameter_vector(self) -> np.ndarray:
         return self._p
@@ -146,8 +174,9 @@ class RouteWindow(WindField):
         # widens the window when the path gets near an edge)
         ua = ca.fmin(ca.fmax(p[0] * lat + p[1] * lon + p[2], 1), na - 2)
         uc = ca.fmin(ca.fmax(p[3] * lat + p[4] * lon + p[5], 1), nc - 2)
-        ba = ca.vertcat(*bspline_basis(ua, na))
-        bc = ca.vertcat(*bspline_basis(uc, nc))
+        basis = truncated_power_basis if self.truncated_power else bspline_basis
+        ba = ca.vertcat(*basis(ua, na))
+        bc = ca.vertcat(*basis(uc, nc))
         off = 6 + nk
         m = na * nc
 
@@ -227,6 +256,7 @@ def route_window(source: GridWind, mission, span_s: float, along_points: int, cr
     h_c = 2 * half_width / (nc - 3)
     A, Cc = np.meshgrid(-along_margin + (ua - 1) * h_a, -half_width + (uc - 1) * h_c, indexing="ij")
     lat, lon = g.to_latlon(A.ravel(), Cc.ravel())
+    Pa, Pc = _to_truncated_power(na) @ Pa, _to_truncated_power(nc) @ Pc
     coefs = np.empty((2, nk, na, nc))
     for k, i in enumerate(idx):
         wn, we = source.slice_mps(i, lat, lon)
@@ -267,4 +297,4 @@ def grid_crop(source: GridWind, lat_rad, lon_rad, t0_s: float, t1_s: float, roun
     idx, eps = select_epochs(source, t0_s, max(t1_s - t0_s, 0.0), 1)
     block = D[:, list(idx), r0:r0 + ma, c0:c0 + mc]
     params = np.concatenate([affine, np.asarray(eps if eps else (0.0,), float)[:len(idx)], block.ravel()])
-    return RouteWindow(ma, mc, len(idx), params, None, source)
+    return RouteWindow(ma, mc, len(idx), params, None, source, truncated_power=False)

@@ -1,13 +1,23 @@
 """sensor_msgs/PointCloud2 <-> :class:`~evtol_wind_planner.wind.GridWind` (the ``wind_field`` topic).
 
-Layout (the interface contract): an *organized* cloud, ``height`` = number of latitudes, ``width`` = number of
-longitudes; point (row i, column j) is the sample at latitude i, longitude j. Fields ``latitude``,
-``longitude`` (deg), ``wind_north``, ``wind_east`` (m/s, the direction the air moves toward) and optionally
-``altitude`` (m above MSL; a single layer, checked for finiteness and otherwise informative), each
-FLOAT32 or FLOAT64 with count 1, at any offsets; ``point_step``, ``row_step`` and ``is_bigendian`` are
-honoured. ``header.stamp`` is the valid time (zero: none); ``header.frame_id`` is ``wgs84``.
+Layout (the interface contract). Every point is one sample: fields ``latitude``, ``longitude`` (deg),
+``wind_north``, ``wind_east`` (m/s, the direction the air moves toward), optionally ``time`` (FLOAT64, UNIX
+s UTC: the sample's valid time) and ``altitude`` (m above MSL); each FLOAT32 or FLOAT64 (``time``: FLOAT64
+only, a FLOAT32 cannot hold a UNIX time to the second) with count 1, at any offsets; ``point_step``,
+``row_step`` (>= width x point_step; the bytes between rows are padding), ``height`` (any, >= 1) and
+``is_bigendian`` are honoured. The points must form a *full tensor grid* over (time, altitude, latitude,
+longitude) in any order: every combination of the distinct values of the four axes exactly once. Latitude,
+longitude and time must be evenly spaced (the core's spline and its linear blending in time need it);
+altitude levels may have any spacing. A missing combination, a duplicate point or an axis that cannot be
+made regular is rejected with an :class:`AdapterError` naming the field and the value. Without ``time``,
+``header.stamp`` is the valid time (zero: none); with it the stamp is only the message's time.
+``header.frame_id`` is ``wgs84``. More than one altitude gives a multi-level field
+(:meth:`GridWind.at_altitude` picks the cruise level); a single altitude is informative
+(:func:`cloud_altitude_m`).
 
-No sensor_msgs_py: points are read and written with numpy structured dtypes built from the PointField list.
+:func:`grid_to_cloud` writes one row per (time, altitude, latitude) and one column per longitude.
+No sensor_msgs_py: points are read and written with numpy structured dtypes built from the PointField list,
+vectorised (a 201 x 201 x 6-epoch cloud unpacks in milliseconds).
 """
 
 from __future__ import annotations
@@ -24,85 +34,101 @@ from .errors import GEODETIC_FRAME, AdapterError
 from .stamps import s_to_time, time_to_s
 
 REQUIRED_FIELDS = ("latitude", "longitude", "wind_north", "wind_east")
-OPTIONAL_FIELDS = ("altitude",)
+OPTIONAL_FIELDS = ("altitude", "time")
 _NUMPY_OF = {PointField.FLOAT32: "f4", PointField.FLOAT64: "f8"}
 _DATATYPE_OF = {"float32": PointField.FLOAT32, "float64": PointField.FLOAT64}
+_SIZE_OF = {PointField.FLOAT32: 4, PointField.FLOAT64: 8}
 
 
 def pack_points(columns: dict, datatype: str = "float64", *, offsets: dict | None = None,
                 point_step: int | None = None, row_padding: int = 0, big_endian: bool = False,
-                header: Header | None = None) -> PointCloud2:
-    """An organized PointCloud2 from 2-D arrays of equal shape (height, width), one per field name.
+                header: Header | None = None, datatypes: dict | None = None) -> PointCloud2:
+    """A PointCloud2 from 2-D arrays of equal shape (height, width), one per field name.
 
+    ``datatype`` for every field unless ``datatypes`` (name -> "float32"/"float64") says otherwise;
     ``offsets`` (bytes, per field), ``point_step`` and ``row_padding`` (extra bytes per row) let callers
     produce any legal layout; by default fields are packed densely in the order given.
     """
-    if datatype not in _DATATYPE_OF:
-        raise AdapterError(f"datatype: {datatype!r} unsupported; one of {sorted(_DATATYPE_OF)}")
+    types = {n: (datatypes or {}).get(n, datatype) for n in columns}
+    for n, t in types.items():
+        if t not in _DATATYPE_OF:
+            raise AdapterError(f"datatype of {n}: {t!r} unsupported; one of {sorted(_DATATYPE_OF)}")
     names = list(columns)
     arrays = [np.asarray(columns[n], float) for n in names]
     shape = arrays[0].shape
     if len(shape) != 2 or any(a.shape != shape for a in arrays):
         raise AdapterError(f"columns: need 2-D arrays of one shape, got {[a.shape for a in arrays]}")
-    size = 4 if datatype == "float32" else 8
+    sizes = {n: _SIZE_OF[_DATATYPE_OF[types[n]]] for n in names}
     if offsets is None:
-        offsets = {n: k * size for k, n in enumerate(names)}
-    step = point_step if point_step is not None else max(offsets[n] for n in names) + size
+        offsets, o = {}, 0
+        for n in names:
+            offsets[n] = o
+            o += sizes[n]
+    step = point_step if point_step is not None else max(offsets[n] + sizes[n] for n in names)
     order = ">" if big_endian else "<"
-    dtype = np.dtype({"names": names, "formats": [order + _NUMPY_OF[_DATATYPE_OF[datatype]]] * len(names),
+    dtype = np.dtype({"names": names, "formats": [order + _NUMPY_OF[_DATATYPE_OF[types[n]]] for n in names],
                       "offsets": [offsets[n] for n in names], "itemsize": step})
     height, width = shape
     row_step = width * step + row_padding
-    buf = np.zeros(height * row_step, np.uint8)
-    rows = buf.reshape(height, row_step)[:, :width * step]
-    pts = rows.reshape(-1).view(dtype).reshape(height, width) if row_padding == 0 else None
-    if pts is None:
-        for i in range(height):
-            r = rows[i].view(dtype)
-            for n, a in zip(names, arrays):
-                r[n] = a[i]
-    else:
-        for n, a in zip(names, arrays):
-            pts[n] = a
+    pts = np.zeros(height, np.dtype([("p", dtype, (width,)), ("pad", np.uint8, (row_padding,))])
+                   if row_padding else np.dtype((dtype, (width,))))
+    rows = pts["p"] if row_padding else pts
+    for n, a in zip(names, arrays):
+        rows[n] = a
     msg = PointCloud2()
     msg.header = header if header is not None else Header(frame_id=GEODETIC_FRAME)
     msg.height, msg.width = height, width
-    msg.fields = [PointField(name=n, offset=offsets[n], datatype=_DATATYPE_OF[datatype], count=1) for n in names]
+    msg.fields = [PointField(name=n, offset=offsets[n], datatype=_DATATYPE_OF[types[n]], count=1) for n in names]
     msg.is_bigendian = big_endian
     msg.point_step = step
     msg.row_step = row_step
-    msg.data = buf.tobytes()
+    msg.data = pts.tobytes()
     msg.is_dense = True
     return msg
 
 
 def grid_to_cloud(wind: GridWind, datatype: str = "float64", altitude_m: float | None = None,
-                  frame_id: str = GEODETIC_FRAME) -> PointCloud2:
-    """A single-epoch GridWind as the ``wind_field`` cloud; ``header.stamp`` = ``wind.valid_time_s`` (or 0)."""
-    if wind.n_time != 1:
-        raise AdapterError(f"wind: {wind.n_time} epochs; the wind_field cloud carries exactly one")
-    lat, lon = np.meshgrid(wind.lat_deg, wind.lon_deg, indexing="ij")
-    cols = {"latitude": lat, "longitude": lon, "wind_north": wind.wind_north_mps[0], "wind_east": wind.wind_east_mps[0]}
-    if altitude_m is not None:
-        cols["altitude"] = np.full(lat.shape, float(altitude_m))
-    stamp = s_to_time(wind.valid_time_s) if wind.valid_time_s else s_to_time(0.0)
-    return pack_points(cols, datatype, header=Header(stamp=stamp, frame_id=frame_id))
+                  frame_id: str = GEODETIC_FRAME, stamp_s: float | None = None) -> PointCloud2:
+    """A GridWind (any epochs and levels) as the ``wind_field`` cloud.
+
+    A single epoch: no ``time`` field, ``header.stamp`` = ``wind.valid_time_s`` (or 0). Several epochs: a
+    FLOAT64 ``time`` field and ``header.stamp`` = ``stamp_s`` (default: the first epoch). ``altitude``: the
+    field's levels, or the single ``altitude_m`` given. Rows: (time, altitude, latitude); columns: longitude.
+    """
+    n_t, n_lat, n_lon = wind.shape
+    levels = wind.levels_m if wind.levels_m is not None else (
+        None if altitude_m is None else np.array([float(altitude_m)]))
+    n_z = 1 if levels is None else levels.size
+    wn = wind.wind_north_mps.reshape(n_t, n_z, n_lat, n_lon)
+    we = wind.wind_east_mps.reshape(n_t, n_z, n_lat, n_lon)
+    shape4 = (n_t, n_z, n_lat, n_lon)
+    rows = n_t * n_z * n_lat
+    cols = {"latitude": np.broadcast_to(wind.lat_deg[None, None, :, None], shape4).reshape(rows, n_lon),
+            "longitude": np.broadcast_to(wind.lon_deg[None, None, None, :], shape4).reshape(rows, n_lon),
+            "wind_north": wn.reshape(rows, n_lon), "wind_east": we.reshape(rows, n_lon)}
+    if levels is not None:
+        cols["altitude"] = np.broadcast_to(levels[None, :, None, None], shape4).reshape(rows, n_lon)
+    types = {}
+    if n_t > 1:
+        cols["time"] = np.broadcast_to(wind.times_s[:, None, None, None], shape4).reshape(rows, n_lon)
+        types["time"] = "float64"
+        stamp = s_to_time(float(wind.times_s[0]) if stamp_s is None else stamp_s)
+    else:
+        stamp = s_to_time(wind.valid_time_s) if wind.valid_time_s else s_to_time(0.0)
+    return pack_points(cols, datatype, header=Header(stamp=stamp, frame_id=frame_id), datatypes=types)
 
 
 def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIELDS) -> dict:
-    """Float64 arrays of shape (height, width) per field of an organized cloud; validates the layout."""
+    """Float64 arrays of shape (height, width) per field of a cloud; validates the layout."""
     if msg.height * msg.width == 0 or len(msg.data) == 0:
         raise AdapterError(f"empty cloud: height {msg.height} x width {msg.width}, {len(msg.data)} bytes of data; "
-                           f"an organized grid needs at least 2 x 2 points")
+                           f"a grid needs at least 2 x 2 points")
     fields = {f.name: f for f in msg.fields}
     for n in names:
         if n not in fields:
             raise AdapterError(f"fields: missing field {n!r}; the cloud has {sorted(fields)} "
                                f"(required: {list(names)})")
     wanted = [n for n in (*names, *optional) if n in fields]
-    if msg.height < 2 or msg.width < 2:
-        raise AdapterError(f"height x width: {msg.height} x {msg.width}; an organized grid needs at least 2 "
-                           f"latitudes (height) and 2 longitudes (width)")
     order = ">" if msg.is_bigendian else "<"
     formats = []
     for n in wanted:
@@ -110,22 +136,27 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
         if f.datatype not in _NUMPY_OF:
             raise AdapterError(f"fields.{n}.datatype: {f.datatype} unsupported; FLOAT32 ({PointField.FLOAT32}) "
                                f"or FLOAT64 ({PointField.FLOAT64})")
+        if n == "time" and f.datatype != PointField.FLOAT64:
+            raise AdapterError(f"fields.time.datatype: {f.datatype}; the time field must be FLOAT64 "
+                               f"({PointField.FLOAT64}): a FLOAT32 cannot hold UNIX seconds")
         if f.count != 1:
             raise AdapterError(f"fields.{n}.count: {f.count}; must be 1")
-        size = 4 if f.datatype == PointField.FLOAT32 else 8
+        size = _SIZE_OF[f.datatype]
         if f.offset + size > msg.point_step:
             raise AdapterError(f"fields.{n}.offset: {f.offset} + {size} bytes exceeds point_step {msg.point_step}")
         formats.append(order + _NUMPY_OF[f.datatype])
     if msg.row_step < msg.width * msg.point_step:
         raise AdapterError(f"row_step: {msg.row_step} < width {msg.width} x point_step {msg.point_step}")
-    data = np.frombuffer(bytes(msg.data), np.uint8)
-    if data.size != msg.height * msg.row_step:
-        raise AdapterError(f"data: {data.size} bytes, expected height {msg.height} x row_step {msg.row_step} "
+    data = msg.data
+    data = data if isinstance(data, (bytes, bytearray, memoryview)) else bytes(data)
+    n_bytes = len(data)
+    if n_bytes != msg.height * msg.row_step:
+        raise AdapterError(f"data: {n_bytes} bytes, expected height {msg.height} x row_step {msg.row_step} "
                            f"= {msg.height * msg.row_step}")
     dtype = np.dtype({"names": wanted, "formats": formats, "offsets": [fields[n].offset for n in wanted],
                       "itemsize": msg.point_step})
-    rows = data[:msg.height * msg.row_step].reshape(msg.height, msg.row_step)[:, :msg.width * msg.point_step]
-    pts = np.ascontiguousarray(rows).reshape(-1).view(dtype).reshape(msg.height, msg.width)
+    row = np.dtype({"names": ["p"], "formats": [(dtype, (msg.width,))], "offsets": [0], "itemsize": msg.row_step})
+    pts = np.frombuffer(data, row, count=msg.height)["p"]      # (height, width), a view: no copy of the bytes
     out = {}
     for n in wanted:
         a = pts[n].astype(float)
@@ -137,54 +168,122 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
     return out
 
 
-def _axis(values: np.ndarray, along: int, name: str, float32: bool) -> np.ndarray:
-    """The grid axis from a 2-D field that must be constant across ``1 - along`` and regular along ``along``."""
-    v = np.moveaxis(values, along, 0)          # (n_axis, n_other)
-    axis = np.array(v[:, 0], float)
-    tol = (4 * np.finfo(np.float32).eps if float32 else 1e-12) * max(1.0, float(np.max(np.abs(axis))))
-    dev = np.abs(v - axis[:, None])
-    if dev.max() > tol:
-        i, j = np.unravel_index(np.argmax(dev), dev.shape)
-        where = f"row {i}, column {j}" if along == 0 else f"row {j}, column {i}"
-        raise AdapterError(f"{name}: not a grid: value {float(v[i, j])!r} at {where} differs from {float(axis[i])!r} on the same "
-                           f"{'row' if along == 0 else 'column'} (height = latitudes, width = longitudes)")
+def _distinct(values: np.ndarray, name: str, tol: float) -> np.ndarray:
+    """The distinct values of one coordinate (ascending), equal within ``tol`` merged."""
+    import pandas as pd  # a hash-based unique: O(n), where np.unique sorts all points
+
+    u = np.sort(pd.unique(values.ravel()))
+    if u.size > 1:
+        keep = np.concatenate([[True], np.diff(u) > tol])
+        u = u[keep]
+    return u
+
+
+def _index(values: np.ndarray, axis: np.ndarray, tol: float) -> np.ndarray:
+    """Each value's index on ``axis`` (the nearest distinct value)."""
+    if axis.size == 1:
+        return np.zeros(values.size, np.int64)
+    i = np.clip(np.searchsorted(axis, values, side="left"), 1, axis.size - 1)
+    i = np.where(np.abs(values - axis[i - 1]) <= np.abs(values - axis[i]), i - 1, i)
+    return i
+
+
+def _regular(axis: np.ndarray, name: str, tol: float, snap: bool) -> np.ndarray:
+    if axis.size < 2:
+        return axis
     d = np.diff(axis)
-    if np.any(d <= 0):
-        k = int(np.argmax(d <= 0))
-        raise AdapterError(f"{name}: not a grid: {float(axis[k])!r} then {float(axis[k + 1])!r} at index {k + 1}; must increase "
-                           f"strictly along the {'rows' if along == 0 else 'columns'}")
     regular = np.linspace(axis[0], axis[-1], axis.size)
     if np.max(np.abs(axis - regular)) > max(tol, 1e-9 * abs(d.mean())):
         k = int(np.argmax(np.abs(axis - regular)))
-        raise AdapterError(f"{name}: not a regular grid: {float(axis[k])!r} at index {k}, expected {float(regular[k])!r} for "
-                           f"even spacing")
-    return axis if not float32 else regular
+        raise AdapterError(f"{name}: not a regular grid: {float(axis[k])!r} at index {k}, expected {float(regular[k])!r} "
+                           f"for even spacing ({axis.size} distinct values from {float(axis[0])!r} to "
+                           f"{float(axis[-1])!r})")
+    return regular if snap else axis
+
+
+def _where(cols: dict, k: int, width: int) -> str:
+    return f"row {k // width}, column {k % width} (" + ", ".join(
+        f"{n} {float(cols[n].ravel()[k])!r}" for n in ("time", "altitude", "latitude", "longitude") if n in cols) + ")"
 
 
 def cloud_to_grid(msg: PointCloud2, name: str = "wind_field") -> GridWind:
-    """The GridWind of a ``wind_field`` cloud; raises AdapterError naming what is malformed."""
+    """The GridWind of a ``wind_field`` cloud (several epochs and levels allowed); raises AdapterError
+    naming what is malformed."""
     if msg.header.frame_id != GEODETIC_FRAME:
         raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; the wind_field cloud must be in "
                            f"{GEODETIC_FRAME!r}")
     cols = unpack_points(msg)
-    float32 = any(f.datatype == PointField.FLOAT32 for f in msg.fields if f.name in ("latitude", "longitude"))
-    lat = _axis(cols["latitude"], 0, "latitude", float32)
-    lon = _axis(cols["longitude"], 1, "longitude", float32)
+    f32 = {f.name for f in msg.fields if f.datatype == PointField.FLOAT32}
+    axes, idx = {}, {}
+    for n in ("time", "altitude", "latitude", "longitude"):
+        if n not in cols:
+            continue
+        v = cols[n].ravel()
+        scale = max(1.0, float(np.max(np.abs(v))))
+        tol = (4 * np.finfo(np.float32).eps if n in f32 else 1e-12) * scale
+        axes[n] = _distinct(v, n, tol)
+        idx[n] = _index(v, axes[n], tol)
+    shape = tuple(axes[n].size if n in axes else 1 for n in ("time", "altitude", "latitude", "longitude"))
+    n_pts = cols["latitude"].size
+    lin = np.zeros(n_pts, np.int64)
+    for n in ("time", "altitude", "latitude", "longitude"):
+        lin = lin * (axes[n].size if n in axes else 1) + (idx[n] if n in idx else 0)
+    total = int(np.prod(shape))
+    counts = np.bincount(lin, minlength=total)
+    dims = " x ".join(f"{s} {n if n != 'time' else 'epochs'}" for s, n in zip(
+        shape, ("time", "altitude", "latitude", "longitude")) if n in axes)
+    if counts.max() > 1:
+        k = int(np.argmax(counts > 1))
+        first = np.flatnonzero(lin == k)[:2]
+        raise AdapterError(f"points: not a tensor grid: duplicate point at {_where(cols, int(first[1]), msg.width)}, "
+                           f"the same as at {_where(cols, int(first[0]), msg.width)} (axes: {dims})")
+    if total != n_pts or counts.min() == 0:
+        k = int(np.argmin(counts))
+        it, iz, ia, io = np.unravel_index(k, shape)
+        missing = ", ".join(f"{n} {float(axes[n][i])!r}" for n, i in zip(("time", "altitude", "latitude", "longitude"),
+                                                                           (it, iz, ia, io)) if n in axes)
+        raise AdapterError(f"points: not a full tensor grid: {n_pts} points for the {dims} combinations of the "
+                           f"distinct values ({total}); no point at {missing}")
+    if shape[2] < 2 or shape[3] < 2:
+        raise AdapterError(f"points: {shape[2]} latitude(s) x {shape[3]} longitude(s); a grid needs at least 2 of each")
+    lat = _regular(axes["latitude"], "latitude", (4 * np.finfo(np.float32).eps if "latitude" in f32 else 1e-12)
+                   * max(1.0, float(np.max(np.abs(axes["latitude"])))), "latitude" in f32)
+    lon = _regular(axes["longitude"], "longitude", (4 * np.finfo(np.float32).eps if "longitude" in f32 else 1e-12)
+                   * max(1.0, float(np.max(np.abs(axes["longitude"])))), "longitude" in f32)
     if lat[0] < -90 or lat[-1] > 90:
         raise AdapterError(f"latitude: {float(lat[0] if lat[0] < -90 else lat[-1])!r} deg outside [-90, 90]")
     if lon[0] < -180 or lon[-1] > 180:
         raise AdapterError(f"longitude: {float(lon[0] if lon[0] < -180 else lon[-1])!r} deg outside [-180, 180]")
-    t = time_to_s(msg.header.stamp)
+    times = None
+    if "time" in axes:
+        times = _regular(axes["time"], "time", 1e-3, False)
+        if times[0] <= 0:
+            raise AdapterError(f"time: {float(times[0])!r} s; valid times are UNIX seconds (> 0)")
+    order = np.empty(total, np.int64)
+    order[lin] = np.arange(n_pts)
+    wn = cols["wind_north"].ravel()[order].reshape(shape)
+    we = cols["wind_east"].ravel()[order].reshape(shape)
+    levels = axes["altitude"] if "altitude" in axes and axes["altitude"].size > 1 else None
+    if levels is None:
+        wn, we = wn[:, 0], we[:, 0]
+    stamp = time_to_s(msg.header.stamp)
+    valid = None
+    if times is None:
+        valid = stamp if stamp > 0 else None
+    elif times.size == 1:
+        valid, times = float(times[0]), None
     try:
-        return GridWind(lat, lon, cols["wind_north"], cols["wind_east"], valid_time_s=t if t > 0 else None,
-                        name=name)
+        return GridWind(lat, lon, wn if wn.shape[0] > 1 else wn[0], we if we.shape[0] > 1 else we[0], times_s=times,
+                        valid_time_s=valid, name=name, levels_m=levels)
     except WindError as e:  # the core's check, restated in the adapter's terms
         raise AdapterError(f"wind_field: {e}") from e
 
 
 def cloud_altitude_m(msg: PointCloud2) -> float | None:
-    """The (single) altitude layer of a cloud, or None when it has no ``altitude`` field."""
+    """The (single) altitude layer of a cloud, or None when it has no ``altitude`` field (or several)."""
     if not any(f.name == "altitude" for f in msg.fields):
         return None
     alt = unpack_points(msg)["altitude"]
+    if np.ptp(alt) > 1e-3 * max(1.0, abs(float(np.mean(alt)))):
+        return None
     return float(np.mean(alt)) if math.isfinite(float(np.mean(alt))) else None
