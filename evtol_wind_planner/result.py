@@ -23,7 +23,8 @@ STATUS_CODES = {
     "RESIM_MISS": "the independent re-simulation misses the destination, or its energy, by more than the tolerance",
     "INVALID_MISSION": "the mission is malformed or outside the configured limits",
     "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
-    "WIND_COVERAGE": "an end point lies outside the wind grid",
+    "WIND_COVERAGE": "an end point lies outside the wind grid, or (checks.outside_forecast: error) the flight "
+                     "departs or arrives outside a multi-epoch forecast's time span",
     # set by the ROS shell (evtol_wind_planner.nodes), never by the core
     "QUEUE_OVERFLOW": "the planner node's request queue was full; the request was not planned",
     "STALE_REQUEST": "the request waited in the queue longer than max_request_age_s; not planned",

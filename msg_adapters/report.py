@@ -1,7 +1,8 @@
 """A :class:`~evtol_wind_planner.result.PlanResult` (a plan or a failure) -> diagnostic_msgs (``~/plan_report``).
 
 One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED, or an OK plan
-whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
+whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field or flown partly outside the
+forecast's time span; the warnings are appended to the message and listed under ``warnings``) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
 ``message`` ``"<STATUS>: <readable reason>"``; ``hardware_id`` the node name; key-values :data:`REPORT_KEYS`
 (numbers with 17 significant digits; absent values as empty strings), among them the latency breakdown
 :data:`TIMING_KEYS`.
@@ -21,7 +22,12 @@ from .stamps import s_to_time
 
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
-               "plan_time_ms", "queue_wait_ms", "publish_ms")
+               "plan_time_ms", "queue_wait_ms", "publish_ms", "wind_epochs_used_s", "wind_levels_used_m",
+               "wind_window_widenings", "warnings")
+# the forecast a plan used: its epochs (UNIX s) and altitude levels (m MSL), comma-separated ("" = none: an
+# analytic or single-epoch/single-level field), and how often the route window was widened (gridded winds)
+FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
+_TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", *FORECAST_KEYS, "warnings")
 # where a request's latency went (ms), as far as the node can see it: waiting in the queue, the core's plan
 # (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
 TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
@@ -45,14 +51,23 @@ def _fmt(v) -> str:
 
 
 def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
+    d = result.details
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
               "wind_source": result.wind_source,
-              **{k: result.details.get(k) for k in ("wind_age_s", *TIMING_KEYS)}}
+              **{k: d.get(k) for k in ("wind_age_s", *TIMING_KEYS)},
+              **{k: ",".join(f"{float(v):.17g}" for v in d.get(k) or ()) for k in FORECAST_KEYS},
+              "wind_window_widenings": (d.get("wind_window") or {}).get("widenings"),
+              "warnings": "; ".join(d.get("warnings") or ())}
     level = level_of(result.status)
-    if level == DiagnosticStatus.OK and result.details.get("warnings"):
-        level = DiagnosticStatus.WARN      # e.g. a plan made with a stale wind field
+    warnings = d.get("warnings")
+    message = f"{result.status}: {result.message}"
+    if level == DiagnosticStatus.OK and warnings:
+        # e.g. a plan made with a stale wind field, or a flight beyond the forecast's time span
+        # (checks.outside_forecast: warn; with "error" the core returns WIND_COVERAGE, an ERROR)
+        level = DiagnosticStatus.WARN
+        message += " [warning: " + "; ".join(warnings) + "]"
     return DiagnosticStatus(level=level, name=f"{node_name}: plan",
-                            message=f"{result.status}: {result.message}", hardware_id=node_name,
+                            message=message, hardware_id=node_name,
                             values=[KeyValue(key=k, value=_fmt(values.get(k))) for k in REPORT_KEYS])
 
 
@@ -65,8 +80,7 @@ def status_values(status: DiagnosticStatus) -> dict:
     out = {}
     for kv in status.values:
         try:
-            out[kv.key] = float(kv.value) if kv.key not in ("request_id", "status", "mode", "speed", "solver_status",
-                                                            "wind_source") and kv.value != "" else kv.value
+            out[kv.key] = float(kv.value) if kv.key not in _TEXT_KEYS and kv.value != "" else kv.value
         except ValueError:
             out[kv.key] = kv.value
     return out

@@ -143,13 +143,18 @@ def test_latitude_varying_along_a_row_is_not_a_grid():
         a = a.copy()
         a[1, 2] += 0.01
         return a
-    with pytest.raises(AdapterError, match="latitude: not a grid"):
+    # the moved point leaves its (latitude 40.1, longitude -73.76) combination empty
+    with pytest.raises(AdapterError, match=r"not a full tensor grid: .* no point at latitude 40\.1, longitude -73\.76"):
         cloud_to_grid(_cloud(latitude=skew))
 
 
-def test_transposed_grid_is_not_a_grid():
-    with pytest.raises(AdapterError, match="not a grid"):
-        cloud_to_grid(_cloud(latitude=lambda a: a[::-1]))
+def test_rows_in_reverse_order_are_the_same_grid():
+    # any point order is a grid (issue 10): reversing the rows must not change the field
+    g = _grid()
+    cols = {k: v[::-1].copy() for k, v in _columns(g).items()}
+    back = cloud_to_grid(pack_points(cols))
+    np.testing.assert_array_equal(back.lat_deg, g.lat_deg)
+    np.testing.assert_array_equal(back.wind_north_mps, g.wind_north_mps)
 
 
 def test_irregular_spacing_is_rejected():
@@ -161,12 +166,14 @@ def test_irregular_spacing_is_rejected():
         cloud_to_grid(_cloud(longitude=bend))
 
 
-def test_unorganized_cloud_is_rejected():
-    m = grid_to_cloud(_grid())
+def test_unorganized_cloud_is_the_same_grid():
+    # height 1 (an unorganized cloud) with the points in the same byte order: the same field
+    g = _grid()
+    m = grid_to_cloud(g)
     m.width, m.height = m.width * m.height, 1
     m.row_step = m.width * m.point_step
-    with pytest.raises(AdapterError, match="height x width: 1 x 20"):
-        cloud_to_grid(m)
+    back = cloud_to_grid(m)
+    np.testing.assert_array_equal(back.wind_east_mps, g.wind_east_mps)
 
 
 def test_wrong_frame_is_named():
