@@ -122,7 +122,9 @@ class Planner:
                     raw = again
         window_report = None
         if wind is not field:
-            raw, wind, window_report = self._fit_window(solver, raw, mission, field, wind, yardstick)
+            raw, wind, window_report = self._fit_window(
+                solver, raw, mission, field, wind, yardstick,
+                lambda w: self._solve(solver, mission, w, None if warm is not None else guess(), warm))
         result = self._assemble(solver, raw, mission, field, mode, speed, yardstick, retried, t_start)
         if window_report is not None:
             result.details["wind_window"] = window_report
@@ -144,18 +146,16 @@ class Planner:
                             ww.half_width if half_width is None else half_width, ww.oversample)
 
     def _fit_window(self, solver, raw: RawSolution, mission: Mission, field: GridWind, window: RouteWindow,
-                    yardstick: PlanResult):
-        """Re-solve in a wider window (same NLP, new parameters, warm from the last solution) while the path
-        presses on the window's edge; report what was done."""
+                    yardstick: PlanResult, cold):
+        """Re-solve in a wider window (same NLP, new parameters) while the path presses on the window's
+        edge - warm from a converged solution, else cold (``cold(window)``) - and report what was done."""
         ww = self.config.planner.wind_window
         report = {"size": [window.n_a, window.n_c, window.n_k], "widenings": 0,
                   "half_width": window.geometry.half_width, "along_margin": window.geometry.along_margin}
-        if raw.status != "OK":
-            return raw, window, report
         for _ in range(ww.max_widenings + 1):
             X, U, z = solver.unpack(raw.w)
             out = np.asarray(solver.outputs(X.T, U.T, z, raw.p, solver.sample_s[None, :]))  # rows: lat, lon, ...
-            why = window.outgrown(out[0], out[1], ww.edge_fraction)
+            why, c_max, beyond = window.outgrown(out[0], out[1], ww.edge_fraction)
             report["reason"] = why
             if not why:
                 return raw, window, report
@@ -164,16 +164,24 @@ class Planner:
                                      f"{ww.max_widenings} widenings ({why}); the wind beyond it is held")
                 return raw, window, report
             g = window.geometry
-            wider = self._nlp_wind(field, mission, yardstick, g.half_width * ww.widen_factor,
-                                   g.along_margin * ww.widen_factor)
+            # widen what is pressed: by widen_factor, or at once to where the path went (with room to spare)
+            room = ww.widen_factor / ww.edge_fraction
+            half_width = max(g.half_width * ww.widen_factor, c_max * room) \
+                if c_max > ww.edge_fraction * g.half_width else g.half_width
+            margin = max(g.along_margin * ww.widen_factor, beyond * room) \
+                if beyond > ww.edge_fraction * g.along_margin else g.along_margin
+            wider = self._nlp_wind(field, mission, yardstick, half_width, margin)
             if wider.structure_key() != window.structure_key():
                 report["warning"] = f"the wind window cannot be widened in place ({why})"
                 return raw, window, report
-            p = solver.ocp.parameters(mission, wider, float(raw.p[P["t_ref"]]), float(raw.p[P["V_ref"]]))
-            again = solver.solve(p, raw.w, *self._bounds(solver, mission, wider, p), raw.lam_x, raw.lam_g)
+            if raw.status == "OK":
+                p = solver.ocp.parameters(mission, wider, float(raw.p[P["t_ref"]]), float(raw.p[P["V_ref"]]))
+                again = solver.solve(p, raw.w, *self._bounds(solver, mission, wider, p), raw.lam_x, raw.lam_g)
+            else:  # a failed solve (e.g. stalled on the wind held beyond the edge) is no starting point
+                again = cold(wider)
             report["widenings"] += 1
             report["half_width"], report["along_margin"] = wider.geometry.half_width, wider.geometry.along_margin
-            if again.status != "OK":
+            if again.status != "OK" and raw.status == "OK":
                 report["warning"] = f"the re-solve in a wider wind window failed ({again.ipopt_status}; {why})"
                 return raw, window, report
             again.iterations += raw.iterations

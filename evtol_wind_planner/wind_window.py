@@ -206,18 +206,20 @@ class RouteWindow(WindField):
         return f"{self.name}: {self.n_a}x{self.n_c}x{self.n_k} window{extra}"
 
     # -- the planner's edge check --------------------------------------------------------------------
-    def outgrown(self, lat, lon, edge_fraction: float) -> str:
+    def outgrown(self, lat, lon, edge_fraction: float) -> tuple[str, float, float]:
         """Why a path (rad) outgrows the window ('' if it does not): a sample beyond ``edge_fraction`` of
-        the cross-track half width, or beyond that fraction of the along-track margin."""
+        the cross-track half width, or beyond that fraction of the along-track margin; with the path's
+        largest cross-track offset and along-track overshoot (route lengths)."""
         g = self.geometry
         a, c = g.along_cross(lat, lon)
         c_max = float(np.max(np.abs(c)))
+        beyond = float(max(-np.min(a), np.max(a) - 1.0, 0.0))
+        why = []
         if c_max > edge_fraction * g.half_width:
-            return f"cross-track {c_max:.3f} of half width {g.half_width:g} route lengths"
-        beyond = float(max(-np.min(a), np.max(a) - 1.0))
+            why.append(f"cross-track {c_max:.3f} of half width {g.half_width:g} route lengths")
         if beyond > edge_fraction * g.along_margin:
-            return f"along-track {beyond:.3f} beyond an end point of margin {g.along_margin:g} route lengths"
-        return ""
+            why.append(f"along-track {beyond:.3f} beyond an end point, margin {g.along_margin:g} route lengths")
+        return "; ".join(why), c_max, beyond
 
 
 def select_epochs(source: GridWind, t0_s: float, span_s: float, n_min: int) -> tuple[tuple, tuple]:

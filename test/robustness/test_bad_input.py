@@ -217,13 +217,14 @@ WIND_CASES = {
                       [r"latitude: value inf at row 0, column 1 is not finite"]),
     "-inf wind_east (float32)": (lambda: _packed(_put("wind_east", 12, 12, -math.inf), "float32"),
                                  [r"wind_east: value -inf at row 12, column 12 is not finite"]),
-    "unsorted latitudes": (lambda: _packed(lambda c: c.update(latitude=c["latitude"][::-1].copy())),
-                           [r"latitude: not a grid: .* must increase strictly along the rows"]),
+    # (rows in any order are a grid since issue 10: the points need only form a full tensor grid)
     "duplicated longitudes": (lambda: _packed(_duplicate),
-                              [r"longitude: not a grid: (-?\d+\.\d+) then \1 at index 5"]),
+                              [r"not a tensor grid: duplicate point at row 0, column 5 \(latitude (-?\d+\.\d+), "
+                               r"longitude (-?\d+\.\d+)\), the same as at row 0, column 4 \(latitude \1, longitude \2\)"]),
     "irregular longitudes": (lambda: _packed(_irregular), [r"longitude: not a regular grid: .* at index 4"]),
     "latitude varies along a row": (lambda: _packed(_skew),
-                                    [r"latitude: not a grid: value .* at row 2, column 7 differs"]),
+                                    [r"not a full tensor grid: 169 points for the 14 latitude x 13 longitude "
+                                     r"combinations .*; no point at latitude"]),
     "wrong frame": (lambda: _cloud(lambda m: setattr(m.header, "frame_id", "map")), [r"header\.frame_id: 'map'"]),
     "latitude out of range": (lambda: _packed(lambda c: c.update(latitude=c["latitude"] + 50.0)),
                               [r"latitude: 9\d\.\d+ deg outside \[-90, 90\]"]),

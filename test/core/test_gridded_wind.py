@@ -1,0 +1,149 @@
+"""Gridded and 4-D winds through Planner.plan (issue 10): the route window the NLP sees, the original field
+the re-simulation flies, time- and height-varying forecasts with answers computed here by hand."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy.interpolate import make_interp_spline
+
+from evtol_wind_planner import geodesy
+from evtol_wind_planner.config import load_config
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.planner import Planner
+from evtol_wind_planner.wind import GridWind, paper_wind, uniform
+from evtol_wind_planner.wind_window import grid_crop
+
+ORIGIN, DEST = (40.703869, -74.176071), (40.203523, -74.176071)   # the NY headwind route: due south, 30 nm
+T0 = 1_737_000_000.0
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return Planner(load_config())
+
+
+def square(field, n, half_km=70.0, centre=(40.45, -74.176071), times=None):
+    """``field`` sampled on an n x n grid over a (2 half_km) square (the issue's 140 km square)."""
+    d = half_km / 111.2
+    lat = np.linspace(centre[0] - d, centre[0] + d, n)
+    lon = np.linspace(centre[1] - d / math.cos(math.radians(centre[0])), centre[1] + d / math.cos(math.radians(centre[0])), n)
+    return GridWind.sample(field, lat, lon, name=f"ny-{n}")
+
+
+@pytest.mark.parametrize("speed", ["fixed", "free"])
+def test_a_sampled_linear_field_plans_like_the_analytic_one(planner, speed):
+    m = Mission.from_degrees(ORIGIN, DEST)
+    ref = planner.plan(m, paper_wind("ny"), "wind_optimal", speed)
+    for n in (13, 57):
+        r = planner.plan(m, square(paper_wind("ny"), n), "wind_optimal", speed)
+        assert r.ok, r.message
+        # the window reproduces a field linear in (lat, lon) exactly; what is left is IPOPT's tolerance (1e-9)
+        # on two different NLPs (measured 3e-12 .. 6e-12)
+        assert r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-9)
+        assert r.summary.duration_s == pytest.approx(ref.summary.duration_s, rel=1e-8)
+
+
+def test_one_nlp_serves_every_grid_size_and_position(planner):
+    m = Mission.from_degrees(ORIGIN, DEST)
+    planner.plan(m, square(paper_wind("ny"), 13), "wind_optimal", "fixed")
+    n_built = len(planner.solvers)
+    keys = set()
+    for n, centre in ((57, (40.45, -74.176071)), (201, (40.5, -74.1)), (9, (40.40, -74.2))):
+        r = planner.plan(m, square(paper_wind("ny"), n, centre=centre), "wind_optimal", "fixed")
+        assert r.ok, r.message
+        keys.add(r.details["structure"])
+    assert len(planner.solvers) == n_built and len(keys) == 1
+
+
+def test_the_resimulated_crop_is_the_original_spline():
+    """grid_crop (what the re-simulation flies) against the not-a-knot tensor spline built here with scipy."""
+    rng = np.random.default_rng(3)
+    lat = 40 + 0.02 * np.arange(31)
+    lon = -74.6 + 0.025 * np.arange(27)
+    wn = rng.normal(0, 5, (2, 31, 27))
+    g = GridWind(lat, lon, wn, -wn, times_s=[T0, T0 + 3600])
+    qla = rng.uniform(40.15, 40.4, 40)
+    qlo = rng.uniform(-74.4, -74.1, 40)
+    qt = rng.uniform(T0, T0 + 3600, 40)
+    crop = grid_crop(g, np.radians(qla), np.radians(qlo), T0, T0 + 3600)
+    got = crop.evaluate(np.radians(qla), np.radians(qlo), qt)[0]
+
+    def spline_at(values, la, lo):  # along longitude for every row, then across the rows
+        rows = make_interp_spline(np.arange(27.0), values, k=3, axis=1)((lo - lon[0]) / 0.025)   # (31,)
+        return make_interp_spline(np.arange(31.0), rows, k=3)((la - lat[0]) / 0.02)
+
+    s = (qt - T0) / 3600
+    want = [(1 - si) * spline_at(wn[0], a, b) + si * spline_at(wn[1], a, b) for a, b, si in zip(qla, qlo, s)]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)   # conversion residual measured ~5e-11 m/s
+
+
+def test_a_wind_that_grows_linearly_in_time_gives_the_hand_solved_duration(planner):
+    """Due south along a meridian, a uniform tailwind w(t) = w0 + beta (t - t0): ground speed V + w(t), so the
+    distance D = (V + w0) T + beta T^2 / 2, a quadratic in the flight time T."""
+    w0, beta = 4.0, 6.0 / 3600.0          # 4 m/s at departure, +6 m/s an hour
+    times = T0 - 600.0 + 1800.0 * np.arange(4)
+    lat = np.linspace(40.0, 40.9, 10)
+    lon = np.linspace(-74.6, -73.8, 9)
+    wn = np.stack([np.full((10, 9), -(w0 + beta * (t - T0))) for t in times])
+    g = GridWind(lat, lon, wn, np.zeros_like(wn), times_s=times, name="ramp")
+    m = Mission.from_degrees(ORIGIN, DEST, departure_time_s=T0)
+    r = planner.plan(m, g, "great_circle", "fixed")
+    assert r.ok, r.message
+    V = planner.config.aircraft.cruise_airspeed_mps
+    D = (geodesy.EARTH_RADIUS_M + planner.config.aircraft.cruise_altitude_m) * math.radians(ORIGIN[0] - DEST[0])
+    T = (-(V + w0) + math.sqrt((V + w0) ** 2 + 2 * beta * D)) / beta
+    assert r.summary.duration_s == pytest.approx(T, rel=1e-6)     # measured 3e-8 (collocation error)
+    used = r.details["wind_epochs_used_s"]
+    assert used == [float(t) for t in times if T0 - 1800 < t < T0 + T + 1800]
+    assert not r.details.get("warnings")
+
+
+def test_outside_the_forecast_span_warns_or_fails_per_config():
+    times = T0 + 1800.0 * np.arange(3)
+    lat = np.linspace(40.0, 40.9, 10)
+    lon = np.linspace(-74.6, -73.8, 9)
+    wn = np.stack([np.full((10, 9), -5.0 - k) for k in range(3)])
+    g = GridWind(lat, lon, wn, np.zeros_like(wn), times_s=times)
+    early = Mission.from_degrees(ORIGIN, DEST, departure_time_s=T0 - 900.0)
+    r = Planner(load_config()).plan(early, g, "wind_optimal", "fixed")
+    assert r.status == "OK" and any("outside the forecast's time span" in w for w in r.details["warnings"])
+    cfg = load_config()
+    strict = cfg.with_planner(checks=dataclasses.replace(cfg.planner.checks, outside_forecast="error"))
+    r = Planner(strict).plan(early, g, "wind_optimal", "fixed")
+    assert r.status == "WIND_COVERAGE" and "outside_forecast: error" in r.message
+    inside = Mission.from_degrees(ORIGIN, DEST, departure_time_s=T0 + 60.0)
+    assert Planner(strict).plan(inside, g, "wind_optimal", "fixed").status == "OK"
+
+
+def test_the_cruise_level_is_interpolated_linearly_in_height(planner):
+    lat = np.linspace(40.0, 40.9, 10)
+    lon = np.linspace(-74.6, -73.8, 9)
+    levels = [300.0, 600.0, 900.0]
+    wn = np.stack([np.full((10, 9), v) for v in (2.0, 8.0, 20.0)])
+    we = np.stack([np.full((10, 9), v) for v in (-3.0, 3.0, 0.0)])
+    g = GridWind(lat, lon, wn, we, levels_m=levels, valid_time_s=T0)
+    h = planner.config.aircraft.cruise_altitude_m
+    w = (h - 300.0) / 300.0
+    m = Mission.from_degrees(ORIGIN, DEST, departure_time_s=T0)
+    r = planner.plan(m, g, "wind_optimal", "fixed")
+    ref = planner.plan(m, uniform(2.0 + 6.0 * w, -3.0 + 6.0 * w), "wind_optimal", "fixed")
+    assert r.ok and r.details["wind_levels_used_m"] == [300.0, 600.0]
+    assert r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-9)
+
+
+def test_a_path_that_presses_on_the_window_edge_is_resolved_in_a_wider_window():
+    cfg = load_config()
+    narrow = cfg.with_planner(wind_window=dataclasses.replace(cfg.planner.wind_window, half_width=0.003))
+    m = Mission.from_degrees(ORIGIN, DEST)
+    g = square(paper_wind("ny"), 57)
+    wide = Planner(cfg).plan(m, g, "wind_optimal", "fixed")
+    r = Planner(narrow).plan(m, g, "wind_optimal", "fixed")
+    assert r.ok and r.details["wind_window"]["widenings"] >= 1
+    assert r.details["wind_window"]["half_width"] > 0.003
+    assert r.summary.energy_MJ == pytest.approx(wide.summary.energy_MJ, rel=1e-9)
+    stuck = cfg.with_planner(wind_window=dataclasses.replace(cfg.planner.wind_window, half_width=0.003,
+                                                             max_widenings=0))
+    r = Planner(stuck).plan(m, g, "wind_optimal", "fixed")
+    assert any("presses on the wind window's edge" in w for w in r.details["warnings"])
