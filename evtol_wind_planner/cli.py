@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 from .config import ConfigError, load_config
@@ -39,8 +40,15 @@ def parse_latlon(text: str, name: str) -> tuple[float, float]:
     return lat, lon
 
 
+class WindFile(str):
+    """A ``--wind`` argument naming a GRIB2/NetCDF file: read once the route is known (its region)."""
+
+
 def parse_wind(text: str):
-    """``calm``, ``dfw``, ``ny``, ``dfw-simulated`` or ``uniform:WN,WE`` (m/s, toward north/east)."""
+    """``calm``, ``dfw``, ``ny``, ``dfw-simulated``, ``uniform:WN,WE`` (m/s, toward north/east) or the path
+    of a GRIB2/NetCDF forecast file."""
+    if text not in WIND_NAMES and not text.startswith("uniform:") and os.path.isfile(text):
+        return WindFile(text)
     if text.startswith("uniform:"):
         try:
             wn, we = (float(v) for v in text[len("uniform:"):].split(","))
@@ -51,7 +59,8 @@ def parse_wind(text: str):
         return uniform(wn, we)
     if text in WIND_NAMES:
         return paper_wind(text)
-    raise argparse.ArgumentTypeError(f"--wind: {text!r} unknown; use one of {', '.join(WIND_NAMES)} or uniform:WN,WE")
+    raise argparse.ArgumentTypeError(f"--wind: {text!r} unknown; use one of {', '.join(WIND_NAMES)}, uniform:WN,WE "
+                                     f"or the path of a GRIB2/NetCDF file")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -63,11 +72,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan one mission and print its summary")
     p.add_argument("--origin", required=True, type=lambda s: parse_latlon(s, "--origin"), metavar="LAT,LON")
     p.add_argument("--destination", required=True, type=lambda s: parse_latlon(s, "--destination"), metavar="LAT,LON")
-    p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME",
-                   help=f"{', '.join(WIND_NAMES)} or uniform:WN,WE (m/s)")
+    p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME|FILE",
+                   help=f"{', '.join(WIND_NAMES)}, uniform:WN,WE (m/s), or a GRIB2/NetCDF forecast file (all its "
+                        f"epochs at the cruise altitude, over the route)")
+    p.add_argument("--wind-resolution-km", type=float, default=10.0, metavar="KM",
+                   help="--wind FILE: the regular lat/lon grid the file is resampled to (default 10 km)")
     p.add_argument("--mode", default="wind_optimal", choices=MODES)
     p.add_argument("--speed", default="fixed", choices=SPEEDS)
-    p.add_argument("--departure", type=float, default=0.0, metavar="EPOCH_S", help="departure time (UNIX s)")
+    p.add_argument("--departure", type=float, default=None, metavar="EPOCH_S",
+                   help="departure time (UNIX s); default 0, or the first epoch of a --wind FILE")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
 
@@ -93,19 +106,42 @@ def _finite_or_none(d: dict) -> dict:
 def cmd_plan(args, config) -> int:
     from .planner import Planner
 
-    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=args.departure)
-    result = Planner(config).plan(mission, args.wind, args.mode, args.speed)
+    wind, departure = args.wind, args.departure
+    if isinstance(wind, WindFile):
+        wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km)
+        if departure is None:
+            departure = float(wind.epochs_s[0]) if wind.epochs_s is not None else 0.0
+    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0)
+    result = Planner(config).plan(mission, wind, args.mode, args.speed)
     summary = _finite_or_none(result.summary_dict())
+    forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
+                if result.details.get(k)}
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
             json.dump(result.trajectory.as_dict(), fh)
     if args.json:
-        print(json.dumps(summary, default=_json_default))
+        print(json.dumps({**summary, **forecast}, default=_json_default))
     else:
         print(f"{result.status}: {result.message}")
-        for k, v in summary.items():
+        for k, v in {**summary, **forecast}.items():
             print(f"  {k:>14}: {v}")
     return 0 if result.ok else 1
+
+
+def forecast_over_route(path: str, origin_deg, destination_deg, config, resolution_km: float):
+    """The file's gridded field - every epoch, at the cruise altitude - over the route's bounding box and
+    a margin of half the route length (at least 20 km) on every side."""
+    from .geodesy import EARTH_RADIUS_M
+    from .weather.forecast import read_forecast
+
+    lat0, lat1 = sorted((origin_deg[0], destination_deg[0]))
+    lon0, lon1 = sorted((origin_deg[1], destination_deg[1]))
+    route_m = Mission.from_degrees(origin_deg, destination_deg).distance_m(config.aircraft.cruise_altitude_m)
+    pad = max(20_000.0, 0.5 * route_m)
+    dlat = math.degrees(pad / EARTH_RADIUS_M)
+    dlon = math.degrees(pad / (EARTH_RADIUS_M * math.cos(math.radians(0.5 * (lat0 + lat1)))))
+    return read_forecast(path, (lat0 - dlat, lat1 + dlat, lon0 - dlon, lon1 + dlon),
+                         (config.aircraft.cruise_altitude_m,), resolution_km)
 
 
 def main(argv=None) -> int:

@@ -3,7 +3,10 @@
 The field is one of the paper's (``dfw``, ``ny``, ``dfw-simulated``), ``calm`` or ``uniform``
 (``uniform_wind_north_mps``/``uniform_wind_east_mps``), sampled on a square grid (``grid_spacing_m``,
 ``grid_extent_m``, centred on ``center_lat_deg``/``center_lon_deg``; NaN = the field's default centre, see
-:mod:`.wind_grid`). Latched (reliable, transient local, depth 1), so late joiners get it; republished on
+:mod:`.wind_grid`) - or, with ``file`` set, a GRIB2/NetCDF forecast: every epoch, at the altitudes
+``levels`` (m MSL), over ``region`` (lat0, lat1, lon0, lon1 deg; NaN = a ``grid_extent_m`` square about the
+centre, the data's centre when ``center_*`` is NaN), resampled every ``grid_spacing_m``, as one 4-D cloud
+(``time`` and ``altitude`` point fields, :mod:`msg_adapters.wind_cloud`). Latched (reliable, transient local, depth 1), so late joiners get it; republished on
 every accepted parameter change. ``header.stamp`` = ``valid_time_s`` (0: none).
 """
 
@@ -35,6 +38,9 @@ PARAMS = {
     "altitude_m": (487.68, "altitude of the layer (m above MSL), published in the altitude field"),
     "valid_time_s": (0.0, "valid time (epoch s) stamped on the cloud; 0 = none"),
     "point_type": ("float64", "point field type: float64 | float32"),
+    "file": ("", "a GRIB2/NetCDF forecast file to publish (every epoch; empty = the field parameter)"),
+    "region": ([math.nan] * 4, "file: lat0, lat1, lon0, lon1 (deg); NaN = a grid_extent_m square about the centre"),
+    "levels": ([487.68], "file: altitudes (m MSL) to publish; more than one gives a multi-level cloud"),
 }
 
 
@@ -42,6 +48,8 @@ def build_cloud(p: dict) -> PointCloud2:
     """The cloud for a parameter set; raises WindError / AdapterError with the reason."""
     if p["point_type"] not in ("float64", "float32"):
         raise WindError(f"point_type: {p['point_type']!r}; float64 or float32")
+    if p["file"]:
+        return grid_to_cloud(file_grid(p), p["point_type"])
     if p["field"] not in FIELDS:
         raise WindError(f"field: {p['field']!r} unknown; one of {list(FIELDS)}")
     la, lo = p["center_lat_deg"], p["center_lon_deg"]
@@ -53,6 +61,27 @@ def build_cloud(p: dict) -> PointCloud2:
     if grid.lat_deg.size > 201:
         raise WindError(f"grid: {grid.lat_deg.size} x {grid.lon_deg.size} samples; at most 201 per axis")
     return grid_to_cloud(grid, p["point_type"], altitude_m=p["altitude_m"])
+
+
+def file_grid(p: dict):
+    """The forecast of ``p["file"]`` as a GridWind (every epoch, the ``levels``, the ``region``)."""
+    from evtol_wind_planner.weather.forecast import read_forecast, region_around
+
+    region = [float(v) for v in p["region"]]
+    if len(region) != 4:
+        raise WindError(f"region: {region!r}; lat0, lat1, lon0, lon1 in degrees (NaN = about the centre)")
+    half = 0.5 * p["grid_extent_m"]
+    if any(math.isnan(v) for v in region):
+        la, lo = p["center_lat_deg"], p["center_lon_deg"]
+        box = None if math.isnan(la) or math.isnan(lo) else region_around((la, lo), half)
+    else:
+        box, half = tuple(region), None
+    grid = read_forecast(p["file"], box, [float(z) for z in p["levels"]], p["grid_spacing_m"] / 1000.0,
+                         half_size_m=half if box is None else None, name=p["file"])
+    if grid.lat_deg.size > 201 or grid.lon_deg.size > 201:
+        raise WindError(f"grid: {grid.lat_deg.size} x {grid.lon_deg.size} samples; at most 201 per axis "
+                        f"(a smaller region or a coarser grid_spacing_m)")
+    return grid
 
 
 class WindFieldNode(Node):
@@ -70,8 +99,9 @@ class WindFieldNode(Node):
 
     def _summary(self) -> str:
         p = self._params
-        return (f"publishing {p['field']} on a {self._cloud.height}x{self._cloud.width} grid "
-                f"({p['grid_spacing_m']:g} m spacing, {p['point_type']})")
+        what = p["file"] or p["field"]
+        return (f"publishing {what}: {self._cloud.height * self._cloud.width} points "
+                f"({self._cloud.height}x{self._cloud.width}, {p['grid_spacing_m']:g} m spacing, {p['point_type']})")
 
     def _on_set(self, params) -> SetParametersResult:
         new = dict(self._params)
