@@ -210,6 +210,84 @@ def bench_idle_gaps(planner, repeat, gaps_s=(0.0, 0.02, 0.1)):
     return out
 
 
+GRID_SIZES = (13, 57, 201)
+
+
+def ny_square_grid(n, half_km=70.0, centre=(40.45, -74.176071), name=None):
+    """The NY field of eqs. 26-27 sampled on an n x n grid over a 140 km square about the headwind route."""
+    from evtol_wind_planner.wind import GridWind, paper_wind
+
+    d = half_km / 111.2
+    c = math.cos(math.radians(centre[0]))
+    return GridWind.sample(paper_wind("ny"), np.linspace(centre[0] - d, centre[0] + d, n),
+                           np.linspace(centre[1] - d / c, centre[1] + d / c, n), name=name or f"ny-{n}x{n}")
+
+
+def bench_grids(planner, repeat, rng):
+    """Gridded winds (issue 10): the first plan on each new grid shape and the cached plan, next to the
+    analytic field in the same run (plans interleaved, so both see the same machine load)."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    first, cached, energy = {}, {"analytic": {}}, {}
+    for n in GRID_SIZES:
+        key = f"{n}x{n}"
+        first[key], cached[key], energy[key] = {}, {}, {}
+        for speed in ("fixed", "free"):
+            g = ny_square_grid(n, name=f"ny-{n}-{speed}")   # a new field object: its spline fitted in the plan
+            m0 = jittered_missions(1, rng)[0]
+            t = time.perf_counter()
+            r = planner.plan(m0, g, "wind_optimal", speed)
+            first[key][speed] = time.perf_counter() - t
+            assert r.ok, r.message
+            ref = planner.plan(m0, ny, "wind_optimal", speed)
+            energy[key][speed] = r.summary.energy_MJ / ref.summary.energy_MJ - 1
+            tg, ta = [], []
+            for m in jittered_missions(repeat, rng):
+                t = time.perf_counter()
+                r = planner.plan(m, g, "wind_optimal", speed)
+                tg.append(time.perf_counter() - t)
+                assert r.ok, r.message
+                t = time.perf_counter()
+                planner.plan(m, ny, "wind_optimal", speed)
+                ta.append(time.perf_counter() - t)
+            cached[key][speed] = float(np.median(tg)) * 1e3
+            cached["analytic"].setdefault(speed, []).extend(ta)
+    cached["analytic"] = {k: float(np.median(v)) * 1e3 for k, v in cached["analytic"].items()}
+    return first, cached, energy
+
+
+def bench_cloud_unpack(repeat, n=201, n_epochs=6):
+    """(ms to unpack a n x n x n_epochs wind_field cloud in the product's layout, ms shuffled), or None
+    without the ROS message packages."""
+    try:
+        from msg_adapters.wind_cloud import cloud_to_grid, grid_to_cloud
+    except ImportError:
+        return None
+    from evtol_wind_planner.wind import GridWind
+
+    g0 = ny_square_grid(n)
+    t0 = 1.7e9
+    g = GridWind(g0.lat_deg, g0.lon_deg, np.stack([g0.wind_north_mps[0] * (1 + 0.1 * k) for k in range(n_epochs)]),
+                 np.stack([g0.wind_east_mps[0]] * n_epochs), times_s=t0 + 3600.0 * np.arange(n_epochs))
+    out = []
+    for shuffle in (False, True):
+        m = grid_to_cloud(g, "float32")
+        if shuffle:  # the same points in a random order (rows of the organized cloud and points within)
+            step = m.point_step
+            pts = np.frombuffer(bytes(m.data), np.uint8).reshape(-1, step)
+            m.data = pts[np.random.default_rng(0).permutation(pts.shape[0])].tobytes()
+            m.height, m.width, m.row_step = 1, pts.shape[0], pts.shape[0] * step
+        ts = []
+        for _ in range(max(5, repeat // 3)):
+            t = time.perf_counter()
+            back = cloud_to_grid(m)
+            ts.append(time.perf_counter() - t)
+        assert back.shape == g.shape
+        out.append(float(np.median(ts)) * 1e3)
+    return out
+
+
 def bench_node_latency(repeat):
     """(latencies ms, the planner's reported IPOPT times ms), or None without the ROS shell."""
     try:
@@ -219,22 +297,41 @@ def bench_node_latency(repeat):
     return node_latency(repeat)
 
 
+def grid_only(planner, args, rng, log) -> int:
+    g_first, g_cached, g_energy = bench_grids(planner, max(5, args.repeat // 3), rng)
+    unpack = bench_cloud_unpack(args.repeat)
+    for speed in ("fixed", "free"):
+        a = g_cached["analytic"][speed]
+        log(f"[speed={speed}] cached plan, analytic {a:.2f} ms; " + ", ".join(
+            f"{k}: {g_cached[k][speed]:.2f} ms ({g_cached[k][speed] / a:.2f}x), first {g_first[k][speed]:.3f} s, "
+            f"energy {g_energy[k][speed]:+.1e}" for k in g_first))
+    if unpack:
+        log(f"cloud 201x201x6 unpack: {unpack[0]:.1f} ms, shuffled {unpack[1]:.1f} ms")
+    if args.json:
+        print(json.dumps({"grid_plan_ms": g_cached, "grid_first_plan_s": g_first, "grid_energy_rel": g_energy,
+                          "cloud_unpack_ms": unpack[0] if unpack else None,
+                          "cloud_unpack_shuffled_ms": unpack[1] if unpack else None}))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--skip-study", action="store_true")
     ap.add_argument("--skip-node", action="store_true")
+    ap.add_argument("--grid-only", action="store_true", help="only the gridded-wind and cloud figures (issue 10)")
     args = ap.parse_args(argv)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     firsts = []
-    for _ in range(3):
+    for _ in range(0 if args.grid_only else 3):
         out = subprocess.run([sys.executable, "-c", FIRST_PLAN_SNIPPET], capture_output=True, text=True, check=True,
                              env={**os.environ, "PYTHONWARNINGS": "ignore"})
         firsts.append(float(out.stdout.strip().splitlines()[-1]))
-    log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(firsts):.3f} s  "
-        f"[{min(firsts):.3f} - {max(firsts):.3f}]")
+    if firsts:
+        log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(firsts):.3f} s  "
+            f"[{min(firsts):.3f} - {max(firsts):.3f}]")
 
     from evtol_wind_planner.config import load_config
     from evtol_wind_planner.mission import Mission
@@ -244,6 +341,8 @@ def main(argv=None) -> int:
     config = load_config()
     rng = np.random.default_rng(0)
     planner = Planner(config)
+    if args.grid_only:
+        return grid_only(planner, args, rng, log)
     fixed = bench_cached_and_warm(planner, args.repeat, "fixed", rng)
     free = bench_cached_and_warm(planner, args.repeat, "free", rng)
     N = config.planner.transcription.segments
@@ -268,6 +367,22 @@ def main(argv=None) -> int:
     med, slope = bench_scaling(config, Ns, max(5, args.repeat // 3))
     log("plan time vs mesh: " + ", ".join(f"N={n}: {t * 1e3:.1f} ms" for n, t in zip(Ns, med))
         + f"  -> exponent {slope:.2f}")
+
+    g_first, g_cached, g_energy = bench_grids(planner, max(5, args.repeat // 3), rng)
+    for speed in ("fixed", "free"):
+        a = g_cached["analytic"][speed]
+        log(f"[speed={speed}] gridded NY field (eqs. 26-27 sampled over 140 km), cached plan vs the analytic "
+            f"field's {a:.2f} ms in the same run: " + ", ".join(
+                f"{k}: {g_cached[k][speed]:.2f} ms ({g_cached[k][speed] / a:.2f}x)" for k in g_first))
+        log(f"[speed={speed}]   first plan on a new grid shape: " + ", ".join(
+            f"{k}: {g_first[k][speed]:.3f} s" for k in g_first) + "; energy - analytic: " + ", ".join(
+            f"{k}: {g_energy[k][speed]:+.1e}" for k in g_first))
+    unpack = bench_cloud_unpack(args.repeat)
+    if unpack is None:
+        log("cloud unpack: not measured (no ROS message packages)")
+    else:
+        log(f"wind_field cloud 201x201x6 epochs (float32) -> GridWind: {unpack[0]:.1f} ms; points shuffled: "
+            f"{unpack[1]:.1f} ms")
 
     study = None
     if not args.skip_study:
@@ -316,6 +431,13 @@ def main(argv=None) -> int:
             "iterations": {"cached": float(np.median(fixed[3])), "warm": float(np.median(fixed[4])),
                            "cached_free": float(np.median(free[3])), "warm_free": float(np.median(free[4]))},
             "energy_error_rel": e,
+            # issue 10: by grid size ("13x13", ...; "analytic" = the same route in the analytic field, same
+            # run) and speed
+            "grid_plan_ms": g_cached,
+            "grid_first_plan_s": g_first,
+            "grid_energy_rel": g_energy,
+            "cloud_unpack_ms": unpack[0] if unpack else None,
+            "cloud_unpack_shuffled_ms": unpack[1] if unpack else None,
             "mesh_nodes": N,
         }))
     return 0
