@@ -197,8 +197,8 @@ class ChecksConfig:
 class WindWindowConfig:
     """The route-aligned window through which the NLP sees a gridded wind (:mod:`..wind_window`)."""
 
-    along_points: int = _spec(lambda v: 5 <= v <= 64, "an integer in [5, 64]", default=12)
-    cross_points: int = _spec(lambda v: 5 <= v <= 64, "an integer in [5, 64]", default=7)
+    along_points: int = _spec(lambda v: 4 <= v <= 64, "an integer in [4, 64]", default=12)
+    cross_points: int = _spec(lambda v: 4 <= v <= 64, "an integer in [4, 64]", default=7)
     min_epochs: int = _spec(lambda v: 1 <= v <= 16, "an integer in [1, 16]", default=2)
     along_margin: float = _spec(default=0.1)
     half_width: float = _spec(default=0.25)

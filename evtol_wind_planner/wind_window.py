@@ -146,8 +146,8 @@ class RouteWindow(WindField):
     def __init__(self, n_a: int, n_c: int, n_k: int, params: np.ndarray | None = None,
                  geometry: WindowGeometry | None = None, source: GridWind | None = None,
                  truncated_power: bool = True):
-        if n_a < 5 or n_c < 5 or n_k < 1:
-            raise ValueError(f"window size {n_a} x {n_c} x {n_k}: need >= 5 x 5 coefficients and >= 1 epoch")
+        if n_a < 4 or n_c < 4 or n_k < 1:
+            raise ValueError(f"window size {n_a} x {n_c} x {n_k}: need >= 4 x 4 coefficients and >= 1 epoch")
         self.n_a, self.n_c, self.n_k = int(n_a), int(n_c), int(n_k)
         # coefficients in the truncated-power basis (the route window: few coefficients, cheap basis) or
         # in the B-spline basis (a crop of a grid's own spline: many coefficients, well conditioned)
@@ -268,8 +268,8 @@ def route_window(source: GridWind, mission, span_s: float, along_points: int, cr
     return RouteWindow(na, nc, nk, params, g, source)
 
 
-def grid_crop(source: GridWind, lat_rad, lon_rad, t0_s: float, t1_s: float, round_to: int = 8,
-              margin_cells: int = 3) -> RouteWindow | None:
+def grid_crop(source: GridWind, lat_rad, lon_rad, t0_s: float, t1_s: float, round_to: int = 4,
+              margin_cells: int = 1) -> RouteWindow | None:
     """The *original* field where a path (rad) goes, as a pure-SX window on the grid's own axes.
 
     A block of :attr:`GridWind.uniform_coefficients` covering the path's bounding box (plus
