@@ -27,7 +27,7 @@ re-solved in a wider window (:meth:`RouteWindow.outgrown`, used by the planner).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import casadi as ca
