@@ -307,11 +307,28 @@ def grid_only(planner, args, rng, log) -> int:
             f"energy {g_energy[k][speed]:+.1e}" for k in g_first))
     if unpack:
         log(f"cloud 201x201x6 unpack: {unpack[0]:.1f} ms, shuffled {unpack[1]:.1f} ms")
+    gnode = None if args.skip_node else bench_grid_node_latency(max(5, args.repeat // 3))
+    grid_latency = None
+    if gnode is not None:
+        lat, fig = gnode
+        grid_latency = float(np.median(lat))
+        log(f"node latency in a 201x201 wind_field: {grid_latency:.2f} ms (the node's plan "
+            f"{np.median(fig['plan_time_ms']):.2f} ms)")
     if args.json:
         print(json.dumps({"grid_plan_ms": g_cached, "grid_first_plan_s": g_first, "grid_energy_rel": g_energy,
+                          "grid_node_latency_ms": grid_latency,
                           "cloud_unpack_ms": unpack[0] if unpack else None,
                           "cloud_unpack_shuffled_ms": unpack[1] if unpack else None}))
     return 0
+
+
+def bench_grid_node_latency(repeat):
+    """(latencies ms, the planner's report figures) of requests in a 201 x 201 wind_field, or None."""
+    try:
+        from evtol_wind_planner.nodes.bench import grid_node_latency
+    except ImportError:
+        return None
+    return grid_node_latency(repeat)
 
 
 def main(argv=None) -> int:
@@ -384,6 +401,15 @@ def main(argv=None) -> int:
         log(f"wind_field cloud 201x201x6 epochs (float32) -> GridWind: {unpack[0]:.1f} ms; points shuffled: "
             f"{unpack[1]:.1f} ms")
 
+    grid_latency = None
+    gnode = None if args.skip_node else bench_grid_node_latency(max(5, args.repeat // 3))
+    if gnode is not None:
+        lat, fig = gnode
+        grid_latency = float(np.median(lat))
+        over = np.asarray(lat) - np.asarray(fig["plan_time_ms"])
+        log(f"node latency, requests in a 201x201 wind_field cloud: {grid_latency:.2f} ms, the node's plan "
+            f"{np.median(fig['plan_time_ms']):.2f} ms, latency - plan {np.median(over):.2f} ms")
+
     study = None
     if not args.skip_study:
         rate, steady, ok = bench_study(config)
@@ -438,6 +464,7 @@ def main(argv=None) -> int:
             "grid_energy_rel": g_energy,
             "cloud_unpack_ms": unpack[0] if unpack else None,
             "cloud_unpack_shuffled_ms": unpack[1] if unpack else None,
+            "grid_node_latency_ms": grid_latency,
             "mesh_nodes": N,
         }))
     return 0

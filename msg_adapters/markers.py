@@ -44,6 +44,7 @@ def plan_markers(result, wind: WindField, origin, altitude_m: float, stamp_s: fl
     line.points = [p.pose.position for p in path.poses]
     out.markers.append(line)
     tr = result.trajectory
+    wind = wind.at_altitude(altitude_m)   # a multi-level forecast: the level the plan flew
     la, lo, wn, we = _wind_samples(wind, tr.lat_rad, tr.lon_rad, float(tr.t_s[0]))
     e, n, u = geodesy.enu_from_geodetic(la, lo, np.full(la.shape, altitude_m), *origin)
     speed = np.hypot(wn, we)

@@ -31,10 +31,11 @@ from .harness import Probe, start_nodes, stop_nodes
 ORIGIN, DEST = (40.703869, -74.176071), (40.203523, -74.176071)
 
 
-def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float], dict[str, list[float]]]:
+def node_latency(repeat: int = 30, timeout_s: float = 120.0, wind_cloud=None) -> tuple[list[float], dict[str, list[float]]]:
     """(latencies_ms to ``~/path``, per-request figures in ms: the planner's own report keys
     ``solve_time_ms``, ``plan_time_ms``, ``queue_wait_ms``, ``publish_ms``, and ``geodetic_ms``, the
-    latency to ``~/path_geodetic``) over ``repeat`` requests."""
+    latency to ``~/path_geodetic``) over ``repeat`` requests. ``wind_cloud``: a ``wind_field`` PointCloud2
+    published (latched) first; the requests are timed once the planner's reports say it plans in it."""
     domain = 150 + os.getpid() % 50
     procs = start_nodes(domain, FsPath(tempfile.mkdtemp(prefix="evtol_bench_")),
                         {"planner_node": {"default_wind": "ny"}}, names=("planner_node",))
@@ -79,9 +80,17 @@ def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float
         for topic in arrivals:
             probe.wait(lambda t=topic: probe.node.count_publishers(f"/wind_optimal_planner/{t}") >= 1, timeout_s,
                        f"the planner's {topic} publisher")
+        warmup = 2
+        if wind_cloud is not None:
+            from sensor_msgs.msg import PointCloud2
+
+            wind_pub = probe.node.create_publisher(PointCloud2, "wind_field", latched)
+            probe.wait_matched(wind_pub, 1, timeout_s, "the planner on wind_field")
+            wind_pub.publish(wind_cloud)
+            warmup = 4   # the first plans in the new field build its re-simulator and fit its spline
         rng = np.random.default_rng(1)
         latencies, figures = [], {k: [] for k in (*keys, "geodetic_ms")}
-        for k in range(repeat + 2):  # the first two warm up the DDS path
+        for k in range(repeat + warmup):  # the first ones warm up the DDS path (and the field)
             rid = f"{k + 1}.000000000"
             m = Mission.from_degrees((ORIGIN[0] + rng.uniform(-0.01, 0.01), ORIGIN[1]),
                                      (DEST[0] + rng.uniform(-0.01, 0.01), DEST[1]), request_id=rid)
@@ -90,7 +99,10 @@ def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float
             pub.publish(msg)
             probe.wait(lambda r=rid: all(r in a for a in arrivals.values()) and r in reported, timeout_s,
                        f"the paths and the report of request {rid}")
-            if k >= 2:
+            if wind_cloud is not None and k == warmup - 1 and not str(reported[rid].get("wind_source", "")).startswith(
+                    "wind_field"):
+                raise RuntimeError(f"the planner did not take the wind_field cloud: {reported[rid].get('wind_source')}")
+            if k >= warmup:
                 latencies.append((arrivals["path"][rid] - t) * 1e3)
                 figures["geodetic_ms"].append((arrivals["path_geodetic"][rid] - t) * 1e3)
                 for key in keys:  # a value the planner did not set (e.g. baseline mode has no plan_time_ms)
@@ -100,6 +112,18 @@ def node_latency(repeat: int = 30, timeout_s: float = 120.0) -> tuple[list[float
     finally:
         probe.close()
         stop_nodes(procs)
+
+
+def grid_node_latency(repeat: int = 30, n: int = 201) -> tuple[list[float], dict[str, list[float]]]:
+    """:func:`node_latency` with the NY field (eqs. 26-27) sampled on an n x n grid over a 140 km square,
+    published as the ``wind_field`` cloud (issue 10's ``grid_node_latency_ms``)."""
+    from evtol_wind_planner.wind import GridWind, paper_wind
+    from msg_adapters.wind_cloud import grid_to_cloud
+
+    d, c = 70.0 / 111.2, math.cos(math.radians(40.45))
+    g = GridWind.sample(paper_wind("ny"), np.linspace(40.45 - d, 40.45 + d, n),
+                        np.linspace(-74.176071 - d / c, -74.176071 + d / c, n), name=f"ny-{n}x{n}")
+    return node_latency(repeat, wind_cloud=grid_to_cloud(g, "float32"))
 
 
 def node_latency_ms(repeat: int = 30) -> list[float]:

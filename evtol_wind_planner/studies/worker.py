@@ -34,7 +34,8 @@ def wind_payload(w: WindField) -> dict:
              "region_rad": None if w.region_rad is None else [float(x) for x in w.region_rad]}
     elif isinstance(w, GridWind):
         p = {"kind": "grid", "lat_deg": w.lat_deg, "lon_deg": w.lon_deg, "wn": w.wind_north_mps,
-             "we": w.wind_east_mps, "times_s": w.times_s, "valid_time_s": w.valid_time_s, "name": w.name}
+             "we": w.wind_east_mps, "times_s": w.times_s, "valid_time_s": w.valid_time_s, "name": w.name,
+             "levels_m": w.levels_m}
     else:
         raise TypeError(f"cannot ship a {type(w).__name__} to workers")
     h = hashlib.sha1(repr(p["kind"]).encode())
@@ -55,7 +56,7 @@ def wind_from_payload(p: dict) -> WindField:
             if wn.shape[0] == 1:
                 wn, we = wn[0], we[0]
             w = GridWind(p["lat_deg"], p["lon_deg"], wn, we, times_s=p["times_s"], valid_time_s=p["valid_time_s"],
-                         name=p["name"])
+                         name=p["name"], levels_m=p.get("levels_m"))
         _STATE["winds"] = {p["key"]: w}  # keep one: a study uses one wind
     return w
 
