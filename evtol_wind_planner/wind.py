@@ -487,15 +487,20 @@ class GridWind(WindField):
                     0, n_lon - 1)
         return BSpline.design_matrix(i, t1, k1), BSpline.design_matrix(j, t2, k2)
 
-    def slice_mps(self, epoch: int, lat_rad, lon_rad):
-        """(W_N, W_E) of epoch ``epoch`` at points (1-D arrays, rad), from the same spline as the NLP's
-        (evaluated locally in its uniform B-spline form: 16 coefficients a point)."""
+    def slice_mps(self, epoch, lat_rad, lon_rad):
+        """(W_N, W_E) of epoch ``epoch`` (an index, or one per point) at points (1-D arrays, rad), from the
+        same spline as the NLP's (evaluated locally in its uniform B-spline form: 16 coefficients a point)."""
         lat_rad, lon_rad = np.asarray(lat_rad, float).ravel(), np.asarray(lon_rad, float).ravel()
         D = self.uniform_coefficients
         if D is None:  # an axis of < 4 points: the lower-degree spline through scipy's design matrices
             Bi, Bj = self._design(lat_rad, lon_rad)
-            c = self._coefs[:, epoch]
-            return tuple(np.asarray(Bj.multiply(Bi @ c[q]).sum(axis=1)).ravel() for q in (0, 1))
+            ks = np.broadcast_to(np.asarray(epoch, int), lat_rad.shape)
+            out = np.zeros((2, lat_rad.size))
+            for k in np.unique(ks):
+                sel = ks == k
+                for q in (0, 1):
+                    out[q, sel] = np.asarray(Bj.multiply(Bi @ self._coefs[q, k]).sum(axis=1)).ravel()[sel]
+            return out[0], out[1]
         idx, wts = [], []
         for x, x0, dx, n in ((lat_rad, self.lat_deg[0], self.lat_deg[1] - self.lat_deg[0], self.shape[1]),
                              (lon_rad, self.lon_deg[0], self.lon_deg[1] - self.lon_deg[0], self.shape[2])):
@@ -503,29 +508,68 @@ class GridWind(WindField):
             i = np.minimum(np.floor(u), n - 2).astype(int)
             f = u - i
             g = 1 - f
+            f3, g3 = f * f * f, g * g * g
             idx.append(i[:, None] + np.arange(4))
-            wts.append(np.column_stack([g ** 3, 3 * f ** 3 - 6 * f ** 2 + 4, 3 * g ** 3 - 6 * g ** 2 + 4, f ** 3]) / 6)
+            wts.append(np.stack([g3, 3 * f3 - 6 * f * f + 4, 3 * g3 - 6 * g * g + 4, f3], axis=1) * (1 / 6))
+        k = np.broadcast_to(np.asarray(epoch, int), lat_rad.shape)[:, None, None]
         rows, cols = idx[0][:, :, None], idx[1][:, None, :]
         w = wts[0][:, :, None] * wts[1][:, None, :]
-        return tuple((D[q, epoch][rows, cols] * w).sum(axis=(1, 2)) for q in (0, 1))
+        c = D[:, k, rows, cols]                                     # (2, points, 4, 4)
+        v = (c * w).sum(axis=(2, 3))
+        return v[0], v[1]
+
+    @cached_property
+    def _scalar_axes(self):
+        return tuple((math.radians(ax[0]), math.radians(ax[1] - ax[0]), ax.size) for ax in (self.lat_deg, self.lon_deg))
+
+    def _point_mps(self, lat: float, lon: float, t: float) -> tuple[float, float]:
+        """:meth:`wind_mps` at one point, in plain Python (the same local uniform B-spline evaluation)."""
+        D = self.uniform_coefficients
+        ij, ws = [], []
+        for x, (x0, dx, n) in zip((lat, lon), self._scalar_axes):
+            u = min(max((x - x0) / dx, 0.0), n - 1.0)
+            i = min(int(math.floor(u)), n - 2)
+            f = u - i
+            g = 1.0 - f
+            ij.append(i)
+            ws.append(((g * g * g) / 6, (3 * f * f * f - 6 * f * f + 4) / 6, (3 * g * g * g - 6 * g * g + 4) / 6,
+                       (f * f * f) / 6))
+        if self.n_time == 1:
+            ks, kw = (0,), (1.0,)
+        else:
+            s = min(max((t - self.times_s[0]) / (self.times_s[1] - self.times_s[0]), 0.0), self.n_time - 1.0)
+            k0 = min(int(math.floor(s)), self.n_time - 2)
+            ks, kw = (k0, k0 + 1), (1.0 - (s - k0), s - k0)
+        (i, j), (wa, wb) = ij, ws
+        out = []
+        for q in (0, 1):
+            acc = 0.0
+            for k, wk in zip(ks, kw):
+                if wk == 0.0:
+                    continue
+                block = D[q, k, i:i + 4, j:j + 4].tolist()
+                acc += wk * sum(wa[r] * sum(wb[c] * block[r][c] for c in range(4)) for r in range(4))
+            out.append(acc)
+        return out[0], out[1]
 
     def wind_mps(self, lat, lon, t_s=0.0):
         self._flat()
         lat, lon, t = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float), np.asarray(t_s, float))
         shape = lat.shape
         la, lo, tt = lat.ravel(), lon.ravel(), t.ravel()
+        if la.size == 1 and self.uniform_coefficients is not None:  # one point (an ODE step): no array overhead
+            wn, we = self._point_mps(float(la[0]), float(lo[0]), float(tt[0]))
+            return np.full(shape, wn), np.full(shape, we)
         if self.n_time == 1:
             wn, we = self.slice_mps(0, la, lo)
             return wn.reshape(shape), we.reshape(shape)
+        # linear in time between the bracketing epochs, held beyond the ends: both epochs in one gather
         s = np.clip((tt - self.times_s[0]) / (self.times_s[1] - self.times_s[0]), 0, self.n_time - 1)
-        wn, we = np.zeros(la.size), np.zeros(la.size)
-        for k in np.unique(np.concatenate([np.floor(s), np.ceil(s)])).astype(int):
-            w = np.maximum(0.0, 1 - np.abs(s - k))
-            if np.any(w > 0):
-                a, b = self.slice_mps(k, la, lo)
-                wn += w * a
-                we += w * b
-        return wn.reshape(shape), we.reshape(shape)
+        k0 = np.minimum(np.floor(s), self.n_time - 2).astype(int)
+        f = s - k0
+        wn, we = self.slice_mps(np.concatenate([k0, k0 + 1]), np.tile(la, 2), np.tile(lo, 2))
+        n = la.size
+        return (((1 - f) * wn[:n] + f * wn[n:]).reshape(shape), ((1 - f) * we[:n] + f * we[n:]).reshape(shape))
 
     def bounds_rad(self):
         return (np.radians(self.lat_deg[0]), np.radians(self.lat_deg[-1]),
