@@ -268,14 +268,23 @@ def route_window(source: GridWind, mission, span_s: float, along_points: int, cr
     return RouteWindow(na, nc, nk, params, g, source)
 
 
+def _bucket(m: int, smallest: int) -> int:
+    """The block size for ``m`` coefficients: ``smallest`` x 2^k or x 1.5 x 2^k (8, 12, 16, 24, 32, 48, ... for
+    4): jittered routes land in the same few shapes, so the re-simulator (built per shape) is reused."""
+    size = 2 * smallest
+    while size < m:
+        size = size * 3 // 2 if (size & (size - 1)) == 0 else size * 4 // 3
+    return size
+
+
 def grid_crop(source: GridWind, lat_rad, lon_rad, t0_s: float, t1_s: float, round_to: int = 4,
               margin_cells: int = 1) -> RouteWindow | None:
     """The *original* field where a path (rad) goes, as a pure-SX window on the grid's own axes.
 
     A block of :attr:`GridWind.uniform_coefficients` covering the path's bounding box (plus
     ``margin_cells``) and the epochs bracketing [t0, t1]: it evaluates to the source's spline there (to
-    rounding), at a cost that depends on the block, not on the grid. The block's shape is rounded up to a
-    multiple of ``round_to`` (few shapes, few re-simulators built). None when the grid has an axis of
+    rounding), at a cost that depends on the block, not on the grid. The block's shape is rounded up
+    (:func:`_bucket`: few shapes, few re-simulators built). None when the grid has an axis of
     fewer than 4 points."""
     D = source.uniform_coefficients
     if D is None:
@@ -289,7 +298,7 @@ def grid_crop(source: GridWind, lat_rad, lon_rad, t0_s: float, t1_s: float, roun
                                            (np.min(lon_rad), np.max(lon_rad), lon0, dlon, n_lon, 1)):
         u_lo = np.clip(math.floor((lo_rad - x0) / dx) - margin_cells, 0, n - 1)
         u_hi = np.clip(math.ceil((hi_rad - x0) / dx) + margin_cells, 0, n - 1)
-        m = min(n + 2, int(math.ceil((u_hi - u_lo + 3) / round_to) * round_to))   # complete on [r0, r0 + m - 3]
+        m = min(n + 2, _bucket(u_hi - u_lo + 3, round_to))   # complete on [r0, r0 + m - 3]
         r0 = int(np.clip(u_lo, 0, n + 2 - m))
         start.append((r0, m))
         a = [0.0, 0.0, 1.0 - r0 - x0 / dx]
