@@ -11,11 +11,11 @@ import math
 import os
 import sys
 
+from .airspace import Airspace, AirspaceError
 from .config import ConfigError, load_config
 from .mission import MODES, SPEEDS, Mission, MissionError
-from .wind import PAPER_WINDS, WindError, paper_wind, uniform
-
-WIND_NAMES = ("calm", *PAPER_WINDS)
+from .studies.cli import add_subcommands
+from .wind import WIND_NAMES, WindError, paper_wind, uniform
 
 
 class _Parser(argparse.ArgumentParser):
@@ -83,13 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="departure time (UNIX s); default 0, or the first epoch of a --wind FILE")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
+    p.add_argument("--airspace", metavar="FILE", help="keep-out zones: a GeoJSON FeatureCollection (README 'Airspace')")
 
-    try:  # the studies extension adds wind-analyze, study, reproduce
-        from .studies.cli import add_subcommands
-    except ImportError:
-        pass
-    else:
-        add_subcommands(sub)
+    add_subcommands(sub)  # wind-analyze, study, reproduce
     return ap
 
 
@@ -103,6 +99,18 @@ def _finite_or_none(d: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
 
 
+def airspace_summary(result) -> dict:
+    """The airspace keys of a result: zones considered (0 without an airspace), the closest approach to an
+    active zone along the re-simulated path (m; negative inside; None without one), and the candidates."""
+    d = result.details
+    out = {"zones_considered": int(d.get("zones_considered", 0)), "min_zone_clearance_m": d.get("min_zone_clearance_m")}
+    if "airspace_candidates" in d:
+        num = lambda v: float(v) if math.isfinite(v) else None  # noqa: E731
+        out["airspace_candidates"] = [{k: (num(v) if k in ("energy_MJ", "path_length_m") else v) for k, v in c.items()}
+                                      for c in d["airspace_candidates"]]
+    return out
+
+
 def cmd_plan(args, config) -> int:
     from .planner import Planner
 
@@ -112,8 +120,9 @@ def cmd_plan(args, config) -> int:
         if departure is None:
             departure = float(wind.epochs_s[0]) if wind.epochs_s is not None else 0.0
     mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0)
-    result = Planner(config).plan(mission, wind, args.mode, args.speed)
-    summary = _finite_or_none(result.summary_dict())
+    airspace = Airspace.load(args.airspace) if args.airspace else None
+    result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace)
+    summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
                 if result.details.get(k)}
     if args.trajectory and result.trajectory is not None:
@@ -124,6 +133,10 @@ def cmd_plan(args, config) -> int:
     else:
         print(f"{result.status}: {result.message}")
         for k, v in {**summary, **forecast}.items():
+            if k == "airspace_candidates":
+                for c in v:
+                    print(f"  {'candidate':>14}: {c['label']}: {c['status']} {c['energy_MJ']} MJ")
+                continue
             print(f"  {k:>14}: {v}")
     return 0 if result.ok else 1
 
@@ -152,7 +165,7 @@ def main(argv=None) -> int:
         if args.command == "plan":
             return cmd_plan(args, config)
         return args.func(args, config)
-    except (ConfigError, MissionError, WindError) as exc:
+    except (ConfigError, MissionError, WindError, AirspaceError) as exc:
         print(f"evtol-wind-planner: error: {exc}", file=sys.stderr)
         return 2
 

@@ -6,7 +6,7 @@ callers report failures instead of catching exceptions from the solver.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -25,6 +25,9 @@ STATUS_CODES = {
     "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
     "WIND_COVERAGE": "an end point lies outside the wind grid, or (checks.outside_forecast: error) the flight "
                      "departs or arrives outside a multi-epoch forecast's time span",
+    "AIRSPACE_VIOLATION": "the re-simulated path enters an active keep-out zone (zone and depth named); plan rejected",
+    "AIRSPACE_CONFLICT": "the great circle (baseline, great_circle modes) crosses an active keep-out zone, or an end "
+                         "point lies in one, or no way around exists; no plan",
     # set by the ROS shell (evtol_wind_planner.nodes), never by the core
     "QUEUE_OVERFLOW": "the planner node's request queue was full; the request was not planned",
     "STALE_REQUEST": "the request waited in the queue longer than max_request_age_s; not planned",
@@ -33,6 +36,9 @@ STATUS_CODES = {
     "DEPARTURE_IN_PAST": "the request's departure time lies further in the past than max_departure_lag_s; not planned",
 }
 
+# where a request's latency went (ms, ``details`` keys), as far as the server can see it: waiting in the
+# queue, the core's plan (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
+TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
 SUMMARY_KEYS = ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations",
                 "solve_time_ms", "resim_miss_m")
 
@@ -112,6 +118,20 @@ class PlanResult:
         base = self.summary.as_dict() if self.summary else {k: None for k in SUMMARY_KEYS}
         base["solver_status"] = base["solver_status"] or self.status
         return {**base, "mode": self.mode, "speed": self.speed}
+
+    @property
+    def warnings(self) -> list[str]:
+        """The warnings attached with :meth:`with_warning` (``details["warnings"]``), oldest first."""
+        return list(self.details.get("warnings", ()))
+
+    def with_warning(self, text: str, **details) -> "PlanResult":
+        """This result with one more warning, the one mechanism for every caveat on a plan (a stale wind
+        field, a rejected ``wind_field``, ...): ``text`` is appended to ``details["warnings"]`` and named in
+        the message (``"<message>; WARN <text>"``), ``details`` (e.g. ``wind_rejected=<reason>``) are merged
+        in. The status is unchanged; the ROS report makes an OK-class result with warnings level WARN (a
+        failure stays ERROR)."""
+        return replace(self, message=f"{self.message}; WARN {text}",
+                       details={**self.details, **details, "warnings": [*self.warnings, text]})
 
     @classmethod
     def failure(cls, status: str, message: str, mode: str, speed: str, wind_source: str,

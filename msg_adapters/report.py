@@ -1,36 +1,51 @@
 """A :class:`~evtol_wind_planner.result.PlanResult` (a plan or a failure) -> diagnostic_msgs (``~/plan_report``).
 
-One DiagnosticStatus per request: ``level`` OK (status OK or OK_RETRIED), WARN (SUPERSEDED, or an OK plan
-whose ``details["warnings"]`` is non-empty, e.g. made with a stale wind field or flown partly outside the
-forecast's time span; the warnings are appended to the message and listed under ``warnings``) or ERROR (every other status, see :data:`evtol_wind_planner.result.STATUS_CODES`); ``name`` ``"<node>: plan"``;
-``message`` ``"<STATUS>: <readable reason>"``; ``hardware_id`` the node name; key-values :data:`REPORT_KEYS`
-(numbers with 17 significant digits; absent values as empty strings), among them the latency breakdown
-:data:`TIMING_KEYS`.
+Also the planner's ``/diagnostics`` entries from a :class:`~evtol_wind_planner.service.ServiceStatus`
+(:func:`service_diagnostics`).
+
+One DiagnosticStatus per request: ``level`` from :func:`report_level`: OK (status OK or OK_RETRIED without
+warnings), WARN (SUPERSEDED, or an OK-class result with warnings: ``PlanResult.warnings``, attached with
+``PlanResult.with_warning``, e.g. a stale wind field or a rejected last ``wind_field``) or ERROR (every other
+status, with or without warnings, see :data:`evtol_wind_planner.result.STATUS_CODES`; among
+them AIRSPACE_VIOLATION and AIRSPACE_CONFLICT, whose message names the zone); ``name``
+``"<node>: plan"``; ``message`` ``"<STATUS>: <readable reason>"`` (each warning is named there as
+``"; WARN <text>"``); ``hardware_id`` the node name; key-values :data:`REPORT_KEYS` (numbers with 17
+significant digits; absent values as empty strings), among them ``warnings`` (their number),
+``wind_rejected`` (why the last ``wind_field`` was rejected, empty when it was not) and the latency
+breakdown :data:`TIMING_KEYS`.
+``wind_epochs_used_s`` / ``wind_levels_used_m`` (:data:`FORECAST_KEYS`) say which forecast epochs and
+altitude levels a plan used; a flight outside a multi-epoch forecast's span comes as a warning
+(``checks.outside_forecast: warn``) or as WIND_COVERAGE (``error``) from the core.
 """
 
 from __future__ import annotations
 
+import json
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 
-from evtol_wind_planner.result import STATUS_CODES, PlanResult
+from evtol_wind_planner.result import STATUS_CODES, TIMING_KEYS, PlanResult
+from evtol_wind_planner.service import ServiceStatus
 
 from .errors import AdapterError
 from .stamps import s_to_time
 
+# keep-out zones (evtol_wind_planner.airspace): how many the plan considered, the closest approach to an active
+# zone along the re-simulated path (m, negative inside), which zone that was, and every candidate way around
+# as JSON [{label, status, path_length_m, energy_MJ}]; empty when the request had no airspace
+AIRSPACE_KEYS = ("zones_considered", "min_zone_clearance_m", "closest_zone", "airspace_candidates")
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
-               "plan_time_ms", "queue_wait_ms", "publish_ms", "wind_epochs_used_s", "wind_levels_used_m",
-               "wind_window_widenings", "warnings")
+               "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
+               "wind_epochs_used_s", "wind_levels_used_m", "wind_window_widenings")
 # the forecast a plan used: its epochs (UNIX s) and altitude levels (m MSL), comma-separated ("" = none: an
-# analytic or single-epoch/single-level field), and how often the route window was widened (gridded winds)
+# analytic or single-epoch/single-level field); wind_window_widenings: how often the route window the NLP
+# sees was widened (gridded winds)
 FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
-_TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", *FORECAST_KEYS, "warnings")
-# where a request's latency went (ms), as far as the node can see it: waiting in the queue, the core's plan
-# (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
-TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
+_TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
+              "closest_zone", "airspace_candidates", *FORECAST_KEYS)
 _WARN = ("SUPERSEDED",)
 
 
@@ -40,6 +55,12 @@ def level_of(status: str) -> bytes:
     if status in ("OK", "OK_RETRIED"):
         return DiagnosticStatus.OK
     return DiagnosticStatus.WARN if status in _WARN else DiagnosticStatus.ERROR
+
+
+def report_level(result: PlanResult) -> bytes:
+    """The report's level: :func:`level_of` the status, raised from OK to WARN when warnings are attached."""
+    level = level_of(result.status)
+    return DiagnosticStatus.WARN if level == DiagnosticStatus.OK and result.warnings else level
 
 
 def _fmt(v) -> str:
@@ -54,25 +75,54 @@ def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
     d = result.details
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
               "wind_source": result.wind_source,
-              **{k: d.get(k) for k in ("wind_age_s", *TIMING_KEYS)},
+              **{k: result.details.get(k) for k in ("wind_age_s", "wind_rejected", *TIMING_KEYS, *AIRSPACE_KEYS[:3])},
+              "warnings": len(result.warnings),
               **{k: ",".join(f"{float(v):.17g}" for v in d.get(k) or ()) for k in FORECAST_KEYS},
-              "wind_window_widenings": (d.get("wind_window") or {}).get("widenings"),
-              "warnings": "; ".join(d.get("warnings") or ())}
-    level = level_of(result.status)
-    warnings = d.get("warnings")
-    message = f"{result.status}: {result.message}"
-    if level == DiagnosticStatus.OK and warnings:
-        # e.g. a plan made with a stale wind field, or a flight beyond the forecast's time span
-        # (checks.outside_forecast: warn; with "error" the core returns WIND_COVERAGE, an ERROR)
-        level = DiagnosticStatus.WARN
-        message += " [warning: " + "; ".join(warnings) + "]"
-    return DiagnosticStatus(level=level, name=f"{node_name}: plan",
-                            message=message, hardware_id=node_name,
+              "wind_window_widenings": (d.get("wind_window") or {}).get("widenings")}
+    if "airspace_candidates" in result.details:
+        values["airspace_candidates"] = json.dumps(
+            [{k: (float(v) if isinstance(v, float) and math.isfinite(v) else None if isinstance(v, float) else v)
+              for k, v in c.items()} for c in result.details["airspace_candidates"]])
+    return DiagnosticStatus(level=report_level(result), name=f"{node_name}: plan",
+                            message=f"{result.status}: {result.message}", hardware_id=node_name,
                             values=[KeyValue(key=k, value=_fmt(values.get(k))) for k in REPORT_KEYS])
 
 
 def report_array(statuses, stamp_s: float) -> DiagnosticArray:
     return DiagnosticArray(header=Header(stamp=s_to_time(stamp_s)), status=list(statuses))
+
+
+def service_diagnostics(s: ServiceStatus, node_name: str) -> list[DiagnosticStatus]:
+    """The planner's two /diagnostics entries: ``"<node>: planner"`` (lifecycle state, queue, counters, the
+    last plan; level OK when active, else WARN) and ``"<node>: wind field"`` (source, age, rejections; WARN
+    when stale, ERROR after a rejected cloud)."""
+    kv = lambda k, v: KeyValue(key=k, value=str(v))  # noqa: E731
+    last, p = s.last, s.params
+    planner = DiagnosticStatus(
+        level=DiagnosticStatus.OK if s.state == "active" else DiagnosticStatus.WARN, name=f"{node_name}: planner",
+        hardware_id=node_name, message=f"{s.state}; {s.queue_length} queued",
+        values=[kv("lifecycle state", s.state), kv("mode", p["mode"]), kv("speed", p["speed"]),
+                kv("queue length", s.queue_length), kv("queue size", p["queue_size"]),
+                kv("requests received", s.received), kv("plans OK", s.ok), kv("requests failed", s.failed),
+                kv("last status", last.status if last else ""),
+                kv("last energy (MJ)", f"{last.summary.energy_MJ:.3f}" if last and last.summary else ""),
+                kv("last solve time (ms)", f"{last.summary.solve_time_ms:.1f}" if last and last.summary else "")])
+    age = s.wind_age_s
+    since = s.now_s - s.wind_received_s if s.wind_from_topic else None
+    text = "from wind_field" if s.wind_from_topic else "embedded default"
+    if s.wind_stale:
+        text += f"; stale wind: {age:.1f} s old (max_wind_age_s {p['max_wind_age_s']:g} s)"
+    if s.wind_error:
+        text = f"{s.wind_error}; keeping the previous field ({text})"
+    wind = DiagnosticStatus(
+        level=(DiagnosticStatus.ERROR if s.wind_error else
+               DiagnosticStatus.WARN if s.wind_stale else DiagnosticStatus.OK),
+        name=f"{node_name}: wind field", hardware_id=node_name, message=text,
+        values=[kv("wind source", s.wind.describe()), kv("from topic", s.wind_from_topic),
+                kv("wind age (s)", f"{age:.1f}" if age is not None else ""),
+                kv("received (s ago)", f"{since:.1f}" if since is not None else ""),
+                kv("clouds rejected", s.winds_rejected)])
+    return [planner, wind]
 
 
 def status_values(status: DiagnosticStatus) -> dict:
