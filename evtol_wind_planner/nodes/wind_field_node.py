@@ -19,6 +19,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
+from evtol_wind_planner.config import load_aircraft
 from evtol_wind_planner.wind import WindError
 from msg_adapters import AdapterError
 from msg_adapters.wind_cloud import grid_to_cloud
@@ -26,6 +27,8 @@ from msg_adapters.wind_cloud import grid_to_cloud
 from .qos import LATCHED
 from .process import run_node
 from .wind_grid import DEFAULT_CENTER_DEG, DEFAULT_EXTENT_M, DEFAULT_SPACING_M, FIELDS, sample_field
+
+CRUISE_ALTITUDE_M = load_aircraft().cruise_altitude_m   # the installed config/aircraft.yaml's (1600 ft)
 
 PARAMS = {
     "field": ("ny", f"wind field: {' | '.join(FIELDS)}"),
@@ -35,12 +38,12 @@ PARAMS = {
     "center_lon_deg": (math.nan, "grid centre longitude (deg); NaN = the field's default centre"),
     "uniform_wind_north_mps": (0.0, "field=uniform: wind toward north (m/s)"),
     "uniform_wind_east_mps": (0.0, "field=uniform: wind toward east (m/s)"),
-    "altitude_m": (487.68, "altitude of the layer (m above MSL), published in the altitude field"),
+    "altitude_m": (CRUISE_ALTITUDE_M, "altitude of the layer (m above MSL), published in the altitude field"),
     "valid_time_s": (0.0, "valid time (epoch s) stamped on the cloud; 0 = none"),
     "point_type": ("float64", "point field type: float64 | float32"),
     "file": ("", "a GRIB2/NetCDF forecast file to publish (every epoch; empty = the field parameter)"),
     "region": ([math.nan] * 4, "file: lat0, lat1, lon0, lon1 (deg); NaN = a grid_extent_m square about the centre"),
-    "levels": ([487.68], "file: altitudes (m MSL) to publish; more than one gives a multi-level cloud"),
+    "levels": ([CRUISE_ALTITUDE_M], "file: altitudes (m MSL) to publish; more than one gives a multi-level cloud"),
 }
 
 

@@ -20,7 +20,6 @@ import os
 import sys
 from pathlib import Path
 
-from ..wind import WindError
 from . import worker
 from .spec import StudySpec
 
@@ -159,10 +158,7 @@ def _run_pool(todo, payload, config, jobs, record) -> None:
 
 
 def _run_dask(todo, payload, config, scheduler, record) -> None:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:  # pragma: no cover - dask[distributed] is a dependency
-        raise WindError("--scheduler needs dask.distributed (pip install 'dask[distributed]')") from None
+    from distributed import Client, as_completed   # dask[distributed] is a dependency (setup.py)
     from .spec import SpecError
 
     try:

@@ -18,11 +18,13 @@ import numpy as np
 from scipy.interpolate import LinearNDInterpolator
 from scipy.spatial import Delaunay
 
+from ..config import load_aircraft
 from ..geodesy import EARTH_RADIUS_M
 from ..wind import GridWind, WindError
 from .projection import GridProjection, grid_to_earth
 
-CRUISE_ALTITUDE_M = 487.68  # 1600 ft MSL (the paper's cruise level)
+# the installed config/aircraft.yaml's cruise level (1600 ft MSL, the paper's): the one source of that number
+CRUISE_ALTITUDE_M = load_aircraft().cruise_altitude_m
 KM_PER_DEG = EARTH_RADIUS_M * np.pi / 180 / 1000.0
 
 
