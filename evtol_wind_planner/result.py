@@ -23,7 +23,8 @@ STATUS_CODES = {
     "RESIM_MISS": "the independent re-simulation misses the destination, or its energy, by more than the tolerance",
     "INVALID_MISSION": "the mission is malformed or outside the configured limits",
     "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
-    "WIND_COVERAGE": "an end point lies outside the wind grid",
+    "WIND_COVERAGE": "an end point lies outside the wind grid, or (checks.outside_forecast: error) the flight "
+                     "departs or arrives outside a multi-epoch forecast's time span",
     "AIRSPACE_VIOLATION": "the re-simulated path enters an active keep-out zone (zone and depth named); plan rejected",
     "AIRSPACE_CONFLICT": "the great circle (baseline, great_circle modes) crosses an active keep-out zone, or an end "
                          "point lies in one, or no way around exists; no plan",

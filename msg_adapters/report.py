@@ -13,6 +13,9 @@ them AIRSPACE_VIOLATION and AIRSPACE_CONFLICT, whose message names the zone); ``
 significant digits; absent values as empty strings), among them ``warnings`` (their number),
 ``wind_rejected`` (why the last ``wind_field`` was rejected, empty when it was not), ``airspace_rejected``
 (the same for the last ``airspace`` message) and the latency breakdown :data:`TIMING_KEYS`.
+``wind_epochs_used_s`` / ``wind_levels_used_m`` (:data:`FORECAST_KEYS`) say which forecast epochs and
+altitude levels a plan used; a flight outside a multi-epoch forecast's span comes as a warning
+(``checks.outside_forecast: warn``) or as WIND_COVERAGE (``error``) from the core.
 """
 
 from __future__ import annotations
@@ -38,9 +41,13 @@ AIRSPACE_REJECTED_KEY = "airspace_rejected"
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
                "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
-               AIRSPACE_REJECTED_KEY)
+               AIRSPACE_REJECTED_KEY, "wind_epochs_used_s", "wind_levels_used_m", "wind_window_widenings")
+# the forecast a plan used: its epochs (UNIX s) and altitude levels (m MSL), comma-separated ("" = none: an
+# analytic or single-epoch/single-level field); wind_window_widenings: how often the route window the NLP
+# sees was widened (gridded winds)
+FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
-              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY)
+              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS)
 _WARN = ("SUPERSEDED",)
 
 
@@ -67,11 +74,14 @@ def _fmt(v) -> str:
 
 
 def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
+    d = result.details
     values = {"request_id": result.request_id, "status": result.status, **result.summary_dict(),
               "wind_source": result.wind_source,
               **{k: result.details.get(k) for k in ("wind_age_s", "wind_rejected", *TIMING_KEYS, *AIRSPACE_KEYS[:3],
                                                     AIRSPACE_REJECTED_KEY)},
-              "warnings": len(result.warnings)}
+              "warnings": len(result.warnings),
+              **{k: ",".join(f"{float(v):.17g}" for v in d.get(k) or ()) for k in FORECAST_KEYS},
+              "wind_window_widenings": (d.get("wind_window") or {}).get("widenings")}
     if "airspace_candidates" in result.details:
         values["airspace_candidates"] = json.dumps(
             [{k: (float(v) if isinstance(v, float) and math.isfinite(v) else None if isinstance(v, float) else v)
