@@ -88,6 +88,9 @@ class Planner:
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
             return failure
+        if airspace is not None and len(airspace) == 0:   # an empty set (the node's default): nothing to check
+            result = self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s)
+            return dataclasses.replace(result, details={**result.details, "zones_considered": 0})
         if airspace is not None:
             return self._forecast_span(self._plan_in_airspace(mission, wind, mode, speed, warm_start, max_wall_time_s,
                                                               airspace, t_start), mission, wind)
