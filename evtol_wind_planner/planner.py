@@ -152,11 +152,35 @@ class Planner:
                             ww.along_margin if along_margin is None else along_margin,
                             ww.half_width if half_width is None else half_width, ww.oversample)
 
-    def _fit_window(self, solver, raw: RawSolution, mission: Mission, field: GridWind, window: RouteWindow,
-                    yardstick: PlanResult, cold):
-        """Re-solve in a wider window (same NLP, new parameters) while the path presses on the window's
-        edge - warm from a converged solution, else cold (``cold(window)``) - and report what was done."""
+    def _widened(self, g, c_max: float, beyond: float) -> tuple[float, float]:
+        """(half width, along margin) of a window that holds a path reaching ``c_max`` route lengths across
+        the track and ``beyond`` past an end point with room to spare: what is pressed (beyond
+        ``edge_fraction`` of it) grows by ``widen_factor``, or at once to where the path went."""
         ww = self.config.planner.wind_window
+        room = ww.widen_factor / ww.edge_fraction
+        half_width = max(g.half_width * ww.widen_factor, c_max * room) \
+            if c_max > ww.edge_fraction * g.half_width else g.half_width
+        margin = max(g.along_margin * ww.widen_factor, beyond * room) \
+            if beyond > ww.edge_fraction * g.along_margin else g.along_margin
+        return half_width, margin
+
+    def _window_for_path(self, field: GridWind, mission: Mission, yardstick: PlanResult, lat, lon) -> RouteWindow:
+        """The route window (the zone-free plan's size and structure) widened until a path (rad) - e.g. a
+        candidate's detour around a zone - lies inside it, clear of the edges."""
+        window = self._nlp_wind(field, mission, yardstick)
+        _, c_max, beyond = window.outgrown(lat, lon, self.config.planner.wind_window.edge_fraction)
+        half_width, margin = self._widened(window.geometry, c_max, beyond)
+        if (half_width, margin) == (window.geometry.half_width, window.geometry.along_margin):
+            return window
+        return self._nlp_wind(field, mission, yardstick, half_width, margin)
+
+    def _fit_window(self, solver, raw: RawSolution, mission: Mission, field: GridWind, window: RouteWindow,
+                    yardstick: PlanResult, cold, tail: np.ndarray | None = None):
+        """Re-solve in a wider window (same NLP, new parameters) while the path presses on the window's
+        edge - warm from a converged solution, else cold (``cold(window)``) - and report what was done.
+        ``tail``: parameters after the wind's (the keep-out zones'), kept as they are."""
+        ww = self.config.planner.wind_window
+        tail = np.zeros(0) if tail is None else np.asarray(tail, float)
         report = {"size": [window.n_a, window.n_c, window.n_k], "widenings": 0,
                   "half_width": window.geometry.half_width, "along_margin": window.geometry.along_margin}
         for _ in range(ww.max_widenings + 1):
@@ -170,19 +194,14 @@ class Planner:
                 report["warning"] = (f"the path still presses on the wind window's edge after "
                                      f"{ww.max_widenings} widenings ({why}); the wind beyond it is held")
                 return raw, window, report
-            g = window.geometry
-            # widen what is pressed: by widen_factor, or at once to where the path went (with room to spare)
-            room = ww.widen_factor / ww.edge_fraction
-            half_width = max(g.half_width * ww.widen_factor, c_max * room) \
-                if c_max > ww.edge_fraction * g.half_width else g.half_width
-            margin = max(g.along_margin * ww.widen_factor, beyond * room) \
-                if beyond > ww.edge_fraction * g.along_margin else g.along_margin
+            half_width, margin = self._widened(window.geometry, c_max, beyond)
             wider = self._nlp_wind(field, mission, yardstick, half_width, margin)
             if wider.structure_key() != window.structure_key():
                 report["warning"] = f"the wind window cannot be widened in place ({why})"
                 return raw, window, report
             if raw.status == "OK":
-                p = solver.ocp.parameters(mission, wider, float(raw.p[P["t_ref"]]), float(raw.p[P["V_ref"]]))
+                p = np.concatenate([solver.ocp.parameters(mission, wider, float(raw.p[P["t_ref"]]),
+                                                          float(raw.p[P["V_ref"]])), tail])
                 again = solver.solve(p, raw.w, *self._bounds(solver, mission, wider, p), raw.lam_x, raw.lam_g)
             else:  # a failed solve (e.g. stalled on the wind held beyond the edge) is no starting point
                 again = cold(wider)
@@ -401,9 +420,12 @@ class Planner:
         if max(slots) > acfg.max_slots:
             return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} triangle slots near the route "
                                            f"exceed airspace.max_slots {acfg.max_slots}")
-        spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms,
+        # a gridded field: the NLP sees the zone-free plan's route window (its structure, hence one NLP per
+        # slot count whatever the grid), each candidate's window widened to hold its detour
+        template = self._nlp_wind(wind, mission, yardstick)
+        spec = OcpSpec(mode, speed, template.structure_key(), self.config.planner.model.include_wind_rate_terms,
                        zone_slots=slots)
-        solver = self.solvers.get(spec, wind, max_wall_time_s)
+        solver = self.solvers.get(spec, template, max_wall_time_s)
         zone_p = frame.nlp_parameters(slots)
         cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
         if not cands:
@@ -417,13 +439,23 @@ class Planner:
             if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
                 table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
                 continue
-            w0, extra, lam = self._guess_along(solver, mission, frame, fl), {}, ()
-            head = solver.ocp.parameters(mission, wind, fl["duration_s"], V)
+            guess0 = w0 = self._guess_along(solver, mission, frame, fl)
+            extra, lam, window_report = {}, (), None
+            nlp_wind = wind if template is wind else self._window_for_path(wind, mission, yardstick,
+                                                                           fl["lat"], fl["lon"])
+            T = fl["duration_s"]
             for attempt in range(acfg.max_tightenings + 1):
                 # the path between samples cut into a zone: grow that zone's margin by twice the depth
                 # and the margin, re-solve warm from the solution (the dense check stays the judge)
-                p = np.concatenate([head, zone_p if not extra else frame.nlp_parameters(slots, extra)])
-                raw = solver.solve(p, w0, *self._bounds(solver, mission, wind, p), *lam)
+                zp = zone_p if not extra else frame.nlp_parameters(slots, extra)
+                p = np.concatenate([solver.ocp.parameters(mission, nlp_wind, T, V), zp])
+                raw = solver.solve(p, w0, *self._bounds(solver, mission, nlp_wind, p), *lam)
+                if nlp_wind is not wind:   # the solved path presses on the window's edge: wider, same NLP
+                    def cold(w, zp=zp):
+                        pc = np.concatenate([solver.ocp.parameters(mission, w, T, V), zp])
+                        return solver.solve(pc, guess0, *self._bounds(solver, mission, w, pc))
+                    raw, nlp_wind, window_report = self._fit_window(solver, raw, mission, wind, nlp_wind,
+                                                                    yardstick, cold, zp)
                 r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start,
                                    acfg.resim_points_per_interval)
                 r = self._airspace_verdict(r, frame, wind, solver)
@@ -434,6 +466,10 @@ class Planner:
                 w0, lam = raw.w, (raw.lam_x, raw.lam_g)      # warm: the same NLP, a few numbers moved
             if extra:
                 r = dataclasses.replace(r, details={**r.details, "airspace_tightened_m": extra})
+            if window_report is not None:
+                r = dataclasses.replace(r, details={**r.details, "wind_window": window_report})
+                if window_report.get("warning"):
+                    r = r.with_warning(window_report["warning"])
             results.append(r)
             table.append({**row, "status": r.status,
                           "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
@@ -460,7 +496,8 @@ class Planner:
             return {"duration_s": float("inf")}
         ds = frac * cand.length_m
         t = np.concatenate([[0.0], np.cumsum(np.diff(ds) / (0.5 * (vgs[:-1] + vgs[1:])))])
-        return {"duration_s": float(t[-1]), "t": t, "frac": frac, "heading": np.unwrap(heading), "cand": cand}
+        return {"duration_s": float(t[-1]), "t": t, "frac": frac, "heading": np.unwrap(heading), "cand": cand,
+                "lat": lat, "lon": lon}
 
     def _guess_along(self, solver, mission: Mission, frame: MissionAirspace, flight: dict) -> np.ndarray:
         """Initial guess on a flown candidate (:meth:`_fly_candidate`): its positions and headings at the

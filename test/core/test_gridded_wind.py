@@ -147,3 +147,39 @@ def test_a_path_that_presses_on_the_window_edge_is_resolved_in_a_wider_window():
                                                              max_widenings=0))
     r = Planner(stuck).plan(m, g, "wind_optimal", "fixed")
     assert any("presses on the wind window's edge" in w for w in r.details["warnings"])
+
+
+@pytest.mark.parametrize("radius_m", [3000.0, 12000.0])
+def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(planner, radius_m):
+    """A circle centred on the route in the NY field sampled on a 57 x 57 grid: the same energy as around it
+    in the analytic field (eqs. 26-27; the window reproduces a linear field exactly), through the window NLP
+    (not the full grid's), and - for the 12 km circle, whose detour lies beyond the default window's edge -
+    in a window widened to hold the detour."""
+    from pyproj import Geod
+
+    from evtol_wind_planner.airspace import Airspace
+
+    mid = (0.5 * (ORIGIN[0] + DEST[0]), ORIGIN[1])
+    zone = Airspace.from_geojson({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [mid[1], mid[0]]},
+         "properties": {"name": "TFR", "radius_m": radius_m}}]})
+    m = Mission.from_degrees(ORIGIN, DEST)
+    ref = planner.plan(m, paper_wind("ny"), "wind_optimal", "fixed", airspace=zone)
+    r = planner.plan(m, square(paper_wind("ny"), 57), "wind_optimal", "fixed", airspace=zone)
+    assert ref.ok and r.ok, (ref.message, r.message)
+    # two different NLPs (linear field vs window) at IPOPT's tolerance: measured 2e-13 (3 km), 5e-10 (12 km)
+    assert r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-8)
+    assert r.details["structure"][0].wind_key[0] == "window"
+    assert r.details["structure"][0].zone_slots != (0, 0)
+    # the path's cross-track offset (the route is a meridian: along the parallel, pyproj) lies inside the window
+    R = geodesy.EARTH_RADIUS_M + planner.config.aircraft.cruise_altitude_m
+    geod = Geod(a=R, b=R)
+    lat = np.degrees(r.trajectory.lat_rad)
+    _, _, off_m = geod.inv(np.degrees(r.trajectory.lon_rad), lat, np.full_like(lat, ORIGIN[1]), lat)
+    _, _, length_m = geod.inv(ORIGIN[1], ORIGIN[0], DEST[1], DEST[0])
+    reach = float(np.max(off_m)) / length_m
+    half_width = r.details["wind_window"]["half_width"]
+    assert reach < planner.config.planner.wind_window.edge_fraction * half_width
+    if radius_m > 10000.0:   # the detour is beyond the default window's edge: the window grew to hold it
+        default = planner.config.planner.wind_window.half_width
+        assert reach > planner.config.planner.wind_window.edge_fraction * default and half_width > default
