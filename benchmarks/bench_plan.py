@@ -326,19 +326,23 @@ def airspace_zones(n):
 
 def bench_airspace(planner, repeat, rng):
     """Cached plans (ms) on the jittered NY headwind route in the NY wind without zones and with
-    :func:`airspace_zones` 1 and 5 (each solver built before the clock starts); and the candidates solved."""
+    :func:`airspace_zones` 1 and 5 (each solver built before the clock starts), and with the one zone in the
+    NY field sampled on a 201 x 201 grid (``zones_1_grid201``: through the route window); and the
+    candidates solved."""
     from evtol_wind_planner.wind import paper_wind
 
     ny = paper_wind("ny")
+    grid = ny_square_grid(201)
     missions = jittered_missions(repeat, rng)
     out, cands = {}, {}
-    for key, zones in (("zones_0", None), ("zones_1", airspace_zones(1)), ("zones_5", airspace_zones(5))):
-        r = planner.plan(missions[0], ny, "wind_optimal", "fixed", airspace=zones)   # build
+    for key, wind, zones in (("zones_0", ny, None), ("zones_1", ny, airspace_zones(1)),
+                             ("zones_5", ny, airspace_zones(5)), ("zones_1_grid201", grid, airspace_zones(1))):
+        r = planner.plan(missions[0], wind, "wind_optimal", "fixed", airspace=zones)   # build
         assert r.ok, r.message
         ts = []
         for m in missions:
             t = time.perf_counter()
-            r = planner.plan(m, ny, "wind_optimal", "fixed", airspace=zones)
+            r = planner.plan(m, wind, "wind_optimal", "fixed", airspace=zones)
             ts.append(time.perf_counter() - t)
             assert r.ok, r.message
         out[key] = stats(ts)

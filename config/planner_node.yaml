@@ -11,7 +11,8 @@ wind_optimal_planner:
     solve_time_limit_s: 30.0    # IPOPT wall-time limit per solve; hitting it: TIMEOUT report
     max_departure_lag_s: 300.0  # departure further in the past than this: DEPARTURE_IN_PAST report (0 = no limit)
     max_wind_age_s: 3600.0      # plan with an older wind_field: level WARN "stale wind" (0 = no limit)
-    max_wind_grid_points: 40401 # a wind_field with more points (height x width) is rejected; 201 x 201
+    max_wind_grid_points: 40401 # a wind_field whose horizontal grid (latitudes x longitudes) is larger is rejected; 201 x 201
+    max_wind_cloud_points: 969624 # a wind_field with more points in all (height x width) is rejected unread; 201 x 201 x 24
     planner_config: ""          # the core's planner.yaml ("" = installed config/ or $EVTOL_WIND_PLANNER_CONFIG_DIR)
     aircraft_config: ""         # the core's aircraft.yaml (same default)
     autostart: true             # configure + activate at start-up (read-only)
@@ -26,6 +27,7 @@ great_circle_planner:
     max_departure_lag_s: 300.0
     max_wind_age_s: 3600.0
     max_wind_grid_points: 40401
+    max_wind_cloud_points: 969624
     planner_config: ""
     aircraft_config: ""
     autostart: true

@@ -206,12 +206,22 @@ def _where(cols: dict, k: int, width: int) -> str:
         f"{n} {float(cols[n].ravel()[k])!r}" for n in ("time", "altitude", "latitude", "longitude") if n in cols) + ")"
 
 
-def cloud_to_grid(msg: PointCloud2, name: str = "wind_field") -> GridWind:
+def cloud_to_grid(msg: PointCloud2, name: str = "wind_field", *, max_wind_grid_points: int | None = None,
+                  max_wind_cloud_points: int | None = None) -> GridWind:
     """The GridWind of a ``wind_field`` cloud (several epochs and levels allowed); raises AdapterError
-    naming what is malformed."""
+    naming what is malformed.
+
+    Size bounds (None: none; the planner node's parameters of the same names): ``max_wind_cloud_points``
+    bounds all the points of the cloud (height x width, every epoch and level), checked before anything is
+    unpacked; ``max_wind_grid_points`` bounds the horizontal grid (latitudes x longitudes), checked once the
+    axes are known, before the field is assembled."""
     if msg.header.frame_id != GEODETIC_FRAME:
         raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; the wind_field cloud must be in "
                            f"{GEODETIC_FRAME!r}")
+    n_cloud = int(msg.height) * int(msg.width)
+    if max_wind_cloud_points is not None and n_cloud > max_wind_cloud_points:
+        raise AdapterError(f"height x width: {msg.height} x {msg.width} = {n_cloud} points exceeds "
+                           f"max_wind_cloud_points {max_wind_cloud_points}")
     cols = unpack_points(msg)
     f32 = {f.name for f in msg.fields if f.datatype == PointField.FLOAT32}
     axes, idx = {}, {}
@@ -224,6 +234,9 @@ def cloud_to_grid(msg: PointCloud2, name: str = "wind_field") -> GridWind:
         axes[n] = _distinct(v, n, tol)
         idx[n] = _index(v, axes[n], tol)
     shape = tuple(axes[n].size if n in axes else 1 for n in ("time", "altitude", "latitude", "longitude"))
+    if max_wind_grid_points is not None and shape[2] * shape[3] > max_wind_grid_points:
+        raise AdapterError(f"latitude x longitude: {shape[2]} x {shape[3]} = {shape[2] * shape[3]} points "
+                           f"exceeds max_wind_grid_points {max_wind_grid_points}")
     n_pts = cols["latitude"].size
     lin = np.zeros(n_pts, np.int64)
     for n in ("time", "altitude", "latitude", "longitude"):

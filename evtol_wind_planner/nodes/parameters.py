@@ -113,9 +113,14 @@ PARAMS: tuple[Param, ...] = (
                                     "valid time, or time since it arrived when it has no stamp) is reported at "
                                     "level WARN 'stale wind'; 0 = no limit",
           _limit_s("max_wind_age_s", YEAR_S), 0.0, YEAR_S),
-    Param("max_wind_grid_points", 40401, "a wind_field cloud with more than height x width points is rejected (the "
-                                         "NLP carries one coefficient per point; 40401 = 201 x 201)",
+    Param("max_wind_grid_points", 40401, "a wind_field cloud whose horizontal grid has more than this many "
+                                         "points (latitudes x longitudes, every epoch and level alike) is "
+                                         "rejected; 40401 = 201 x 201 (HRRR's 3 km over 600 km)",
           _int_in("max_wind_grid_points", 4, 1_000_000), 4, 1_000_000),
+    Param("max_wind_cloud_points", 969624, "a wind_field cloud with more points in all (height x width: every "
+                                           "epoch and level) is rejected before it is unpacked; "
+                                           "969624 = 201 x 201 x 24 epochs/levels",
+          _int_in("max_wind_cloud_points", 4, 10_000_000), 4, 10_000_000),
     Param("planner_config", "", "path of the core's planner.yaml; empty = the installed config/ "
                                 "(or $EVTOL_WIND_PLANNER_CONFIG_DIR); read at configure",
           _config_file("planner_config", load_planner)),

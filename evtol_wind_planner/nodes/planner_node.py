@@ -136,12 +136,11 @@ class PlannerNode(LifecycleNode):
 
     def _on_wind(self, msg: PointCloud2):
         try:
-            limit = self.service.params["max_wind_grid_points"]
-            if msg.height * msg.width > limit:   # before unpacking: a huge grid would stall the worker's NLP build
-                raise AdapterError(f"height x width: {msg.height} x {msg.width} = {msg.height * msg.width} points "
-                                   f"exceeds max_wind_grid_points {limit}")
             stamp = msg.header.stamp
-            grid = cloud_to_grid(msg, name="wind_field" + (f"@{request_id(stamp)}" if time_to_s(stamp) > 0 else ""))
+            prm = self.service.params   # size bounds: the whole cloud before unpacking, then the horizontal grid
+            grid = cloud_to_grid(msg, name="wind_field" + (f"@{request_id(stamp)}" if time_to_s(stamp) > 0 else ""),
+                                 max_wind_grid_points=prm["max_wind_grid_points"],
+                                 max_wind_cloud_points=prm["max_wind_cloud_points"])
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything a malformed cloud provokes: never fatal
             keep = self.service.reject_wind(_reason(e))
             self.get_logger().error(f"wind_field rejected, keeping {keep} (plans WARN until a good one): {_reason(e)}")

@@ -48,6 +48,7 @@ def test_parameter_validation_reasons(node):
     ("max_wind_age_s", -1.0, "max_wind_age_s: -1.0 must be in [0, 31536000] (0 = no limit)"),
     ("max_departure_lag_s", 4e7, "max_departure_lag_s: 40000000.0 must be in [0, 31536000] (0 = no limit)"),
     ("max_wind_grid_points", 3, "max_wind_grid_points: 3 outside [4, 1000000]"),
+    ("max_wind_cloud_points", 10_000_001, "max_wind_cloud_points: 10000001 outside [4, 10000000]"),
     ("default_wind", "mars", "default_wind: 'mars' unknown; one of ['calm', 'dfw', 'ny', 'dfw-simulated']"),
 ])
 def test_check_names_the_parameter_and_the_value(name, value, reason):

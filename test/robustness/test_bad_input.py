@@ -18,6 +18,7 @@ from nav_msgs.srv import GetPlan
 from sensor_msgs.msg import PointCloud2, PointField
 
 from evtol_wind_planner.nodes.wind_grid import DEFAULT_CENTER_DEG, sample_field
+from evtol_wind_planner.wind import GridWind
 from msg_adapters.report import status_values
 from msg_adapters.stamps import s_to_time
 from msg_adapters.wind_cloud import grid_to_cloud, pack_points
@@ -438,15 +439,54 @@ def test_an_exception_inside_a_solve_is_a_solver_error_and_the_worker_survives(l
 
 
 @pytest.mark.timeout(120)
-def test_a_wind_grid_larger_than_max_wind_grid_points_is_rejected_before_unpacking(live):
+def test_a_wind_grid_larger_than_max_wind_grid_points_is_rejected(live):
     live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
     kept = live.node.service.status().wind
     big = _grid(extent=2_020_000.0)                   # 10 km spacing over 2020 km: 203 x 203 points
     m = grid_to_cloud(big)
-    n = m.height * m.width
-    assert n > 40401
+    assert 203 * 203 > 40401
     live.node._on_wind(m)
     assert live.node.service.status().wind is kept
     d = live.diagnostics()["wind field"]
     assert d.level == ERROR
-    assert f"height x width: {m.height} x {m.width} = {n} points exceeds max_wind_grid_points 40401" in d.message
+    assert "latitude x longitude: 203 x 203 = 41209 points exceeds max_wind_grid_points 40401" in d.message
+
+
+def _forecast_cloud(n_epochs: int):
+    """A 201 x 201 horizontal grid (1 km spacing over 200 km) with ``n_epochs`` hourly epochs, as float32."""
+    g = sample_field("uniform", NY, 1000.0, 200_000.0, 3.0, -4.0)
+    assert g.lat_deg.size == g.lon_deg.size == 201
+    times = now_s() + 3600.0 * np.arange(n_epochs)
+    wn = np.stack([g.wind_north_mps[0] + 0.5 * k for k in range(n_epochs)])
+    return grid_to_cloud(GridWind(g.lat_deg, g.lon_deg, wn, np.stack([g.wind_east_mps[0]] * n_epochs),
+                                  times_s=times, name="forecast"), "float32")
+
+
+@pytest.mark.timeout(120)
+def test_a_201_by_201_cloud_of_6_epochs_is_served_by_the_default_limits(live):
+    """The forecasts issue's cloud: 242406 points in all, 40401 horizontally - within both default bounds."""
+    m = _forecast_cloud(6)
+    assert m.height * m.width == 6 * 201 * 201
+    live.node._on_wind(m)
+    w = live.node.service.status().wind
+    assert isinstance(w, GridWind) and w.shape == (6, 201, 201)
+    assert live.diagnostics()["wind field"].level != ERROR
+
+
+@pytest.mark.timeout(120)
+def test_a_cloud_larger_than_max_wind_cloud_points_is_rejected_before_unpacking(live, monkeypatch):
+    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    kept = live.node.service.status().wind
+    m = _forecast_cloud(25)                         # 201 x 201 x 25 = 1010025 > 969624 = 201 x 201 x 24
+    n = 25 * 201 * 201
+    assert m.height * m.width == n
+    import msg_adapters.wind_cloud as wc
+
+    def never(*a, **kw):
+        raise AssertionError("unpacked although the cloud is too large")
+    monkeypatch.setattr(wc, "unpack_points", never)   # the bound is checked before any point is read
+    live.node._on_wind(m)
+    assert live.node.service.status().wind is kept
+    d = live.diagnostics()["wind field"]
+    assert d.level == ERROR
+    assert f"height x width: {m.height} x {m.width} = {n} points exceeds max_wind_cloud_points 969624" in d.message

@@ -26,6 +26,7 @@ BAD = {
     "max_departure_lag_s": [-1.0, math.nan, 1e9],
     "max_wind_age_s": [-5.0, math.inf],
     "max_wind_grid_points": [3, 2_000_000],
+    "max_wind_cloud_points": [3, 20_000_000],
     "mode": ["hover", ""],
     "speed": ["warp"],
     "default_wind": ["mars"],
