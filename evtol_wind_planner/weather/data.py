@@ -187,11 +187,23 @@ def inner_region_deg(lat2d: np.ndarray, lon2d: np.ndarray) -> tuple[float, float
     return (float(np.max(lat2d[0])), float(np.min(lat2d[-1])), float(np.max(lon2d[:, 0])), float(np.min(lon2d[:, -1])))
 
 
-def _crop(nw: NativeWind, region_deg) -> tuple[NativeWind, tuple[float, float, float, float]]:
-    """The native grid cut to the region plus a margin of two native cells, and the region (checked)."""
+def region_around(center_deg, half_size_m: float) -> tuple[float, float, float, float]:
+    """(lat0, lat1, lon0, lon1) deg of a square of side 2 ``half_size_m`` centred on ``center_deg``."""
+    lat, lon = center_deg
+    dlat = float(np.degrees(half_size_m / EARTH_RADIUS_M))
+    dlon = float(np.degrees(half_size_m / (EARTH_RADIUS_M * np.cos(np.radians(lat)))))
+    return (lat - dlat, lat + dlat, lon - dlon, lon + dlon)
+
+
+def _crop(nw: NativeWind, region_deg, half_size_m: float | None = None
+          ) -> tuple[NativeWind, tuple[float, float, float, float]]:
+    """The native grid cut to the region plus a margin of two native cells, and the region (checked).
+    No region: a square of ``half_size_m`` about the data's centre, or (None) all the data covers."""
     if nw.times_s.size == 0:
         raise WindError(f"{nw.source}: no epochs with u and v (in the time window)")
     inner = inner_region_deg(nw.lat_deg, nw.lon_deg)
+    if region_deg is None and half_size_m is not None:
+        region_deg = region_around((0.5 * (inner[0] + inner[1]), 0.5 * (inner[2] + inner[3])), half_size_m)
     if region_deg is None:
         region_deg = inner
     lat0, lat1, lon0, lon1 = map(float, region_deg)
@@ -282,6 +294,18 @@ class WindLevels:
     wind_east_mps: np.ndarray
     notes: dict = field(default_factory=dict)
 
+    def grid_wind(self, name: str | None = None) -> GridWind:
+        """One :class:`GridWind` of every epoch (regular times) and height: multi-level with more than one
+        height, time-varying with more than one epoch (else valid at its one epoch)."""
+        multi = self.altitudes_m.size > 1
+        wn, we = (self.wind_north_mps, self.wind_east_mps) if multi else (self.wind_north_mps[:, 0],
+                                                                          self.wind_east_mps[:, 0])
+        several = self.times_s.size > 1
+        return GridWind(self.lat_deg, self.lon_deg, wn if several else wn[0], we if several else we[0],
+                        times_s=self.times_s if several else None,
+                        valid_time_s=None if several else float(self.times_s[0]), name=name or self.source,
+                        levels_m=self.altitudes_m if multi else None)
+
 
 def default_levels_m(nw: NativeWind) -> np.ndarray:
     """The native levels' mean heights (m MSL) that every column and epoch brackets."""
@@ -292,10 +316,12 @@ def default_levels_m(nw: NativeWind) -> np.ndarray:
     return mean[(mean >= lo) & (mean <= hi)]
 
 
-def finish_levels(nw: NativeWind, region_deg=None, levels_m=None, resolution_km: float = 10.0) -> WindLevels:
+def finish_levels(nw: NativeWind, region_deg=None, levels_m=None, resolution_km: float = 10.0,
+                  half_size_m: float | None = None) -> WindLevels:
     """Every epoch at ``levels_m`` (m MSL; default :func:`default_levels_m` of the cropped grid),
-    earth-relative, cropped and resampled: the :class:`WindLevels` of a :class:`NativeWind`."""
-    nw_c, region = _crop(nw, region_deg)
+    earth-relative, cropped (no region: ``half_size_m`` about the data's centre, or all of it) and
+    resampled: the :class:`WindLevels` of a :class:`NativeWind`."""
+    nw_c, region = _crop(nw, region_deg, half_size_m)
     regular_axes(region, resolution_km)
     alts = default_levels_m(nw_c) if levels_m is None else np.asarray(levels_m, float).ravel()
     if alts.size == 0 or not np.all(np.isfinite(alts)) or np.any(np.diff(alts) <= 0):
