@@ -228,3 +228,49 @@ def test_unforeseen_library_error_is_one_line(monkeypatch, capsys):
     monkeypatch.setattr(weather, "read_wind", boom)
     err = _refused([data("bears.nc")], capsys)
     assert "bears.nc: cannot be analysed (KeyError: 'some GRIB key')" in err
+
+
+def test_plan_with_the_nam_file_flies_its_wind(tmp_path):
+    """``plan --wind`` on the NAM file as a user would (great_circle: the route is a meridian, so the flight
+    time is a 1-D integral): the duration lies between the two integrals of ds / V_g with the winds decoded
+    by cfgrib here (1600 ft by gh, rotated by n (lon - LoV)) and linearly interpolated on either diagonal of
+    each native cell (the reader equals one of the two, test above), V_g = -w_N + sqrt(V^2 - w_E^2)."""
+    import json
+    import subprocess
+    import sys
+
+    from evtol_wind_planner.config import load_config
+
+    cfg = load_config()
+    V, h = cfg.aircraft.cruise_airspeed_mps, cfg.aircraft.cruise_altitude_m
+    assert h == ALT_M
+    lon0, la0, la1 = -74.176071, 40.703869, 40.203523           # due south, 30 nm
+    exe = str(os.path.join(os.path.dirname(sys.executable), "evtol-wind-planner"))
+    r = subprocess.run([exe, "plan", "--origin", f"{la0},{lon0}", "--destination", f"{la1},{lon0}", "--wind",
+                        data("nam_awp211_uvgh_1000-850hPa.grib2"), "--mode", "great_circle", "--json"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["solver_status"] == "OK" and out["wind_epochs_used_s"] == [1537142400.0]   # 2018-09-17 00Z
+    ds = _cfgrib("nam_awp211_uvgh_1000-850hPa.grib2")
+    lat, lon = ds.latitude.values, (ds.longitude.values + 180) % 360 - 180
+    ug = _column_interp(ds.gh.values, ds.u.values.astype(float), ALT_M)
+    vg = _column_interp(ds.gh.values, ds.v.values.astype(float), ALT_M)
+    g = np.radians(np.sin(np.radians(25.0)) * (lon - (265.0 - 360.0)))
+    ue, vn = np.cos(g) * ug + np.sin(g) * vg, -np.sin(g) * ug + np.cos(g) * vg
+    lcc = pyproj.Proj("+proj=lcc +lat_1=25 +lat_2=25 +lat_0=25 +lon_0=265 +R=6371229")
+    x0, y0 = lcc(lon[0, 0], lat[0, 0])
+    phi = np.linspace(la1, la0, 801)
+    q = np.full_like(phi, lon0)
+    fi, fj = (lcc(q, phi)[0] - x0) / 81271.0, (lcc(q, phi)[1] - y0) / 81271.0
+    c = np.cos(np.radians(0.5 * (la0 + la1)))      # the reader's plane (lon cos(mid lat), lat) of the route box
+    n_ab = _two_triangulations(lat, lon, vn, phi, q, fj, fi, c)
+    e_ab = _two_triangulations(lat, lon, ue, phi, q, fj, fi, c)
+    vgs = np.stack([-wn + np.sqrt(V ** 2 - we ** 2) for wn, we in zip(n_ab, e_ab)])
+    ds_m = (6_371_008.8 + h) * np.radians(phi[1] - phi[0])      # the package's sphere (geodesy docstring)
+    T_lo, T_hi = (float(np.trapezoid(1.0 / v, dx=ds_m)) for v in (vgs.max(axis=0), vgs.min(axis=0)))
+    assert T_hi - T_lo < 0.01 * T_lo                           # the diagonals differ by 0.54 % here
+    # measured 7e-6 above T_lo (the reader takes one diagonal along this route; the 10 km resampling's
+    # spline and the collocation add the rest); a 1e-4 margin
+    assert T_lo * (1 - 1e-4) <= out["duration_s"] <= T_hi * (1 + 1e-4), (T_lo, out["duration_s"], T_hi)
+    assert out["duration_s"] > 1.02 * len(phi[1:]) * ds_m / V   # a headwind (~1.2 m/s from the south)
