@@ -195,3 +195,29 @@ def test_unpacking_is_vectorised_on_a_large_cloud():
     assert g.shape == (6, 201, 201)
     np.testing.assert_array_equal(g.wind_north_mps, wn)
     assert math.isclose(g.lon_deg[-1], -73.0, abs_tol=1e-9)
+
+
+def test_size_bounds_count_the_horizontal_grid_and_the_whole_cloud():
+    """max_wind_grid_points bounds latitudes x longitudes whatever the epochs; max_wind_cloud_points bounds
+    height x width before a byte is read (the node's defaults: 201 x 201 and 201 x 201 x 24)."""
+    from evtol_wind_planner.nodes.parameters import PARAMS
+
+    default = {p.name: p.default for p in PARAMS}
+    assert (default["max_wind_grid_points"], default["max_wind_cloud_points"]) == (201 * 201, 201 * 201 * 24)
+    lat, lon, tt = 40 + 0.01 * np.arange(201), -75 + 0.01 * np.arange(201), T0 + 3600.0 * np.arange(6)
+    T, LA, LO = np.meshgrid(tt, lat, lon, indexing="ij")
+    cols = {"latitude": LA.ravel(), "longitude": LO.ravel(), "time": T.ravel(), "wind_north": np.sin(LA).ravel(),
+            "wind_east": np.cos(LO).ravel()}
+    msg = encode(cols, {k: "f4" if k != "time" else "f8" for k in cols}, 1, T.size)   # one row of 242406
+    g = cloud_to_grid(msg, max_wind_grid_points=201 * 201, max_wind_cloud_points=201 * 201 * 24)
+    assert g.shape == (6, 201, 201)
+    with pytest.raises(AdapterError, match=r"^latitude x longitude: 201 x 201 = 40401 points exceeds "
+                                           r"max_wind_grid_points 40400$"):
+        cloud_to_grid(msg, max_wind_grid_points=40400)
+    with pytest.raises(AdapterError, match=r"^height x width: 1 x 242406 = 242406 points exceeds "
+                                           r"max_wind_cloud_points 242405$"):
+        cloud_to_grid(msg, max_wind_cloud_points=242405)
+    # checked before the data: a cloud whose bytes do not match its size is refused by the bound first
+    msg.data = b""
+    with pytest.raises(AdapterError, match="max_wind_cloud_points"):
+        cloud_to_grid(msg, max_wind_cloud_points=1000)
