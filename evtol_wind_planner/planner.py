@@ -82,9 +82,22 @@ class Planner:
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
              warm_start: PlanResult | None = None, max_wall_time_s: float | None = None,
              airspace: Airspace | None = None) -> PlanResult:
-        """``airspace``: keep-out zones (:mod:`evtol_wind_planner.airspace`); None plans as if there were none."""
+        """``airspace``: keep-out zones (:mod:`evtol_wind_planner.airspace`); None plans as if there were none.
+
+        A multi-level forecast is taken at the cruise altitude; a cruise altitude outside its levels (the wind
+        held at the nearest level) makes an OK plan a warning."""
+        h = self.config.aircraft.cruise_altitude_m
+        levels = wind.levels_m
+        result = self._plan(mission, wind.at_altitude(h), mode, speed, warm_start, max_wall_time_s, airspace)
+        if levels is not None and len(levels) and result.ok and not (levels[0] - 1e-6 <= h <= levels[-1] + 1e-6):
+            result = result.with_warning(
+                f"the cruise altitude {h:g} m lies outside the forecast's levels ({levels[0]:g} .. {levels[-1]:g} m "
+                f"MSL): the wind is held at the nearest level")
+        return result
+
+    def _plan(self, mission: Mission, wind: WindField, mode: str, speed: str, warm_start: PlanResult | None,
+              max_wall_time_s: float | None, airspace: Airspace | None) -> PlanResult:
         t_start = time.perf_counter()
-        wind = wind.at_altitude(self.config.aircraft.cruise_altitude_m)  # a multi-level forecast: the cruise level
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
             return failure
@@ -232,9 +245,9 @@ class Planner:
         if epochs.size == 1:
             used = [float(epochs[0])]
         else:  # the epochs whose weight (linear in time, held beyond the ends) is non-zero during the flight
-            dt = float(epochs[1] - epochs[0])
-            s0, s1 = (float(np.clip((x - epochs[0]) / dt, 0, epochs.size - 1)) for x in (t0, t1))
-            used = [float(e) for e in epochs[int(math.floor(s0 + 1e-9)): int(math.ceil(s1 - 1e-9)) + 1]]
+            i0 = int(np.clip(np.searchsorted(epochs, t0 + 1e-9, side="right") - 1, 0, epochs.size - 1))
+            i1 = int(np.clip(np.searchsorted(epochs, t1 - 1e-9, side="left"), 0, epochs.size - 1))
+            used = [float(e) for e in epochs[i0: max(i0, i1) + 1]]
         result.details["wind_epochs_used_s"] = used
         if epochs.size < 2 or (t0 >= epochs[0] - 1e-6 and t1 <= epochs[-1] + 1e-6):
             return result
@@ -397,9 +410,10 @@ class Planner:
                                 acfg.margin_m, acfg.smoothing_m, acfg.max_detour_factor)
         fail = lambda status, msg, **d: PlanResult.failure(  # noqa: E731
             status, msg, mode, speed, wind.describe(), mission.request_id, zones_considered=len(frame.zones), **d)
-        for label, la, lo in (("origin", mission.origin_lat, mission.origin_lon),
-                              ("destination", mission.destination_lat, mission.destination_lon)):
-            chk = frame.check_track([la, la], [lo, lo], [t0, t0])
+        # each end point at the time it is flown: the departure, and the great circle's arrival (an estimate)
+        for label, la, lo, t_end in (("origin", mission.origin_lat, mission.origin_lon, t0),
+                                     ("destination", mission.destination_lat, mission.destination_lon, t0 + duration)):
+            chk = frame.check_track([la, la], [lo, lo], [t_end, t_end])
             if not chk.ok:
                 return fail("AIRSPACE_CONFLICT", f"the {label} lies inside active zone {chk.violations[0][0]!r} "
                                                  f"({chk.violations[0][1]:.1f} m from its edge)")
@@ -476,6 +490,10 @@ class Planner:
             results.append(r)
             table.append({**row, "status": r.status,
                           "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
+        if not results:   # every candidate's wind-triangle flight failed: none was worth a solve
+            why = "; ".join(f"{c['label']}: {c.get('reason') or 'no wind-triangle flight'}" for c in table)
+            return fail("WIND_INFEASIBLE", f"no way around the zones can be flown in this wind ({why})",
+                        airspace_candidates=table)
         ok = [r for r in results if r.ok]
         best = min(ok, key=lambda r: r.summary.energy_MJ) if ok else next(
             (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])

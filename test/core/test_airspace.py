@@ -302,3 +302,32 @@ def test_malformed_documents_are_rejected():
     # the second feature's error names index 1
     with pytest.raises(AirspaceError, match=r"features\[1\] \('bad'\)"):
         collection(circle("a", 40, -74, 5), circle("bad", 40, -74, 0))
+
+
+def test_no_flyable_way_around_is_a_named_failure_not_an_exception(planner):
+    """Every candidate's wind-triangle flight fails (an 80 m/s crosswind, above V_cruise, everywhere but
+    +-1.5 km of the route; a 3 km circle on it): a WIND_INFEASIBLE result naming the candidates (it was an
+    IndexError out of Planner.plan)."""
+    from evtol_wind_planner.wind import GridWind
+
+    lat = np.linspace(40.0, 40.9, 91)
+    lon = np.linspace(-74.4, -73.95, 91)
+    x_km = (lon - ORIGIN[1]) * 111.32 * math.cos(math.radians(40.45))
+    we = np.where(np.abs(x_km) < 1.5, 0.0, 80.0)[None, :].repeat(lat.size, 0)
+    jet = GridWind(lat, lon, np.zeros_like(we), we, name="jet-beside-route")
+    res = planner.plan(mission(), jet, airspace=collection(circle("TFR", 40.4537, ORIGIN[1], 3000.0)))
+    assert res.status == "WIND_INFEASIBLE" and not res.ok
+    assert "TFR:left" in res.message and "TFR:right" in res.message
+
+
+def test_the_destination_is_checked_at_its_arrival_time(planner, geo):
+    """A zone around the destination that closes 300 s after departure, the aircraft arriving ~1100 s after:
+    no 'destination lies inside active zone' refusal (it was checked at the departure time). (Planning the
+    flight still treats the zone as a wall for the whole flight - README, Airspace - so the plan itself
+    is refused as enclosed; this test pins the end-point check only.)"""
+    z = circle("Z", DEST[0], DEST[1], 2000.0, active_until=300.0)
+    res = planner.plan(mission(), CALM, airspace=collection(z))
+    assert "destination lies inside" not in res.message
+    z_open = circle("Z", DEST[0], DEST[1], 2000.0, active_until=5000.0)
+    res = planner.plan(mission(), CALM, airspace=collection(z_open))
+    assert res.status == "AIRSPACE_CONFLICT" and "destination lies inside active zone 'Z'" in res.message

@@ -183,3 +183,19 @@ def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(pl
     if radius_m > 10000.0:   # the detour is beyond the default window's edge: the window grew to hold it
         default = planner.config.planner.wind_window.half_width
         assert reach > planner.config.planner.wind_window.edge_fraction * default and half_width > default
+
+
+def test_a_cruise_altitude_outside_the_levels_is_a_warning(planner):
+    """Levels 1500 and 3000 m, the cruise at 487.68 m: the wind is held at the lowest level (the plan equals
+    the uniform field of that level) and the OK plan says so; inside the levels there is no warning."""
+    lat = np.linspace(40.0, 40.9, 10)
+    lon = np.linspace(-74.6, -73.8, 9)
+    m = Mission.from_degrees(ORIGIN, DEST, departure_time_s=T0)
+    high = GridWind(lat, lon, np.stack([np.full((10, 9), v) for v in (5.0, 9.0)]),
+                    np.stack([np.full((10, 9), v) for v in (1.0, 2.0)]), levels_m=[1500.0, 3000.0], valid_time_s=T0)
+    r = planner.plan(m, high)
+    ref = planner.plan(m, uniform(5.0, 1.0))
+    assert r.ok and r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-9)
+    assert len(r.warnings) == 1 and "outside the forecast's levels (1500 .. 3000 m MSL)" in r.warnings[0]
+    inside = GridWind(lat, lon, high.wind_north_mps, high.wind_east_mps, levels_m=[300.0, 3000.0], valid_time_s=T0)
+    assert planner.plan(m, inside).warnings == []
