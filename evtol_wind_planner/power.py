@@ -5,9 +5,11 @@ arrays for tests and the independent checks, and CasADi expressions for the opti
 
 Conventions
 -----------
-* The rotor angle of attack alpha of eqs. 10 and 14 is the tip-path-plane pitch theta (positive nose
-  down, tilting the thrust forward). In level cruise the free stream is horizontal, so the angle between
-  the air stream and the tip-path plane *is* the plane's pitch.
+* The rotor angle of attack alpha of eqs. 10 and 14 is the angle between the air stream and the
+  tip-path plane: sin(alpha) is the air stream's component along the thrust axis divided by V. In level
+  flight the stream is horizontal along the heading and sin(alpha) = cos(phi) sin(theta)
+  (:func:`level_flight_sin_alpha`; theta the tip-path-plane pitch, positive nose down, phi its roll), so
+  T V sin(alpha) = F_x V: the power of the thrust's along-track component.
 * ``thrust_N`` is the net thrust T of all rotors (eq. 6: T = n T_rotor, rotors identical).
 * Induced power (eq. 13) sums over the rotors: kappa * n * T_rotor * v_i = kappa T v_i.
 * Profile power is eq. 15/16 exactly as printed: rho A_rotor (Omega R)^3 sigma C_d F_P / 8, a single
@@ -54,15 +56,17 @@ def hover_induced_velocity_mps(thrust_N, rho_kgpm3: float, ac: AircraftConfig, b
     return be.sqrt(thrust_N / ac.rotor_count / (2.0 * rho_kgpm3 * ac.rotor_disk_area_m2))
 
 
-def induced_velocity(airspeed_mps, alpha_rad, vh_mps, be=NUMPY, steps: int = NEWTON_STEPS):
+def induced_velocity(airspeed_mps, sin_alpha, vh_mps, be=NUMPY, steps: int = NEWTON_STEPS):
     """Forward-flight induced velocity (m/s), differentiable form of eq. 10.
 
-    In units of v_h (w = v_i/v_h, mu = V/v_h) the quartic is w^4 + 2 mu s w^3 + mu^2 w^2 - 1 = 0 with
-    s = sin(alpha). For alpha = 0 its positive root is w0^2 = 2 / (mu^2 + sqrt(mu^4 + 4)) (written without
-    cancellation); Newton steps from w0 converge monotonically to the root of eq. 10 for alpha >= 0.
+    ``sin_alpha`` is the air stream's component along the thrust axis divided by V (see
+    :func:`level_flight_sin_alpha`). In units of v_h (w = v_i/v_h, mu = V/v_h) the quartic is
+    w^4 + 2 mu s w^3 + mu^2 w^2 - 1 = 0 with s = sin(alpha). For alpha = 0 its positive root is
+    w0^2 = 2 / (mu^2 + sqrt(mu^4 + 4)) (written without cancellation); Newton steps from w0 converge
+    monotonically to the root of eq. 10 for alpha >= 0.
     """
     mu = airspeed_mps / vh_mps
-    s = be.sin(alpha_rad)
+    s = sin_alpha
     w = be.sqrt(2.0 / (mu ** 2 + be.sqrt(mu ** 4 + 4.0)))
     for _ in range(steps):
         g = w ** 4 + 2 * mu * s * w ** 3 + mu ** 2 * w ** 2 - 1.0
@@ -71,15 +75,24 @@ def induced_velocity(airspeed_mps, alpha_rad, vh_mps, be=NUMPY, steps: int = NEW
     return w * vh_mps
 
 
-def induced_velocity_exact(airspeed_mps: float, alpha_rad: float, vh_mps: float) -> float:
+def induced_velocity_exact(airspeed_mps: float, sin_alpha: float, vh_mps: float) -> float:
     """The root of the quartic (eq. 10) that is real, positive and not above v_h, via ``numpy.roots``."""
-    V, s = float(airspeed_mps), math.sin(float(alpha_rad))
+    V, s = float(airspeed_mps), float(sin_alpha)
     roots = np.roots([1.0, 2 * V * s, V * V, 0.0, -vh_mps ** 4])
     real = roots[np.abs(roots.imag) <= 1e-9 * max(1.0, vh_mps)].real
     ok = real[(real > 0) & (real <= vh_mps * (1 + 1e-12))]
     if ok.size != 1:
-        raise ArithmeticError(f"eq. 10 has {ok.size} real roots in (0, v_h] for V={V}, alpha={alpha_rad}: {roots}")
+        raise ArithmeticError(f"eq. 10 has {ok.size} real roots in (0, v_h] for V={V}, sin_alpha={s}: {roots}")
     return float(ok[0])
+
+
+def level_flight_sin_alpha(pitch_rad, roll_rad, be=NUMPY):
+    """sin(alpha) of level flight: the horizontal air stream's component along the thrust axis over V.
+
+    The thrust axis is (cos phi sin theta, sin phi, cos phi cos theta) in (along-heading, right, up); the
+    air stream comes along the heading, so sin(alpha) = cos(phi) sin(theta).
+    """
+    return be.cos(roll_rad) * be.sin(pitch_rad)
 
 
 def profile_power_W(rho_kgpm3: float, ac: AircraftConfig) -> float:
@@ -102,17 +115,20 @@ class PowerTerms:
         return self.induced_W + self.parasite_W + self.profile_W
 
 
-def power_terms(airspeed_mps, thrust_N, pitch_rad, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY) -> PowerTerms:
-    """Power required (eq. 16) for net thrust T, tip-path-plane pitch theta (= alpha) and airspeed V.
+def power_terms(airspeed_mps, thrust_N, sin_alpha, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY) -> PowerTerms:
+    """Power required (eq. 16) for net thrust T, airspeed V and sin(alpha) of the rotor.
+
+    ``sin_alpha`` is the air stream's component along the thrust axis divided by V (level flight:
+    :func:`level_flight_sin_alpha`).
 
     induced  = kappa T v_i              (eqs. 11, 13)
     parasite = T V sin(alpha)           (eq. 14)
     profile  = eq. 15 (a constant at fixed altitude)
     """
     vh = hover_induced_velocity_mps(thrust_N, rho_kgpm3, ac, be)
-    vi = induced_velocity(airspeed_mps, pitch_rad, vh, be)
+    vi = induced_velocity(airspeed_mps, sin_alpha, vh, be)
     induced = ac.induced_power_factor * thrust_N * vi
-    parasite = thrust_N * airspeed_mps * be.sin(pitch_rad)
+    parasite = thrust_N * airspeed_mps * sin_alpha
     profile = profile_power_W(rho_kgpm3, ac) + 0 * airspeed_mps  # broadcast to the shape of V
     return PowerTerms(induced, parasite, profile, vi)
 
@@ -154,4 +170,5 @@ def cruise_power_W(airspeed_mps, turn_rate_radps, rho_kgpm3: float, ac: Aircraft
     """(PowerTerms, Trim) in level flight at airspeed V turning at dpsi/dt (accelerating at dV/dt)."""
     trim = quasi_steady_trim(airspeed_mps, turn_rate_radps, rho_kgpm3, ac, be,
                              wind_rate_along_mps2, wind_rate_across_mps2, acceleration_mps2)
-    return power_terms(airspeed_mps, trim.thrust_N, trim.pitch_rad, rho_kgpm3, ac, be), trim
+    sin_alpha = level_flight_sin_alpha(trim.pitch_rad, trim.roll_rad, be)
+    return power_terms(airspeed_mps, trim.thrust_N, sin_alpha, rho_kgpm3, ac, be), trim

@@ -23,7 +23,7 @@ import numpy as np
 from . import geodesy
 from .atmosphere import density_kgpm3
 from .config import Config
-from .power import CASADI, drag_N, power_terms
+from .power import CASADI, drag_N, level_flight_sin_alpha, power_terms
 from .wind import WindField
 
 
@@ -89,7 +89,7 @@ class Resimulator:
         V_dot = (T * ca.cos(phi) * ca.sin(theta) - drag_N(V, rho, ac)) / m \
             - dwn * ca.cos(psi) - dwe * ca.sin(psi)                              # eq. 1
         psi_dot = (T * ca.sin(phi) / m + dwn * ca.sin(psi) - dwe * ca.cos(psi)) / V  # eq. 2
-        P = power_terms(V, T, theta, rho, ac, CASADI).total_W                    # eq. 16
+        P = power_terms(V, T, level_flight_sin_alpha(theta, phi, CASADI), rho, ac, CASADI).total_W  # eq. 16
         ode = tf * ca.vertcat(lat_dot, lon_dot, V_dot, psi_dot, P / 1e6)
         rtol, atol = config.planner.checks.resim_rtol, config.planner.checks.resim_atol
         dae = {"x": y, "t": s, "p": p, "ode": ode}

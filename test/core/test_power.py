@@ -69,11 +69,11 @@ def test_trim_satisfies_eqs_1_2_18(ac, rho):
 def test_quartic_root_exact_and_differentiable_agree(alpha):
     vh = 7.84
     for V in np.linspace(0.0, 90.0, 91):
-        exact = power.induced_velocity_exact(V, alpha, vh)
+        exact = power.induced_velocity_exact(V, math.sin(alpha), vh)
         assert 0 < exact <= vh * (1 + 1e-12)
         # exact is a root of eq. 10
         assert exact == pytest.approx(vh ** 2 / math.hypot(V * math.cos(alpha), V * math.sin(alpha) + exact), abs=1e-12)
-        assert abs(power.induced_velocity(V, alpha, vh, steps=4) - exact) < 1e-12
+        assert abs(power.induced_velocity(V, math.sin(alpha), vh, steps=4) - exact) < 1e-12
 
 
 @pytest.mark.parametrize("accel", [-1.0, -0.3, 0.0, 0.5, 1.0])
@@ -86,10 +86,11 @@ def test_default_newton_steps_are_exact_over_the_planners_envelope(ac, rho, acce
         for omega in (0.0, 0.05, lim.max_turn_rate_radps):
             tr = power.quasi_steady_trim(V, omega, rho, ac, acceleration_mps2=accel)
             vh = float(power.hover_induced_velocity_mps(tr.thrust_N, rho, ac))
-            ref = float(power.induced_velocity(V, tr.pitch_rad, vh, steps=40))
-            s = math.sin(tr.pitch_rad)
+            s_a = math.cos(tr.roll_rad) * math.sin(tr.pitch_rad)
+            ref = float(power.induced_velocity(V, s_a, vh, steps=40))
+            s = s_a
             assert abs(ref ** 4 + 2 * V * s * ref ** 3 + V * V * ref ** 2 - vh ** 4) < 1e-9 * vh ** 4   # a root of eq. 10
-            assert abs(power.induced_velocity(V, tr.pitch_rad, vh) - ref) < 1e-12
+            assert abs(power.induced_velocity(V, s_a, vh) - ref) < 1e-12
 
 
 def test_numpy_and_casadi_evaluations_agree(ac, rho):
@@ -107,9 +108,9 @@ def test_numpy_and_casadi_evaluations_agree(ac, rho):
 def test_differentiable_root_has_the_implicit_derivative():
     # d v_i / dV from the implicit function theorem on the quartic vs CasADi's derivative of the Newton form
     V, a, vh = ca.SX.sym("V"), 0.06, 7.84
-    dvi = ca.Function("d", [V], [ca.jacobian(power.induced_velocity(V, a, vh, CASADI), V)])
+    dvi = ca.Function("d", [V], [ca.jacobian(power.induced_velocity(V, math.sin(a), vh, CASADI), V)])
     for v in (5.0, 30.0, 50.41, 80.0):
-        u = power.induced_velocity_exact(v, a, vh)
+        u = power.induced_velocity_exact(v, math.sin(a), vh)
         s = math.sin(a)
         g_u = 4 * u ** 3 + 6 * v * s * u ** 2 + 2 * v ** 2 * u
         g_v = 2 * s * u ** 3 + 2 * v * u ** 2
