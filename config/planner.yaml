@@ -31,3 +31,32 @@ checks:
   baseline_samples: 401             # quadrature points along the geodesic for the optimizer-free baseline
 model:
   include_wind_rate_terms: false    # eqs. 1-2 dW/dt terms; the paper sets them to zero (Section III.B)
+full_mission:                       # profile: full (phases.py); the paper plans the cruise only: assumptions unless cited
+  hover_min_s: 15.0                 # takeoff and landing hover, each at least (assumption)
+  hover_max_s: 120.0                #   and at most
+  vertical_climb_height_m: 15.24    # vertical climb/descent above the pad: 50 ft obstacle clearance (assumption)
+  max_climb_rate_mps: 5.08          # 1000 ft/min (assumption, a passenger-comfort rate)
+  max_descent_rate_mps: 5.08        # 1000 ft/min (assumption); VRS limits below apply on top
+  max_vertical_acceleration_mps2: 1.0   # |dV_z/dt| (assumption, as limits.max_acceleration_mps2)
+  vrs_max_descent_rate_vh: 0.25     # descent rate at low forward speed, in v_h: below the VRS onset (~0.3 v_h;
+                                    #   Leishman 2006 Sec. 2.14, Johnson NASA/TP-2005-213477); momentum theory
+                                    #   fails between 0 and -2 v_h in axial descent
+  vrs_clear_forward_speed_vh: 1.0   # forward speed (in v_h) above which the VRS region is left (Johnson 2005)
+  vrs_descent_rate_slope: 1.0       # extra descent rate allowed per m/s of forward speed beyond that
+  vrs_smoothing_mps: 0.5            # softplus width joining the two lines (a smooth constraint for IPOPT)
+  airspeed_floor_mps: 0.01          # |v| = sqrt(V^2 + floor^2) keeps hover differentiable (power error < 1e-6)
+  phase_min_s: 2.0                  # every climb/transition/descent phase lasts within these bounds
+  phase_max_s: 1800.0
+  hover_segments: 2                 # mesh intervals per phase (Hermite-Simpson)
+  vertical_segments: 6
+  transition_segments: 16
+  altitude: fixed                   # fixed (aircraft cruise_altitude_m, 1600 ft) | optimal (within the band below)
+  min_cruise_altitude_m: 304.8      # 1000 ft MSL
+  max_cruise_altitude_m: 914.4      # 3000 ft MSL
+  altitude_tolerance_m: 3.0         # altitude: optimal stops when the bracket is this narrow
+battery:                            # battery.py; the paper gives no battery: ALL ASSUMPTIONS
+  usable_capacity_kWh: 150.0        # usable energy at full charge (assumption for a 2940 kg quadrotor)
+  initial_soc: 1.0                  # state of charge at departure (0-1)
+  reserve_policy: best_endurance_minutes   # best_endurance_minutes | hover_minutes | energy_fraction
+  reserve_minutes: 20.0             # minutes of flight at best-endurance (or hover) power (cf. 14 CFR 91.151 day VFR: 30 min airplanes, 20 min rotorcraft 91.151(b))
+  reserve_fraction: 0.2             # energy_fraction: reserve = this fraction of the usable energy

@@ -28,7 +28,16 @@ def pressure_Pa(altitude_m: float) -> float:
 
 def density_kgpm3(altitude_m: float) -> float:
     """ISA air density (kg/m^3): rho = p / (R T)."""
-    return pressure_Pa(altitude_m) / (GAS_CONSTANT_JPKGK * temperature_K(altitude_m))
+    _check(altitude_m)
+    return density_expression(altitude_m)
+
+
+def density_expression(altitude_m):
+    """The ISA density formula without the range check, for CasADi expressions (altitude bounded by the
+    caller's NLP bounds) and arrays."""
+    T = SEA_LEVEL_TEMPERATURE_K - LAPSE_RATE_KPM * altitude_m
+    exponent = STANDARD_GRAVITY_MPS2 / (GAS_CONSTANT_JPKGK * LAPSE_RATE_KPM)
+    return SEA_LEVEL_PRESSURE_PA * (T / SEA_LEVEL_TEMPERATURE_K) ** exponent / (GAS_CONSTANT_JPKGK * T)
 
 
 def _check(altitude_m: float) -> None:

@@ -25,6 +25,8 @@ __all__ = [
     "IpoptConfig",
     "ChecksConfig",
     "ModelConfig",
+    "FullMissionConfig",
+    "BatteryConfig",
     "PlannerConfig",
     "Config",
     "config_dir",
@@ -195,15 +197,64 @@ class ModelConfig:
 
 
 @dataclass(frozen=True)
+class FullMissionConfig:
+    """``profile: full`` - the vertiport-to-vertiport mission (phases.py). Values are assumptions unless a
+    comment in planner.yaml cites a source; the paper plans the cruise only."""
+
+    hover_min_s: float = _spec(_nonnegative, ">= 0", default=15.0)
+    hover_max_s: float = _spec(default=120.0)
+    vertical_climb_height_m: float = _spec(default=15.24)
+    max_climb_rate_mps: float = _spec(default=5.08)
+    max_descent_rate_mps: float = _spec(default=5.08)
+    max_vertical_acceleration_mps2: float = _spec(default=1.0)
+    vrs_max_descent_rate_vh: float = _spec(lambda v: 0 < v < 2, "in (0, 2)", default=0.25)
+    vrs_clear_forward_speed_vh: float = _spec(default=1.0)
+    vrs_descent_rate_slope: float = _spec(default=1.0)
+    vrs_smoothing_mps: float = _spec(default=0.5)
+    airspeed_floor_mps: float = _spec(default=0.01)
+    phase_min_s: float = _spec(default=2.0)
+    phase_max_s: float = _spec(default=1800.0)
+    hover_segments: int = _spec(lambda v: 1 <= v <= 100, "an integer in [1, 100]", default=2)
+    vertical_segments: int = _spec(lambda v: 1 <= v <= 200, "an integer in [1, 200]", default=6)
+    transition_segments: int = _spec(lambda v: 2 <= v <= 400, "an integer in [2, 400]", default=16)
+    altitude: str = field(default="fixed", metadata={"choices": ("fixed", "optimal")})
+    min_cruise_altitude_m: float = _spec(default=304.8)
+    max_cruise_altitude_m: float = _spec(default=914.4)
+    altitude_tolerance_m: float = _spec(default=3.0)
+
+    def validate(self, where: str) -> None:
+        if self.hover_min_s > self.hover_max_s:
+            raise ConfigError(f"{where}.hover_min_s: {self.hover_min_s} above hover_max_s {self.hover_max_s}")
+        if self.min_cruise_altitude_m >= self.max_cruise_altitude_m:
+            raise ConfigError(f"{where}.min_cruise_altitude_m: {self.min_cruise_altitude_m} must be below "
+                              f"max_cruise_altitude_m {self.max_cruise_altitude_m}")
+
+
+@dataclass(frozen=True)
+class BatteryConfig:
+    """Battery and reserve (battery.py). The paper gives no battery: every default is an assumption."""
+
+    usable_capacity_kWh: float = _spec(default=150.0)
+    initial_soc: float = _spec(lambda v: 0 < v <= 1, "in (0, 1]", default=1.0)
+    reserve_policy: str = field(default="best_endurance_minutes",
+                                metadata={"choices": ("best_endurance_minutes", "hover_minutes", "energy_fraction")})
+    reserve_minutes: float = _spec(_nonnegative, ">= 0", default=20.0)
+    reserve_fraction: float = _spec(lambda v: 0 <= v < 1, "in [0, 1)", default=0.2)
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     ipopt: IpoptConfig = field(default_factory=IpoptConfig)
     checks: ChecksConfig = field(default_factory=ChecksConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
+    full_mission: FullMissionConfig = field(default_factory=FullMissionConfig)
+    battery: BatteryConfig = field(default_factory=BatteryConfig)
 
 
-_NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig)}
+_NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig,
+                                   FullMissionConfig, BatteryConfig)}
 
 
 @dataclass(frozen=True)

@@ -36,8 +36,10 @@ import numpy as np
 from .atmosphere import STANDARD_GRAVITY_MPS2
 from .config import AircraftConfig
 
-NUMPY = SimpleNamespace(sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, name="numpy")
-CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, name="casadi")
+NUMPY = SimpleNamespace(sqrt=np.sqrt, sin=np.sin, cos=np.cos, atan2=np.arctan2, log=np.log, exp=np.exp,
+                        fmax=np.fmax, name="numpy")
+CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, log=ca.log, exp=ca.exp,
+                         fmax=ca.fmax, name="casadi")
 
 # Newton steps from the alpha = 0 root. Over the planner's default envelope (trim at V 15-95 m/s, |dV/dt| <= 1 m/s^2,
 # turn rates to 0.2 rad/s: pitch -0.1..0.3 rad) 3 steps are exact to < 1e-13 m/s (test_power); each step
@@ -76,14 +78,20 @@ def induced_velocity(airspeed_mps, sin_alpha, vh_mps, be=NUMPY, steps: int = NEW
 
 
 def induced_velocity_exact(airspeed_mps: float, sin_alpha: float, vh_mps: float) -> float:
-    """The root of the quartic (eq. 10) that is real, positive and not above v_h, via ``numpy.roots``."""
+    """The root of the quartic (eq. 10) on the momentum-theory branch, via ``numpy.roots``.
+
+    For sin(alpha) >= 0 (level flight, climb) the quartic has exactly one positive root (Descartes' rule
+    of signs), not above v_h. In descent (sin(alpha) < 0) it may have three; the branch continuous with
+    hover (the normal working state) is the largest, above v_h. Below the VRS limits of
+    :func:`vrs_descent_margin_mps` it is the only one.
+    """
     V, s = float(airspeed_mps), float(sin_alpha)
     roots = np.roots([1.0, 2 * V * s, V * V, 0.0, -vh_mps ** 4])
     real = roots[np.abs(roots.imag) <= 1e-9 * max(1.0, vh_mps)].real
-    ok = real[(real > 0) & (real <= vh_mps * (1 + 1e-12))]
-    if ok.size != 1:
-        raise ArithmeticError(f"eq. 10 has {ok.size} real roots in (0, v_h] for V={V}, sin_alpha={s}: {roots}")
-    return float(ok[0])
+    ok = real[real > 0]
+    if ok.size != 1 and s >= 0 or ok.size == 0:
+        raise ArithmeticError(f"eq. 10 has {ok.size} positive real roots for V={V}, sin_alpha={s}: {roots}")
+    return float(ok.max())
 
 
 def level_flight_sin_alpha(pitch_rad, roll_rad, be=NUMPY):
@@ -172,3 +180,64 @@ def cruise_power_W(airspeed_mps, turn_rate_radps, rho_kgpm3: float, ac: Aircraft
                              wind_rate_along_mps2, wind_rate_across_mps2, acceleration_mps2)
     sin_alpha = level_flight_sin_alpha(trim.pitch_rad, trim.roll_rad, be)
     return power_terms(airspeed_mps, trim.thrust_N, sin_alpha, rho_kgpm3, ac, be), trim
+
+
+# Steps of :func:`induced_velocity` in climbing and descending flight (phases.py): the climb/descent
+# envelope (|V_z| <= 0.7 v_h, V 0-95 m/s) converges to < 1e-12 m/s in 6 (test_power).
+FLIGHT_NEWTON_STEPS = 6
+
+
+def flight_power_W(airspeed_mps, climb_rate_mps, turn_rate_radps, rho_kgpm3, ac: AircraftConfig, be=NUMPY,
+                   wind_rate_along_mps2=0.0, wind_rate_across_mps2=0.0, acceleration_mps2=0.0,
+                   vertical_acceleration_mps2=0.0, airspeed_floor_mps=0.0, steps: int = FLIGHT_NEWTON_STEPS):
+    """(PowerTerms, Trim) in climbing, descending or hovering flight, the same momentum theory as cruise.
+
+    ``airspeed_mps`` is the horizontal airspeed V_h along the heading, ``climb_rate_mps`` the vertical
+    airspeed V_z (positive up; the air mass has no vertical motion). The air-relative velocity is
+    v = (V_h, 0, V_z) in (along-heading, right, up); drag D = f q acts against it, q = rho |v|^2 / 2.
+    The point-mass balance (eqs. 1, 2 and 18 with the vertical acceleration and the vertical drag added)
+    F_x = D V_h/|v| + m (dV_h/dt + dW/dt along),  F_y = m (V_h dpsi/dt - dW/dt across),
+    F_z = D V_z/|v| + m (g + dV_z/dt)
+    gives T = |F|, theta = atan2(F_x, F_z), phi = atan2(F_y, sqrt(F_x^2 + F_z^2)) as in level flight.
+    The rotor angle of attack alpha is the angle between the air stream and the tip-path plane, so it
+    includes the flight-path angle: V sin(alpha) = (F_x V_h + F_z V_z) / T, the air stream's component
+    along the thrust axis. Eq. 10 with this alpha gives v_i, and eq. 14 the climb + parasite power
+    T V sin(alpha) = F_x V_h + F_z V_z; in steady flight D |v| + m g V_z, i.e. "D V + m g V_z".
+    Hover (V = 0) is the limit: v_i = v_h, P = kappa T v_h + profile.
+
+    ``airspeed_floor_mps`` (> 0 in an NLP) smooths |v| = sqrt(V_h^2 + V_z^2 + floor^2) so the
+    expression stays differentiable in hover; the product V sin(alpha) stays exact.
+    """
+    m, g = ac.mass_kg, STANDARD_GRAVITY_MPS2
+    V = be.sqrt(airspeed_mps ** 2 + climb_rate_mps ** 2 + airspeed_floor_mps ** 2)
+    d_over_v = ac.drag_area_m2 * 0.5 * rho_kgpm3 * V        # D / |v|
+    fx = d_over_v * airspeed_mps + m * (acceleration_mps2 + wind_rate_along_mps2)
+    fy = m * (airspeed_mps * turn_rate_radps - wind_rate_across_mps2)
+    fz = d_over_v * climb_rate_mps + m * (g + vertical_acceleration_mps2)
+    horiz = be.sqrt(fx ** 2 + fz ** 2)
+    T = be.sqrt(fx ** 2 + fy ** 2 + fz ** 2)
+    trim = Trim(thrust_N=T, pitch_rad=be.atan2(fx, fz), roll_rad=be.atan2(fy, horiz))
+    sin_alpha = (fx * airspeed_mps + fz * climb_rate_mps) / (T * be.fmax(V, 1e-300))  # 0 in hover
+    vh = hover_induced_velocity_mps(T, rho_kgpm3, ac, be)
+    vi = induced_velocity(V, sin_alpha, vh, be, steps)
+    terms = PowerTerms(ac.induced_power_factor * T * vi, T * V * sin_alpha,
+                       profile_power_W(rho_kgpm3, ac) + 0 * V, vi)
+    return terms, trim
+
+
+def vrs_descent_margin_mps(airspeed_mps, climb_rate_mps, vh_mps, max_descent_rate_vh: float,
+                           clear_forward_speed_vh: float, descent_rate_slope: float, smoothing_mps: float,
+                           be=NUMPY):
+    """Allowed descent rate minus the actual one (m/s); >= 0 keeps the flight out of the vortex-ring state.
+
+    Momentum theory has no valid solution in axial descent between V_z = 0 and -2 v_h (the vortex-ring and
+    turbulent-wake states; Leishman, Principles of Helicopter Aerodynamics, 2nd ed. 2006, Sec. 2.14;
+    Johnson, Helicopter Theory, 1980, Sec. 2.4); forward speed sweeps the wake away and the VRS region
+    closes above an edgewise speed of the order of v_h (Johnson, NASA/TP-2005-213477). The allowed descent
+    rate is ``max_descent_rate_vh`` v_h (below the VRS onset) up to ``clear_forward_speed_vh`` v_h of
+    forward speed, then grows by ``descent_rate_slope`` per m/s of forward speed beyond it (a softplus of
+    width ``smoothing_mps`` joins the two lines, so the constraint is smooth).
+    """
+    x = (airspeed_mps - clear_forward_speed_vh * vh_mps) / smoothing_mps
+    softplus = smoothing_mps * be.log(1 + be.exp(x))
+    return max_descent_rate_vh * vh_mps + descent_rate_slope * softplus + climb_rate_mps

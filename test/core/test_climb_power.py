@@ -1,0 +1,97 @@
+"""Climb, descent and hover power from the momentum theory of eqs. 9-16, checked by hand."""
+
+import math
+
+import numpy as np
+import pytest
+
+from evtol_wind_planner import power
+from evtol_wind_planner.config import load_config
+
+G = 9.80665
+RHO = 1.225  # sea-level ISA
+
+
+@pytest.fixture(scope="module")
+def ac():
+    return load_config().aircraft
+
+
+def _profile_by_hand(ac, rho):
+    # eq. 15 as printed (eq. 16): rho A (Omega R)^3 sigma Cd F_P / 8, Table 1 values
+    return rho * 50.26 * (30.12 * 4.0) ** 3 * 0.055 * 0.0089 * 0.97 / 8
+
+
+def test_hover_power_is_momentum_theory(ac):
+    T = 2940.0 * G
+    vh = math.sqrt(T / 4 / (2 * RHO * 50.26))                  # eq. 9 per rotor
+    expected = 1.75 * T * vh + _profile_by_hand(ac, RHO)       # kappa T v_h + profile, no parasite term
+    terms, trim = power.flight_power_W(0.0, 0.0, 0.0, RHO, ac)
+    assert trim.thrust_N == pytest.approx(T, rel=1e-12)
+    assert terms.induced_velocity_mps == pytest.approx(vh, rel=1e-12)
+    assert terms.parasite_W == 0.0
+    assert terms.total_W == pytest.approx(expected, rel=1e-6)
+    # the NLP's smoothed form (airspeed floor 0.01 m/s) stays within 1e-6 of it
+    smooth, _ = power.flight_power_W(0.0, 0.0, 0.0, RHO, ac, airspeed_floor_mps=0.01)
+    assert smooth.total_W == pytest.approx(expected, rel=1e-6)
+
+
+@pytest.mark.parametrize("vz", [0.5, 2.54, 5.08])
+def test_axial_climb_power_by_hand(ac, vz):
+    D = 1.1984 * 0.5 * RHO * vz ** 2                            # eq. 7 with the climb speed
+    T = 2940.0 * G + D
+    vh = math.sqrt(T / 4 / (2 * RHO * 50.26))
+    vi = -vz / 2 + math.sqrt(vz ** 2 / 4 + vh ** 2)            # axial-climb momentum theory (Leishman eq. 2.53)
+    expected = 1.75 * T * vi + T * vz + _profile_by_hand(ac, RHO)
+    terms, trim = power.flight_power_W(0.0, vz, 0.0, RHO, ac)
+    assert trim.pitch_rad == pytest.approx(0.0, abs=1e-15)
+    assert terms.induced_velocity_mps == pytest.approx(vi, rel=1e-12)   # Newton converges in axial climb
+    assert terms.total_W == pytest.approx(expected, rel=1e-9)
+
+
+def test_forward_climb_power_is_drag_plus_potential_rate(ac):
+    Vh, vz = 40.0, 3.0
+    v = math.hypot(Vh, vz)
+    D = 1.1984 * 0.5 * RHO * v ** 2
+    terms, trim = power.flight_power_W(Vh, vz, 0.0, RHO, ac)
+    # steady climb: T V sin(alpha) = D V + m g V_z
+    assert terms.parasite_W == pytest.approx(D * v + 2940.0 * G * vz, rel=1e-12)
+    T = trim.thrust_N
+    assert T == pytest.approx(math.hypot(D * Vh / v, 2940.0 * G + D * vz / v), rel=1e-12)
+    # v_i solves eq. 10 with alpha including the flight-path angle: v_i = v_h^2 / |V + v_i n|
+    sin_a = terms.parasite_W / (T * v)
+    vi = float(terms.induced_velocity_mps)
+    vh = math.sqrt(T / 4 / (2 * RHO * 50.26))
+    assert vi == pytest.approx(vh ** 2 / math.hypot(v * math.sqrt(1 - sin_a ** 2), v * sin_a + vi), rel=1e-12)
+
+
+def test_newton_form_is_exact_in_the_vrs_free_envelope(ac):
+    # climbs to 5.08 m/s, and descents the VRS limit allows (0.25 v_h near hover, 0.7 v_h with speed)
+    cfg = load_config().planner.full_mission
+    for Vh in np.linspace(0.0, 95.0, 39):
+        for vz in np.linspace(-5.08, 5.08, 21):
+            terms, trim = power.flight_power_W(Vh, vz, 0.0, RHO, ac, airspeed_floor_mps=1e-3)
+            vh = math.sqrt(trim.thrust_N / 4 / (2 * RHO * 50.26))
+            if power.vrs_descent_margin_mps(Vh, vz, vh, cfg.vrs_max_descent_rate_vh, cfg.vrs_clear_forward_speed_vh,
+                                            cfg.vrs_descent_rate_slope, cfg.vrs_smoothing_mps) < 0:
+                continue
+            v = math.sqrt(Vh ** 2 + vz ** 2 + 1e-6)
+            s = terms.parasite_W / (trim.thrust_N * v)
+            roots = np.roots([1.0, 2 * v * s, v * v, 0.0, -vh ** 4])
+            branch = max(r.real for r in roots if abs(r.imag) < 1e-9 and r.real > 0)
+            assert abs(terms.induced_velocity_mps - branch) < 1e-9, (Vh, vz)
+
+
+def test_vrs_limit(ac):
+    cfg = load_config().planner.full_mission
+    vh = 7.6
+    args = (cfg.vrs_max_descent_rate_vh, cfg.vrs_clear_forward_speed_vh, cfg.vrs_descent_rate_slope,
+            cfg.vrs_smoothing_mps)
+    r0 = cfg.vrs_max_descent_rate_vh
+    assert 0 < r0 <= 0.3                                            # below the VRS onset (see README)
+    # vertical descent: allowed just below r0 v_h, refused just above (the softplus adds < 1e-6 m/s here)
+    assert power.vrs_descent_margin_mps(0.0, -0.99 * r0 * vh, vh, *args) > 0
+    assert power.vrs_descent_margin_mps(0.0, -1.01 * r0 * vh, vh, *args) < 0
+    # a steep descent at low forward speed is refused; the same with the forward speed of cruise is fine
+    assert power.vrs_descent_margin_mps(0.5 * vh, -0.6 * vh, vh, *args) < 0
+    assert power.vrs_descent_margin_mps(50.0, -0.6 * vh, vh, *args) > 0
