@@ -77,7 +77,14 @@ class Planner:
 
     # -- planning -----------------------------------------------------------------------------------
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
-             warm_start: PlanResult | None = None, max_wall_time_s: float | None = None) -> PlanResult:
+             warm_start: PlanResult | None = None, max_wall_time_s: float | None = None,
+             profile: str = "cruise", altitude: str | None = None, battery=None) -> PlanResult:
+        """``profile`` cruise (the paper's problem) or full (vertiport to vertiport, :mod:`phases`);
+        ``altitude`` fixed | optimal (full only; None: the config's); ``battery`` a BatteryConfig to check
+        the plan against (full: the config's when None; cruise: no check when None)."""
+        if profile != "cruise" or battery is not None:
+            return self._plan_profile(mission, wind, mode, speed, warm_start, max_wall_time_s, profile,
+                                      altitude, battery)
         t_start = time.perf_counter()
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
@@ -237,3 +244,23 @@ class Planner:
                           summary=summary, trajectory=traj,
                           request_id=mission.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h), details=details)
+
+    # -- profiles beyond the cruise (additive: the cruise path above is unchanged) ------------------------
+    def _plan_profile(self, mission, wind, mode, speed, warm_start, max_wall_time_s, profile, altitude,
+                      battery_cfg) -> PlanResult:
+        from . import battery as battery_mod
+
+        if profile == "cruise":
+            r = self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s)
+            energy = r.summary.energy_MJ * 1e6 if r.summary else float("nan")
+            return battery_mod.apply(r, energy, self.config, battery_cfg)
+        if profile != "full":
+            return PlanResult.failure("INVALID_MISSION", f"profile: {profile!r} unknown; choose one of "
+                                      f"{list(PROFILES)}", mode, speed, wind.describe(), mission.request_id)
+        from .phases import plan_full_mission
+
+        return plan_full_mission(self, mission, wind, mode, speed, warm_start, max_wall_time_s, altitude,
+                                 battery_cfg)
+
+
+PROFILES = ("cruise", "full")

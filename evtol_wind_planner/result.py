@@ -24,6 +24,7 @@ STATUS_CODES = {
     "INVALID_MISSION": "the mission is malformed or outside the configured limits",
     "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
     "WIND_COVERAGE": "an end point lies outside the wind grid",
+    "INSUFFICIENT_ENERGY": "the plan's energy plus the configured reserve exceeds the battery's usable energy",
     # set by the ROS shell (evtol_wind_planner.nodes), never by the core
     "QUEUE_OVERFLOW": "the planner node's request queue was full; the request was not planned",
     "STALE_REQUEST": "the request waited in the queue longer than max_request_age_s; not planned",
