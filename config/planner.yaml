@@ -47,6 +47,9 @@ full_mission:                       # profile: full (phases.py); the paper plans
   airspeed_floor_mps: 0.01          # |v| = sqrt(V^2 + floor^2) keeps hover differentiable (power error < 1e-6)
   phase_min_s: 2.0                  # every climb/transition/descent phase lasts within these bounds
   phase_max_s: 1800.0
+  transition_max_s: 240.0           # the climbing transition at most (a mean climb >= ~2 m/s to 1600 ft): without
+                                    #   it the optimum is a near-flat cruise-climb over the whole route (ill-posed)
+  descent_max_s: 300.0              # the descent at most (the same reason)
   hover_segments: 2                 # mesh intervals per phase (Hermite-Simpson)
   vertical_segments: 6
   transition_segments: 16

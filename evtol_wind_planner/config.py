@@ -214,6 +214,8 @@ class FullMissionConfig:
     airspeed_floor_mps: float = _spec(default=0.01)
     phase_min_s: float = _spec(default=2.0)
     phase_max_s: float = _spec(default=1800.0)
+    transition_max_s: float = _spec(default=240.0)
+    descent_max_s: float = _spec(default=300.0)
     hover_segments: int = _spec(lambda v: 1 <= v <= 100, "an integer in [1, 100]", default=2)
     vertical_segments: int = _spec(lambda v: 1 <= v <= 200, "an integer in [1, 200]", default=6)
     transition_segments: int = _spec(lambda v: 2 <= v <= 400, "an integer in [2, 400]", default=16)

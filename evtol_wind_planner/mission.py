@@ -33,6 +33,8 @@ class Mission:
     departure_time_s: float = 0.0
     airspeed_mps: float | None = None
     request_id: str = ""
+    origin_elevation_m: float | None = None       # vertiport elevations, m MSL (profile: full; None: 0)
+    destination_elevation_m: float | None = None
 
     def __post_init__(self):
         for name in ("origin_lat", "origin_lon", "destination_lat", "destination_lon", "departure_time_s"):
@@ -49,6 +51,11 @@ class Mission:
                 raise MissionError(f"{name}: {math.degrees(v):.6f} deg outside [-180, 180]")
         if self.airspeed_mps is not None and not (math.isfinite(self.airspeed_mps) and self.airspeed_mps > 0):
             raise MissionError(f"airspeed_mps: value {self.airspeed_mps!r} must be a positive number")
+        for name in ("origin_elevation_m", "destination_elevation_m"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                                  or not -610.0 <= v <= 11000.0):
+                raise MissionError(f"{name}: value {v!r} must be a finite elevation in [-610, 11000] m MSL")
 
     @classmethod
     def from_degrees(cls, origin_deg, destination_deg, departure_time_s: float = 0.0,

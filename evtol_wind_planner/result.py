@@ -56,6 +56,10 @@ class Trajectory:
     power_induced_W: np.ndarray
     power_parasite_W: np.ndarray
     power_profile_W: np.ndarray
+    # profile: full only (None for the cruise, flown at the aircraft's cruise altitude)
+    altitude_m: np.ndarray | None = None        # m MSL
+    climb_rate_mps: np.ndarray | None = None    # vertical airspeed V_z, positive up
+    phase_index: np.ndarray | None = None       # index into evtol_wind_planner.phases.PHASES
 
     @property
     def power_W(self) -> np.ndarray:
@@ -66,7 +70,7 @@ class Trajectory:
         return float(np.trapezoid(self.power_W, self.t_s))
 
     def as_dict(self) -> dict:
-        d = {k: np.asarray(v).tolist() for k, v in asdict(self).items()}
+        d = {k: np.asarray(v).tolist() for k, v in asdict(self).items() if v is not None}
         d["power_W"] = self.power_W.tolist()
         return d
 
@@ -111,7 +115,9 @@ class PlanResult:
     def summary_dict(self) -> dict:
         base = self.summary.as_dict() if self.summary else {k: None for k in SUMMARY_KEYS}
         base["solver_status"] = base["solver_status"] or self.status
-        return {**base, "mode": self.mode, "speed": self.speed}
+        # profile: full adds mission_energy_MJ, cruise_altitude_m, phases, battery_used_kWh, reserve_kWh,
+        # soc_at_landing (phases.py)
+        return {**base, "mode": self.mode, "speed": self.speed, **self.details.get("mission_summary", {})}
 
     @classmethod
     def failure(cls, status: str, message: str, mode: str, speed: str, wind_source: str,

@@ -111,6 +111,14 @@ class WindField:
     def describe(self) -> str:
         return self.name
 
+    # -- altitude (multi-level fields override these two) --------------------------------------------
+    #: the field's levels (m MSL, ascending), or None: the same wind at every height
+    levels_m = None
+
+    def at_altitude(self, altitude_m: float) -> "WindField":
+        """The horizontal field at ``altitude_m`` (m MSL); a field without levels is the same everywhere."""
+        return self
+
 
 @dataclass(frozen=True, eq=False)
 class LinearWind(WindField):

@@ -1,0 +1,578 @@
+"""``profile: full`` - vertiport to vertiport as one multiphase NLP.
+
+Phases (:data:`PHASES`): takeoff hover at the origin pad, vertical climb to the configured height above
+it, climbing transition to the cruise altitude, cruise (the paper's problem: fixed or free speed,
+wind-optimal or great-circle), descent to the configured height above the destination pad, vertical
+descent and landing hover. Every phase has the same point-mass model - states position (scaled as in
+:mod:`evtol_wind_planner.ocp`), heading psi, horizontal airspeed V_h, altitude h, vertical airspeed V_z;
+controls turn rate, dV_h/dt and dV_z/dt - and the same power model
+(:func:`evtol_wind_planner.power.flight_power_W`: climb, descent and hover from eq. 10 with alpha
+including the flight-path angle). The phases differ only in their bounds: the hover and vertical phases
+hold the position over the pad (V_h then equals the wind speed, into the wind), the cruise holds V_z = 0.
+Each phase is transcribed by the configured Hermite-Simpson scheme with its own mesh and its own free
+duration (within configured bounds); the phases are linked by continuity of all six states and of time
+(each phase starts when the previous ends), and the sum of the phases' energies is minimised as ONE NLP.
+
+With ``speed=free`` the cruise airspeed is free at the cruise ends (the transitions carry it), so the
+cruise-only artefact - V pinned to V_cruise at both ends - is gone.
+
+Vortex-ring state: every phase carries the path constraint
+:func:`evtol_wind_planner.power.vrs_descent_margin_mps` >= 0 (configured limits; see planner.yaml).
+
+Cruise altitude: ``fixed`` (the aircraft's cruise_altitude_m) or ``optimal`` in the configured band: for a
+field without levels the cruise altitude is a free variable of the same NLP (only the density depends on
+it); for a field with levels (``WindField.levels_m``) each level inside the band (and the band's ends) is
+solved with the wind of :meth:`WindField.at_altitude` and the cheapest mission wins.
+
+Wind per phase: the pad phases see ``wind.at_altitude(pad elevation)``, the transition, cruise and
+descent phases ``wind.at_altitude(cruise altitude)``. The dW/dt terms of eqs. 1-2 are not modelled here
+(``model.include_wind_rate_terms`` is ignored by the full profile; the paper sets them to zero).
+
+Re-simulation (:class:`MissionResimulator`): the planned T, theta, phi and yaw (heading) are interpolated
+per phase and Newton's law for the air-relative velocity in Cartesian north/east/up components,
+m dv/dt = T n - D - m g e_up, is integrated by CVODES with the positions and the energy; the 3-D miss at
+the destination pad and the energy difference are checked against the same tolerances as the cruise.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import geodesy
+from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression
+from .battery import apply as apply_battery
+from .config import Config
+from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, CruiseOcp
+from .power import CASADI, drag_N, flight_power_W, hover_induced_velocity_mps, power_terms, vrs_descent_margin_mps
+from .result import PlanResult, Summary, Trajectory, track_length_m
+from .simulate import piecewise_lagrange
+from .solver import IPOPT_STATUS, Z_BOUNDS
+from .transcription import HermiteSimpson
+from .wind import WindField
+
+PHASES = ("takeoff_hover", "vertical_climb", "transition_climb", "cruise", "descent", "vertical_descent",
+          "landing_hover")
+PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_hover")
+CRUISE = PHASES.index("cruise")
+H_REF_M = 1000.0      # altitude scale: x[4] = h / H_REF
+VZ_REF_MPS = 5.0      # vertical-speed scale
+NX, NU = 6, 3
+OUTPUT_NAMES = ("lat", "lon", "V", "psi", "h", "vz", "omega", "wn", "we", "thrust", "pitch", "roll",
+                "p_induced", "p_parasite", "p_profile", "t")
+
+
+class PhaseOcp:
+    """One phase's scaled dynamics, running cost and path constraints (the interface a scheme needs)."""
+
+    nx, nu = NX, NU
+
+    def __init__(self, name: str, mode: str, wind: WindField, config: Config):
+        self.name = name
+        self.config = config
+        self.wind_template = wind
+        self.n_wind = len(wind.parameter_vector())
+        self.np = len(P) + self.n_wind
+        self.great_circle = mode == "great_circle" and name not in PAD_PHASES
+        self.along_track = mode == "great_circle" and name == "cruise"
+        x, u, z, s = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("z"), ca.SX.sym("s")
+        p = ca.SX.sym("p", self.np)
+        dx, dJ, g, out = self._point(x, u, z, p, s)
+        self.ng = g.shape[0]
+        self.point = ca.Function("point", [x, u, z, p, s], [dx, dJ, g])
+        self.outputs = ca.Function("outputs", [x, u, z, p, s], [out])
+        lbg, ubg = [-np.inf, -1.0, 0.0], [1.0, 1.0, np.inf]
+        node = [False, False, False]
+        if self.great_circle:
+            lbg.append(0.0)
+            ubg.append(0.0)
+            node.append(True)
+        if self.along_track:
+            lbg.append(0.0)
+            ubg.append(np.inf)
+            node.append(False)
+        self.path_lbg, self.path_ubg = np.array(lbg), np.array(ubg)
+        self.path_node_only = np.array(node)
+
+    def _point(self, x, u, z, p, s):
+        ac, lim, fm = self.config.aircraft, self.config.planner.limits, self.config.planner.full_mission
+        lat_o, lon_o, L, t_ref, V_ref = p[P["lat_o"]], p[P["lon_o"]], p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
+        lat = lat_o + L * x[0]
+        lon = lon_o + L * x[1] / ca.cos(lat_o)
+        psi, V, h, vz = x[2], V_ref * x[3], H_REF_M * x[4], VZ_REF_MPS * x[5]
+        omega, accel, az = OMEGA_REF_RADPS * u[0], ACCEL_REF_MPS2 * u[1], ACCEL_REF_MPS2 * u[2]
+        tf = t_ref * z
+        t = p[P["t0"]] + tf * s
+        wind = self.wind_template.function(lat, lon, t, p[len(P):])
+        wn, we = wind[0], wind[1]
+        vn, ve = V * ca.cos(psi) + wn, V * ca.sin(psi) + we
+        R = geodesy.EARTH_RADIUS_M + h
+        lat_dot, lon_dot = vn / R, ve / (R * ca.cos(lat))                       # eqs. 3-4 at altitude h
+        rho = density_expression(h)
+        terms, trim = flight_power_W(V, vz, omega, rho, ac, CASADI, acceleration_mps2=accel,
+                                     vertical_acceleration_mps2=az, airspeed_floor_mps=fm.airspeed_floor_mps)
+        power_W = terms.total_W
+        dx = ca.vertcat(tf * lat_dot / L, tf * lon_dot * ca.cos(lat_o) / L, tf * omega, tf * accel / V_ref,
+                        tf * vz / H_REF_M, tf * az / VZ_REF_MPS)
+        dJ = tf * power_W / (P_REF_W * t_ref)
+        vh = hover_induced_velocity_mps(ac.mass_kg * STANDARD_GRAVITY_MPS2, rho, ac, CASADI)
+        vrs = vrs_descent_margin_mps(V, vz, vh, fm.vrs_max_descent_rate_vh, fm.vrs_clear_forward_speed_vh,
+                                     fm.vrs_descent_rate_slope, fm.vrs_smoothing_mps, CASADI)
+        g = [power_W / ac.max_power_W, trim.roll_rad / lim.max_bank_rad, vrs / VZ_REF_MPS]
+        if self.great_circle:   # eq. 23 in the tangent form of ocp.py
+            n = ca.vertcat(p[P["n_x"]], p[P["n_y"]], p[P["n_z"]])
+            pos = ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
+            tang = ca.cross(n, pos)
+            e_n = ca.vertcat(-ca.sin(lat) * ca.cos(lon), -ca.sin(lat) * ca.sin(lon), ca.cos(lat))
+            e_e = ca.vertcat(-ca.sin(lon), ca.cos(lon), 0)
+            tn, te = ca.dot(tang, e_n), ca.dot(tang, e_e)
+            g.append((ve * tn - vn * te) / V_ref)
+            if self.along_track:
+                g.append((vn * tn + ve * te - lim.min_along_track_speed_mps) / V_ref)
+        out = ca.vertcat(lat, lon, V, psi, h, vz, omega, wn, we, trim.thrust_N, trim.pitch_rad, trim.roll_rad,
+                         terms.induced_W, terms.parasite_W, terms.profile_W, t)
+        return dx, dJ, ca.vertcat(*g), out
+
+
+@dataclass
+class PhaseLayout:
+    name: str
+    ocp: PhaseOcp
+    scheme: HermiteSimpson
+    offset: int          # first index of the phase's variables in the global w
+    nw: int
+    tr: object           # Transcribed (indices local to the phase)
+
+    def idx(self, local):
+        return self.offset + np.asarray(local)
+
+
+class MissionNlp:
+    """The multiphase NLP for one (mode, speed, wind structure), built once."""
+
+    def __init__(self, mode: str, speed: str, wind: WindField, config: Config):
+        self.mode, self.speed, self.config = mode, speed, config
+        fm = config.planner.full_mission
+        segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
+                "vertical_climb": fm.vertical_segments, "vertical_descent": fm.vertical_segments,
+                "transition_climb": fm.transition_segments, "descent": fm.transition_segments,
+                "cruise": config.planner.transcription.segments}
+        t_build = time.perf_counter()
+        self.phases: list[PhaseLayout] = []
+        off = 0
+        for name in PHASES:
+            ocp = PhaseOcp(name, mode, wind, config)
+            scheme = HermiteSimpson(segs[name])
+            tr = scheme.transcribe(ocp)
+            nw = tr.w.shape[0]
+            self.phases.append(PhaseLayout(name, ocp, scheme, off, nw, tr))
+            off += nw
+        self.nw = off
+        K = len(PHASES)
+        n_wind = len(wind.parameter_vector())
+        # global parameters: the mission head (ocp.P), each phase's t_ref, each phase's wind block
+        self.np = len(P) + K + K * n_wind
+        w = ca.SX.sym("w", self.nw)
+        p = ca.SX.sym("p", self.np)
+        head = p[:len(P)]
+        t_refs = p[len(P):len(P) + K]
+        J, G, lbg, ubg = 0, [], [], []
+        t_start = head[P["t0"]]
+        for k, ph in enumerate(self.phases):
+            wk = w[ph.offset:ph.offset + ph.nw]
+            pk = ca.vertcat(*[t_start if i == P["t0"] else t_refs[k] if i == P["t_ref"] else head[i]
+                              for i in range(len(P))],
+                            p[len(P) + K + k * n_wind: len(P) + K + (k + 1) * n_wind])
+            F = ca.Function("phase", [ph.tr.w, ph.tr.p], [ph.tr.f, ph.tr.g])
+            f, g = F(wk, pk)
+            J = J + f * t_refs[k]
+            G.append(g)
+            lbg.append(ph.tr.lbg)
+            ubg.append(ph.tr.ubg)
+            t_start = t_start + t_refs[k] * wk[ph.tr.z_index]
+            if k > 0:   # continuity of the six states with the previous phase
+                prev = self.phases[k - 1]
+                G.append(w[list(prev.idx(prev.tr.last_x))] - w[list(ph.idx(ph.tr.first_x))])
+                lbg.append(np.zeros(NX))
+                ubg.append(np.zeros(NX))
+        J = J / ca.sum1(t_refs)
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        ip = config.planner.ipopt
+        opts = {"expand": True, "print_time": False, "error_on_fail": False, "calc_lam_p": False,
+                "ipopt": {"tol": ip.tol, "acceptable_tol": ip.acceptable_tol,
+                          "acceptable_constr_viol_tol": ip.acceptable_constr_viol_tol,
+                          "max_iter": max(ip.max_iter, 500), "mu_strategy": ip.mu_strategy,
+                          "print_level": ip.print_level, "linear_solver": ip.linear_solver, "sb": "yes"}}
+        self.opts = opts
+        nlp = {"x": w, "p": p, "f": J, "g": ca.vertcat(*G)}
+        self.nlpsol = ca.nlpsol("evtol_mission", "ipopt", nlp, opts)
+        warm = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+                                  "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6}}
+        self.nlpsol_warm = ca.nlpsol("evtol_mission_warm", "ipopt", nlp, warm)
+        self.outputs = [ph.ocp.outputs.map(ph.scheme.sample_s().size) for ph in self.phases]
+        self.energy = [ca.Function("f", [ph.tr.w, ph.tr.p], [ph.tr.f]) for ph in self.phases]
+        self.build_time_s = time.perf_counter() - t_build
+
+    # -- parameters, bounds, guess --------------------------------------------------------------------
+    def parameters(self, mission, winds: list[WindField], t_refs, V_ref) -> np.ndarray:
+        head = CruiseOcp.parameters(None, mission, winds[0], 1.0, V_ref)[:len(P)]
+        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds])
+
+    def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs,
+               wind_varies: bool):
+        lim, fm = self.config.planner.limits, self.config.planner.full_mission
+        lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
+        xi_d = CruiseOcp.scale_position(mission, mission.destination_lat, mission.destination_lon)
+        xi_d = (float(xi_d[0]), float(xi_d[1]))
+        h_vc = fm.vertical_climb_height_m
+        band_hi = h_cruise[1]
+        for k, ph in enumerate(self.phases):
+            X = ph.idx(ph.tr.x_index)     # (n_samples, 6)
+            U = ph.idx(ph.tr.u_index)     # (n_u, 3)
+            first, last = ph.idx(ph.tr.first_x), ph.idx(ph.tr.last_x)
+
+            def box(cols, lo, hi, which=X):
+                lbx[which[:, cols]] = lo
+                ubx[which[:, cols]] = hi
+
+            def pin(ix, lo, hi=None):
+                lbx[ix] = lo
+                ubx[ix] = lo if hi is None else hi
+
+            box(3, 0.0, lim.max_airspeed_mps / V_ref)
+            box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, fm.max_climb_rate_mps / VZ_REF_MPS)
+            box(0, -lim.max_turn_rate_radps / OMEGA_REF_RADPS, lim.max_turn_rate_radps / OMEGA_REF_RADPS, U)
+            box(1, -lim.max_acceleration_mps2 / ACCEL_REF_MPS2, lim.max_acceleration_mps2 / ACCEL_REF_MPS2, U)
+            box(2, -fm.max_vertical_acceleration_mps2 / ACCEL_REF_MPS2,
+                fm.max_vertical_acceleration_mps2 / ACCEL_REF_MPS2, U)
+            name = ph.name
+            if name in PAD_PHASES:
+                at = (0.0, 0.0) if name in ("takeoff_hover", "vertical_climb") else xi_d
+                box(0, at[0], at[0])
+                box(1, at[1], at[1])
+                if not wind_varies:
+                    box(0, 0.0, 0.0, U)    # hold the heading (see module docstring)
+            if name == "takeoff_hover":
+                box(4, h_o / H_REF_M, h_o / H_REF_M)
+                box(5, 0.0, 0.0)
+                box(2, 0.0, 0.0, U)
+            elif name == "vertical_climb":
+                box(4, h_o / H_REF_M, (h_o + h_vc) / H_REF_M)
+                box(5, 0.0, fm.max_climb_rate_mps / VZ_REF_MPS)
+                pin(last[4], (h_o + h_vc) / H_REF_M)
+            if self.speed == "fixed" and name in ("transition_climb", "descent"):
+                box(3, 0.0, 1.0)           # accelerate to / decelerate from the held cruise airspeed
+            if name == "transition_climb":
+                box(4, (h_o + h_vc) / H_REF_M, band_hi / H_REF_M)
+                pin(last[4], h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
+                pin(last[5], 0.0)
+            elif name == "cruise":
+                box(4, h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
+                box(5, 0.0, 0.0)
+                box(2, 0.0, 0.0, U)
+                box(3, lim.min_airspeed_mps / V_ref, lim.max_airspeed_mps / V_ref)
+                if self.speed == "fixed":
+                    box(3, 1.0, 1.0)
+                    box(1, 0.0, 0.0, U)
+            elif name == "descent":
+                box(4, (h_d + h_vc) / H_REF_M, band_hi / H_REF_M)
+                pin(last[0], xi_d[0])
+                pin(last[1], xi_d[1])
+                pin(last[4], (h_d + h_vc) / H_REF_M)
+            elif name == "vertical_descent":
+                box(4, h_d / H_REF_M, (h_d + h_vc) / H_REF_M)
+                box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, 0.0)
+                pin(last[4], h_d / H_REF_M)
+                pin(last[5], 0.0)
+            elif name == "landing_hover":
+                box(4, h_d / H_REF_M, h_d / H_REF_M)
+                box(5, 0.0, 0.0)
+                box(2, 0.0, 0.0, U)
+            if k == 0:
+                pin(first[5], 0.0)
+            # durations
+            zi = ph.offset + ph.tr.z_index
+            if name in ("takeoff_hover", "landing_hover"):
+                lbx[zi], ubx[zi] = fm.hover_min_s / t_refs[k], fm.hover_max_s / t_refs[k]
+            elif name == "cruise":
+                lbx[zi], ubx[zi] = Z_BOUNDS
+            else:
+                top = {"transition_climb": fm.transition_max_s, "descent": fm.descent_max_s}.get(name, fm.phase_max_s)
+                lbx[zi], ubx[zi] = fm.phase_min_s / t_refs[k], top / t_refs[k]
+        return lbx, ubx
+
+    def guess(self, mission, h_o, h_d, h_cruise, V_ref, wind_cruise: WindField):
+        """A time-consistent kinematic guess (not feasible; IPOPT repairs it), and each phase's t_ref."""
+        fm, lim = self.config.planner.full_mission, self.config.planner.limits
+        h_vc = fm.vertical_climb_height_m
+        a = 0.5 * lim.max_acceleration_mps2
+        route = mission.distance_m(h_cruise)
+        t_acc = V_ref / a
+        d_acc = 0.5 * a * t_acc ** 2
+        wn, we = wind_cruise.wind_mps(mission.origin_lat, mission.origin_lon, mission.departure_time_s)
+        course = mission.initial_course_rad()
+        w_along = float(wn) * math.cos(course) + float(we) * math.sin(course)
+        vg = max(V_ref + w_along, 0.3 * V_ref)
+        d_cruise = max(route - 2 * d_acc, 0.2 * route)
+        vz_climb = min(fm.max_climb_rate_mps, (h_cruise - h_o - h_vc) / t_acc + 0.5)
+        vz_desc = min(0.8 * fm.max_descent_rate_mps, max((h_cruise - h_d - h_vc) / t_acc, 0.5))
+        plan = {  # (duration, s -> fraction of route, V, h, vz)
+            "takeoff_hover": (fm.hover_min_s, lambda s: 0 * s, lambda s: 0 * s, lambda s: h_o + 0 * s, 0.0),
+            "vertical_climb": (h_vc / 2.0, lambda s: 0 * s, lambda s: 0 * s, lambda s: h_o + h_vc * s, 2.0),
+            "transition_climb": (min(max(t_acc, (h_cruise - h_o - h_vc) / vz_climb), fm.transition_max_s),
+                                 lambda s: d_acc * s ** 2 / route, lambda s: V_ref * s,
+                                 lambda s: h_o + h_vc + (h_cruise - h_o - h_vc) * s, vz_climb),
+            "cruise": (d_cruise / vg, lambda s: (d_acc + d_cruise * s) / route, lambda s: V_ref + 0 * s,
+                       lambda s: h_cruise + 0 * s, 0.0),
+            "descent": (min(max(t_acc, (h_cruise - h_d - h_vc) / vz_desc), fm.descent_max_s),
+                        lambda s: (d_acc + d_cruise + d_acc * (1 - (1 - s) ** 2)) / route,
+                        lambda s: V_ref * (1 - s), lambda s: h_cruise - (h_cruise - h_d - h_vc) * s, -vz_desc),
+            "vertical_descent": (h_vc / 1.0, lambda s: 1 + 0 * s, lambda s: 0 * s,
+                                 lambda s: h_d + h_vc * (1 - s), -1.0),
+            "landing_hover": (fm.hover_min_s, lambda s: 1 + 0 * s, lambda s: 0 * s, lambda s: h_d + 0 * s, 0.0),
+        }
+        w0 = np.zeros(self.nw)
+        t_refs = []
+        for ph in self.phases:
+            dur, frac, V, h, vz = plan[ph.name]
+            s = ph.scheme.sample_s()
+            f = np.clip(frac(s), 0, 1)
+            lat, lon = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon, mission.destination_lat,
+                                                  mission.destination_lon, f)
+            xi_n, xi_e = CruiseOcp.scale_position(mission, lat, lon)
+            Vs = np.asarray(V(s), float)
+            vzs = np.full(s.shape, vz)
+            X = np.column_stack([xi_n, xi_e, np.full(s.shape, course), Vs / V_ref, np.asarray(h(s), float) / H_REF_M,
+                                 vzs / VZ_REF_MPS])
+            U = np.zeros((s.size, NU))
+            U[:, 1] = np.gradient(Vs, s * dur) / ACCEL_REF_MPS2 if ph.name in ("transition_climb", "descent") else 0.0
+            lw = np.zeros(ph.nw)
+            lw[ph.tr.x_index] = X
+            lw[ph.tr.u_index] = np.linalg.lstsq(ph.tr.u_samples, U, rcond=None)[0]
+            lw[ph.tr.z_index] = 1.0
+            w0[ph.offset:ph.offset + ph.nw] = lw
+            t_refs.append(dur)
+        return w0, np.asarray(t_refs)
+
+    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None):
+        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+        solver = self.nlpsol
+        if lam_x0 is not None:
+            args.update(lam_x0=lam_x0, lam_g0=lam_g0)
+            solver = self.nlpsol_warm
+        t = time.perf_counter()
+        sol = solver(**args)
+        st = solver.stats()
+        ipopt_status = st.get("return_status", "unknown")
+        return dict(w=np.asarray(sol["x"]).ravel(), lam_x=np.asarray(sol["lam_x"]).ravel(),
+                    lam_g=np.asarray(sol["lam_g"]).ravel(), objective=float(sol["f"]),
+                    status=IPOPT_STATUS.get(ipopt_status, "SOLVER_ERROR"), ipopt_status=ipopt_status,
+                    iterations=int(st.get("iter_count", -1)), solve_time_s=time.perf_counter() - t,
+                    p=np.asarray(p, float))
+
+    def phase_outputs(self, w, p):
+        """Per phase: dict of output arrays at its samples, and the phase's energy (J) by its quadrature."""
+        K = len(PHASES)
+        n_wind = (self.np - len(P) - K) // K
+        head, t_refs = p[:len(P)].copy(), p[len(P):len(P) + K]
+        out, t0 = [], head[P["t0"]]
+        for k, ph in enumerate(self.phases):
+            lw = w[ph.offset:ph.offset + ph.nw]
+            hk = head.copy()
+            hk[P["t0"]], hk[P["t_ref"]] = t0, t_refs[k]
+            pk = np.concatenate([hk, p[len(P) + K + k * n_wind: len(P) + K + (k + 1) * n_wind]])
+            X, U, z = lw[ph.tr.x_index], ph.tr.u_samples @ lw[ph.tr.u_index], float(lw[ph.tr.z_index])
+            o = np.asarray(self.outputs[k](X.T, U.T, z, pk, ph.scheme.sample_s()[None, :]))
+            d = {name: o[i] for i, name in enumerate(OUTPUT_NAMES)}
+            f = float(self.energy[k](lw, pk))
+            d["energy_J"] = f * P_REF_W * t_refs[k]
+            d["duration_s"] = t_refs[k] * z
+            d["t0"], d["pk"] = t0, pk
+            out.append(d)
+            t0 = t0 + t_refs[k] * z
+        return out
+
+
+class MissionResimulator:
+    """Independent 3-D re-simulation of a full mission (see the module docstring)."""
+
+    def __init__(self, nlp: MissionNlp, wind_template: WindField, config: Config):
+        self.config = config
+        ac = config.aircraft
+        n_wind = len(wind_template.parameter_vector())
+        sym = ca.SX if wind_template.kind == "linear" else ca.MX
+        self.integrators = []
+        for ph in nlp.phases:
+            ss = ph.scheme.sample_s()
+            groups = ph.scheme.sample_groups()
+            n = ss.size
+            y = sym.sym("y", 7)      # lat, lon, h, v_N, v_E, v_up (air-relative), E (MJ)
+            s = sym.sym("s")
+            p = sym.sym("p", 4 * n + 2 + n_wind)
+            T, th, ph_, psi = (piecewise_lagrange(s, p[i * n:(i + 1) * n], ss, groups) for i in range(4))
+            t0, tf = p[4 * n], p[4 * n + 1]
+            lat, lon, h, vn, ve, vu = y[0], y[1], y[2], y[3], y[4], y[5]
+            wind = wind_template.function(lat, lon, t0 + tf * s, p[4 * n + 2:])
+            R = geodesy.EARTH_RADIUS_M + h
+            rho = density_expression(h)
+            # thrust axis in north/east/up: cos(phi) sin(theta) along the heading, sin(phi) to its right
+            a_n, a_e = ca.cos(psi), ca.sin(psi)
+            fx, fy, fz = T * ca.cos(ph_) * ca.sin(th), T * ca.sin(ph_), T * ca.cos(ph_) * ca.cos(th)
+            Fn, Fe = fx * a_n - fy * a_e, fx * a_e + fy * a_n
+            v = ca.sqrt(vn ** 2 + ve ** 2 + vu ** 2 + config.planner.full_mission.airspeed_floor_mps ** 2)
+            d_over_v = ac.drag_area_m2 * 0.5 * rho * v
+            m, g = ac.mass_kg, STANDARD_GRAVITY_MPS2
+            sin_a = (Fn * vn + Fe * ve + fz * vu) / (T * v)
+            Pw = power_terms(v, T, sin_a, rho, ac, CASADI).total_W
+            ode = tf * ca.vertcat((vn + wind[0]) / R, (ve + wind[1]) / (R * ca.cos(lat)), vu,
+                                  (Fn - d_over_v * vn) / m, (Fe - d_over_v * ve) / m, (fz - d_over_v * vu) / m - g,
+                                  Pw / 1e6)
+            edges = [float(ss[gr[-1]]) for gr in groups]
+            chk = config.planner.checks
+            self.integrators.append(ca.integrator(
+                "resim_" + ph.name, "cvodes", {"x": y, "t": s, "p": p, "ode": ode}, 0.0, edges,
+                {"reltol": chk.resim_rtol, "abstol": chk.resim_atol, "max_num_steps": 100000}))
+        _ = drag_N  # the drag law is D = f q (eq. 7), written above with the 3-D airspeed
+
+    def run(self, outs, winds, y0):
+        y = np.asarray(y0, float)
+        for k, o in enumerate(outs):
+            pp = np.concatenate([o["thrust"], o["pitch"], o["roll"], o["psi"], [o["t0"], o["duration_s"]],
+                                 winds[k].parameter_vector()])
+            y = np.asarray(self.integrators[k](x0=y, p=pp)["xf"])[:, -1]
+        return y
+
+
+# ---------------------------------------------------------------------------------------------------
+def _elevations(mission) -> tuple[float, float]:
+    return (float(getattr(mission, "origin_elevation_m", None) or 0.0),
+            float(getattr(mission, "destination_elevation_m", None) or 0.0))
+
+
+def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, warm_start=None,
+                      max_wall_time_s=None, altitude=None, battery_cfg=None) -> PlanResult:
+    """Plan the whole mission (see the module docstring); battery-checked. Called by Planner.plan."""
+    t_start = time.perf_counter()
+    config = planner.config
+    fm = config.planner.full_mission
+    failure = planner.check(mission, wind, mode, speed)
+    if failure is not None:
+        return failure
+    fail = lambda status, msg: PlanResult.failure(status, msg, mode, speed, wind.describe(),  # noqa: E731
+                                                  mission.request_id)
+    if mode == "baseline":
+        return fail("INVALID_MISSION", "mode: 'baseline' has no full-mission profile; use wind_optimal or great_circle")
+    altitude = altitude or fm.altitude
+    if altitude not in ("fixed", "optimal"):
+        return fail("INVALID_MISSION", f"altitude: {altitude!r} unknown; choose one of ['fixed', 'optimal']")
+    h_o, h_d = _elevations(mission)
+    if altitude == "fixed":
+        candidates = [(config.aircraft.cruise_altitude_m,) * 2]
+    else:
+        lo, hi = fm.min_cruise_altitude_m, fm.max_cruise_altitude_m
+        levels = getattr(wind, "levels_m", None)
+        if levels is None:
+            candidates = [(lo, hi)]
+        else:
+            inside = [float(x) for x in levels if lo <= x <= hi]
+            candidates = [(h, h) for h in sorted({lo, hi, *inside})]
+    top = max(h_o, h_d) + fm.vertical_climb_height_m
+    candidates = [(max(a, top + 1.0), max(b, top + 1.0)) for a, b in candidates]
+    if config.aircraft.cruise_altitude_m <= top and altitude == "fixed":
+        return fail("INVALID_MISSION", f"cruise altitude {config.aircraft.cruise_altitude_m:.1f} m is not above the "
+                                       f"vertiports' vertical-climb height {top:.1f} m MSL")
+    key = ("full", mode, speed, wind.structure_key(), config.planner)
+    cache = planner.__dict__.setdefault("_mission_nlps", {})
+    nlp = cache.get(key)
+    if nlp is None:
+        nlp = cache[key] = MissionNlp(mode, speed, wind, config)
+    V_ref = mission.airspeed_mps or config.aircraft.cruise_airspeed_mps
+    best = None
+    for band in candidates:
+        h_c = band[0] if band[0] == band[1] else config.aircraft.cruise_altitude_m
+        h_c = min(max(h_c, band[0]), band[1])
+        w_pad_o, w_cruise, w_pad_d = wind.at_altitude(h_o), wind.at_altitude(h_c), wind.at_altitude(h_d)
+        winds = [w_pad_o, w_pad_o, w_cruise, w_cruise, w_cruise, w_pad_d, w_pad_d]
+        w0, t_refs = nlp.guess(mission, h_o, h_d, h_c, V_ref, w_cruise)
+        warm = None
+        if warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
+            warm = warm_start.details["raw"]
+            t_refs = warm["p"][len(P):len(P) + len(PHASES)]
+        p = nlp.parameters(mission, winds, t_refs, V_ref)
+        lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs, wind.varies_in_time)
+        if warm is not None:
+            raw = nlp.solve(p, warm["w"], lbx, ubx, warm["lam_x"], warm["lam_g"])
+        else:
+            raw = nlp.solve(p, w0, lbx, ubx)
+        raw["winds"] = winds
+        if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["objective"] * np.sum(t_refs)
+                                                       < best["objective"] * np.sum(best["p"][len(P):len(P) + 7]))):
+            best = raw
+    return _assemble(planner, nlp, best, mission, wind, mode, speed, key, h_o, h_d, battery_cfg, t_start)
+
+
+def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, battery_cfg, t_start):
+    config = planner.config
+    outs = nlp.phase_outputs(raw["w"], raw["p"])
+    cat = lambda k: np.concatenate([o[k] for o in outs])  # noqa: E731
+    V, psi, wn, we = cat("V"), cat("psi"), cat("wn"), cat("we")
+    vn, ve = V * np.cos(psi) + wn, V * np.sin(psi) + we
+    traj = Trajectory(t_s=cat("t"), lat_rad=cat("lat"), lon_rad=cat("lon"), airspeed_mps=V, heading_rad=psi,
+                      course_rad=np.arctan2(ve, vn), ground_speed_mps=np.hypot(vn, ve), wind_north_mps=wn,
+                      wind_east_mps=we, thrust_N=cat("thrust"), pitch_rad=cat("pitch"), roll_rad=cat("roll"),
+                      power_induced_W=cat("p_induced"), power_parasite_W=cat("p_parasite"),
+                      power_profile_W=cat("p_profile"), altitude_m=cat("h"), climb_rate_mps=cat("vz"),
+                      phase_index=np.concatenate([np.full(o["t"].size, k) for k, o in enumerate(outs)]))
+    energy = float(sum(o["energy_J"] for o in outs))
+    duration = float(sum(o["duration_s"] for o in outs))
+    h_cruise = float(outs[CRUISE]["h"][0])
+    route = mission.distance_m(h_cruise)
+    status, message = raw["status"], f"IPOPT: {raw['ipopt_status']}"
+    miss = e_rel = float("nan")
+    if status == "OK":
+        res = planner.__dict__.setdefault("_mission_resims", {})
+        rk = (key, wind.structure_key())
+        if rk not in res:
+            res[rk] = MissionResimulator(nlp, wind, config)
+        o0 = outs[0]
+        v0 = [o0["V"][0] * math.cos(o0["psi"][0]), o0["V"][0] * math.sin(o0["psi"][0]), o0["vz"][0]]
+        yf = res[rk].run(outs, raw["winds"], [mission.origin_lat, mission.origin_lon, h_o, *v0, 0.0])
+        horiz = float(geodesy.distance_m(yf[0], yf[1], mission.destination_lat, mission.destination_lon, h_d))
+        miss = math.hypot(horiz, yf[2] - h_d)
+        e_rel = (yf[6] * 1e6 - energy) / energy
+        chk = config.planner.checks
+        tol = chk.max_resim_miss_fraction * route
+        if not math.isfinite(miss) or miss > tol:
+            status, message = "RESIM_MISS", (f"re-simulation misses the destination pad by {miss:.1f} m in 3-D "
+                                             f"(tolerance {tol:.1f} m); plan rejected")
+        elif not math.isfinite(e_rel) or abs(e_rel) > chk.max_resim_energy_rel:
+            status, message = "RESIM_MISS", (f"re-simulation energy differs from the plan's by {100 * e_rel:+.3f} % "
+                                             f"(tolerance {100 * chk.max_resim_energy_rel:g} %); plan rejected")
+        else:
+            message = (f"full mission {mode}/{speed}: {energy / 1e6:.2f} MJ in {duration:.1f} s, cruise at "
+                       f"{h_cruise:.1f} m; re-simulation miss {miss:.2f} m")
+    phases = [{"name": n, "energy_MJ": o["energy_J"] / 1e6, "duration_s": o["duration_s"]} for n, o in zip(PHASES, outs)]
+    summary = Summary(energy_MJ=energy / 1e6, duration_s=duration, distance_nm=route / geodesy.METERS_PER_NM,
+                      max_power_kW=float(np.max(traj.power_W)) / 1e3, solver_status=status,
+                      iterations=raw["iterations"], solve_time_ms=raw["solve_time_s"] * 1e3, resim_miss_m=miss,
+                      resim_energy_rel=e_rel)
+    mission_summary = {"profile": "full", "mission_energy_MJ": energy / 1e6, "cruise_altitude_m": h_cruise,
+                       "phases": phases}
+    details = {"raw": raw, "structure": key, "mission_summary": mission_summary, "phase_outputs": outs,
+               "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw["ipopt_status"],
+               "build_time_s": nlp.build_time_s}
+    result = PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
+                        summary=summary, trajectory=traj, request_id=mission.request_id,
+                        ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h_cruise), details=details)
+    result = apply_battery(result, energy, config, battery_cfg, h_cruise)
+    a = result.details.get("battery")
+    if a is None:
+        from .battery import assess
+        a = assess(energy, config, battery_cfg, h_cruise)
+    mission_summary.update(a.as_dict())
+    return dataclasses.replace(result, details={**result.details, "mission_summary": mission_summary})
