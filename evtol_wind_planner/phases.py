@@ -62,6 +62,10 @@ PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_ho
 CRUISE = PHASES.index("cruise")
 H_REF_M = 1000.0      # altitude scale: x[4] = h / H_REF
 VZ_REF_MPS = 5.0      # vertical-speed scale
+# IPOPT relaxes every bound by 1e-8 by default; the pad phases' position hold then cannot be met to
+# better than 1e-8 (V_h may dip below 0) and IPOPT stalls at "acceptable". Exact bounds converge.
+EXTRA_IPOPT = {"bound_relax_factor": 0.0}
+HEADING_REGULARISATION = 1e-8   # weight (per rad^2, objective units ~1) of the pad phases' heading pull
 NX, NU = 6, 3
 OUTPUT_NAMES = ("lat", "lon", "V", "psi", "h", "vz", "omega", "wn", "we", "thrust", "pitch", "roll",
                 "p_induced", "p_parasite", "p_profile", "t")
@@ -175,8 +179,9 @@ class MissionNlp:
         self.nw = off
         K = len(PHASES)
         n_wind = len(wind.parameter_vector())
-        # global parameters: the mission head (ocp.P), each phase's t_ref, each phase's wind block
-        self.np = len(P) + K + K * n_wind
+        # global parameters: the mission head (ocp.P), each phase's t_ref, each phase's wind block, and the
+        # reference heading of the pad phases
+        self.np = len(P) + K + K * n_wind + 1
         w = ca.SX.sym("w", self.nw)
         p = ca.SX.sym("p", self.np)
         head = p[:len(P)]
@@ -191,6 +196,11 @@ class MissionNlp:
             F = ca.Function("phase", [ph.tr.w, ph.tr.p], [ph.tr.f, ph.tr.g])
             f, g = F(wk, pk)
             J = J + f * t_refs[k]
+            if ph.name in PAD_PHASES:
+                # in calm air over the pad (V_h = 0) the heading is undetermined: a tiny pull toward the
+                # route's initial course makes the KKT matrix regular without changing the energy
+                psi = wk[list(ph.tr.x_index[:, 2])]
+                J = J + HEADING_REGULARISATION * ca.sumsqr(psi - p[-1])
             G.append(g)
             lbg.append(ph.tr.lbg)
             ubg.append(ph.tr.ubg)
@@ -208,6 +218,7 @@ class MissionNlp:
                           "acceptable_constr_viol_tol": ip.acceptable_constr_viol_tol,
                           "max_iter": max(ip.max_iter, 500), "mu_strategy": ip.mu_strategy,
                           "print_level": ip.print_level, "linear_solver": ip.linear_solver, "sb": "yes"}}
+        opts["ipopt"].update(EXTRA_IPOPT)
         self.opts = opts
         nlp = {"x": w, "p": p, "f": J, "g": ca.vertcat(*G)}
         self.nlpsol = ca.nlpsol("evtol_mission", "ipopt", nlp, opts)
@@ -221,7 +232,8 @@ class MissionNlp:
     # -- parameters, bounds, guess --------------------------------------------------------------------
     def parameters(self, mission, winds: list[WindField], t_refs, V_ref) -> np.ndarray:
         head = CruiseOcp.parameters(None, mission, winds[0], 1.0, V_ref)[:len(P)]
-        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds])
+        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds]
+                              + [[mission.initial_course_rad()]])
 
     def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs,
                wind_varies: bool):
@@ -250,17 +262,23 @@ class MissionNlp:
             box(1, -lim.max_acceleration_mps2 / ACCEL_REF_MPS2, lim.max_acceleration_mps2 / ACCEL_REF_MPS2, U)
             box(2, -fm.max_vertical_acceleration_mps2 / ACCEL_REF_MPS2,
                 fm.max_vertical_acceleration_mps2 / ACCEL_REF_MPS2, U)
+            # Equalities are imposed once: on a phase's last state (or the mission's first), never on both
+            # sides of a continuity link, and a state held constant by a zero control is not pinned at
+            # every sample - a row whose variables are all fixed is a zero row of the constraint Jacobian,
+            # which IPOPT has to regularise at every iteration.
             name = ph.name
+            inner = slice(0 if k == 0 else 1, None)      # samples not shared with the previous phase
             if name in PAD_PHASES:
                 at = (0.0, 0.0) if name in ("takeoff_hover", "vertical_climb") else xi_d
-                box(0, at[0], at[0])
-                box(1, at[1], at[1])
+                for col in (0, 1):
+                    lbx[X[inner, col]] = ubx[X[inner, col]] = at[col]
                 if not wind_varies:
                     box(0, 0.0, 0.0, U)    # hold the heading (see module docstring)
+            if name in ("takeoff_hover", "landing_hover", "cruise"):
+                box(2, 0.0, 0.0, U)        # dV_z/dt = 0: V_z stays 0, h constant
             if name == "takeoff_hover":
-                box(4, h_o / H_REF_M, h_o / H_REF_M)
-                box(5, 0.0, 0.0)
-                box(2, 0.0, 0.0, U)
+                pin(first[4], h_o / H_REF_M)
+                pin(first[5], 0.0)
             elif name == "vertical_climb":
                 box(4, h_o / H_REF_M, (h_o + h_vc) / H_REF_M)
                 box(5, 0.0, fm.max_climb_rate_mps / VZ_REF_MPS)
@@ -271,14 +289,14 @@ class MissionNlp:
                 box(4, (h_o + h_vc) / H_REF_M, band_hi / H_REF_M)
                 pin(last[4], h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
                 pin(last[5], 0.0)
+                if self.speed == "fixed":
+                    pin(last[3], 1.0)
             elif name == "cruise":
-                box(4, h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
-                box(5, 0.0, 0.0)
-                box(2, 0.0, 0.0, U)
+                if h_cruise[0] < h_cruise[1]:
+                    box(4, h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
                 box(3, lim.min_airspeed_mps / V_ref, lim.max_airspeed_mps / V_ref)
                 if self.speed == "fixed":
-                    box(3, 1.0, 1.0)
-                    box(1, 0.0, 0.0, U)
+                    box(1, 0.0, 0.0, U)    # V stays V_ref (pinned at the transition's end)
             elif name == "descent":
                 box(4, (h_d + h_vc) / H_REF_M, band_hi / H_REF_M)
                 pin(last[0], xi_d[0])
@@ -289,12 +307,6 @@ class MissionNlp:
                 box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, 0.0)
                 pin(last[4], h_d / H_REF_M)
                 pin(last[5], 0.0)
-            elif name == "landing_hover":
-                box(4, h_d / H_REF_M, h_d / H_REF_M)
-                box(5, 0.0, 0.0)
-                box(2, 0.0, 0.0, U)
-            if k == 0:
-                pin(first[5], 0.0)
             # durations
             zi = ph.offset + ph.tr.z_index
             if name in ("takeoff_hover", "landing_hover"):
@@ -378,7 +390,7 @@ class MissionNlp:
     def phase_outputs(self, w, p):
         """Per phase: dict of output arrays at its samples, and the phase's energy (J) by its quadrature."""
         K = len(PHASES)
-        n_wind = (self.np - len(P) - K) // K
+        n_wind = (self.np - 1 - len(P) - K) // K
         head, t_refs = p[:len(P)].copy(), p[len(P):len(P) + K]
         out, t0 = [], head[P["t0"]]
         for k, ph in enumerate(self.phases):
