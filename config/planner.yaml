@@ -52,7 +52,7 @@ full_mission:                       # profile: full (phases.py); the paper plans
   descent_max_s: 300.0              # the descent at most (the same reason)
   hover_segments: 2                 # mesh intervals per phase (Hermite-Simpson)
   vertical_segments: 6
-  transition_segments: 16
+  transition_segments: 24
   altitude: fixed                   # fixed (aircraft cruise_altitude_m, 1600 ft) | optimal (within the band below)
   min_cruise_altitude_m: 304.8      # 1000 ft MSL
   max_cruise_altitude_m: 914.4      # 3000 ft MSL

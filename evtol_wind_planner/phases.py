@@ -90,7 +90,9 @@ class PhaseOcp:
         self.ng = g.shape[0]
         self.point = ca.Function("point", [x, u, z, p, s], [dx, dJ, g])
         self.outputs = ca.Function("outputs", [x, u, z, p, s], [out])
-        lbg, ubg = [-np.inf, -1.0, 0.0], [1.0, 1.0, np.inf]
+        # 0 <= P / P_max <= 1 (eq. 19; no regeneration: the rotors do not charge the battery in a descent),
+        # |phi| / phi_max <= 1, VRS margin >= 0
+        lbg, ubg = [0.0, -1.0, 0.0], [1.0, 1.0, np.inf]
         node = [False, False, False]
         if self.great_circle:
             lbg.append(0.0)
@@ -171,7 +173,9 @@ class MissionNlp:
         off = 0
         for name in PHASES:
             ocp = PhaseOcp(name, mode, wind, config)
-            scheme = HermiteSimpson(segs[name])
+            # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
+            clus = config.planner.transcription.end_clustering if name == "cruise" and speed == "free" else 0.0
+            scheme = HermiteSimpson(segs[name], clus)
             tr = scheme.transcribe(ocp)
             nw = tr.w.shape[0]
             self.phases.append(PhaseLayout(name, ocp, scheme, off, nw, tr))
@@ -318,7 +322,7 @@ class MissionNlp:
                 lbx[zi], ubx[zi] = fm.phase_min_s / t_refs[k], top / t_refs[k]
         return lbx, ubx
 
-    def guess(self, mission, h_o, h_d, h_cruise, V_ref, wind_cruise: WindField):
+    def guess(self, mission, h_o, h_d, h_cruise, V_ref, winds: list[WindField]):
         """A time-consistent kinematic guess (not feasible; IPOPT repairs it), and each phase's t_ref."""
         fm, lim = self.config.planner.full_mission, self.config.planner.limits
         h_vc = fm.vertical_climb_height_m
@@ -326,7 +330,7 @@ class MissionNlp:
         route = mission.distance_m(h_cruise)
         t_acc = V_ref / a
         d_acc = 0.5 * a * t_acc ** 2
-        wn, we = wind_cruise.wind_mps(mission.origin_lat, mission.origin_lon, mission.departure_time_s)
+        wn, we = winds[CRUISE].wind_mps(mission.origin_lat, mission.origin_lon, mission.departure_time_s)
         course = mission.initial_course_rad()
         w_along = float(wn) * math.cos(course) + float(we) * math.sin(course)
         vg = max(V_ref + w_along, 0.3 * V_ref)
@@ -350,16 +354,43 @@ class MissionNlp:
         }
         w0 = np.zeros(self.nw)
         t_refs = []
+        # over the pads the aircraft holds its position: airspeed = the wind's, heading into it
+        t_dep = mission.departure_time_s
+        pads = {}
+        for name, la, lo, wf in (("o", mission.origin_lat, mission.origin_lon, winds[0]),
+                                 ("d", mission.destination_lat, mission.destination_lon, winds[-1])):
+            pn, pe = (float(np.ravel(c)[0]) for c in wf.wind_mps(la, lo, t_dep))
+            pads[name] = (math.hypot(pn, pe), math.atan2(-pe, -pn) if math.hypot(pn, pe) > 1e-6 else course)
+        crab = -math.asin(max(-0.9, min(0.9, (-float(wn) * math.sin(course) + float(we) * math.cos(course)) / V_ref)))
+        cruise_psi = course + crab
+        psi_end = None
         for ph in self.phases:
             dur, frac, V, h, vz = plan[ph.name]
             s = ph.scheme.sample_s()
+            if ph.name in ("takeoff_hover", "vertical_climb"):
+                V, psi = (lambda s, v=pads["o"][0]: v + 0 * s), np.full(s.shape, pads["o"][1])
+            elif ph.name in ("vertical_descent", "landing_hover"):
+                V, psi = (lambda s, v=pads["d"][0]: v + 0 * s), np.full(s.shape, pads["d"][1])
+            elif ph.name == "transition_climb":
+                V0 = pads["o"][0]
+                V = (lambda s, V0=V0: V0 + (V_ref - V0) * s)
+                psi = _toward(pads["o"][1], cruise_psi, np.minimum(1.0, 5 * s))
+            elif ph.name == "descent":
+                V1 = pads["d"][0]
+                V = (lambda s, V1=V1: V_ref + (V1 - V_ref) * s)
+                psi = _toward(cruise_psi, pads["d"][1], np.maximum(0.0, 5 * s - 4))
+            else:
+                psi = np.full(s.shape, cruise_psi)
             f = np.clip(frac(s), 0, 1)
             lat, lon = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon, mission.destination_lat,
                                                   mission.destination_lon, f)
             xi_n, xi_e = CruiseOcp.scale_position(mission, lat, lon)
+            if psi_end is not None:   # the heading is an angle state: continuous across the phases, no 2 pi jumps
+                psi = psi + 2 * np.pi * np.round((psi_end - psi[0]) / (2 * np.pi))
+            psi_end = psi[-1]
             Vs = np.asarray(V(s), float)
             vzs = np.full(s.shape, vz)
-            X = np.column_stack([xi_n, xi_e, np.full(s.shape, course), Vs / V_ref, np.asarray(h(s), float) / H_REF_M,
+            X = np.column_stack([xi_n, xi_e, psi, Vs / V_ref, np.asarray(h(s), float) / H_REF_M,
                                  vzs / VZ_REF_MPS])
             U = np.zeros((s.size, NU))
             U[:, 1] = np.gradient(Vs, s * dur) / ACCEL_REF_MPS2 if ph.name in ("transition_climb", "descent") else 0.0
@@ -461,6 +492,11 @@ class MissionResimulator:
 
 
 # ---------------------------------------------------------------------------------------------------
+def _toward(a_rad: float, b_rad: float, f):
+    """Headings from a to b (the short way round) at fractions f."""
+    return a_rad + geodesy.wrap_pi(b_rad - a_rad) * np.asarray(f, float)
+
+
 def _elevations(mission) -> tuple[float, float]:
     return (float(getattr(mission, "origin_elevation_m", None) or 0.0),
             float(getattr(mission, "destination_elevation_m", None) or 0.0))
@@ -510,7 +546,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         h_c = min(max(h_c, band[0]), band[1])
         w_pad_o, w_cruise, w_pad_d = wind.at_altitude(h_o), wind.at_altitude(h_c), wind.at_altitude(h_d)
         winds = [w_pad_o, w_pad_o, w_cruise, w_cruise, w_cruise, w_pad_d, w_pad_d]
-        w0, t_refs = nlp.guess(mission, h_o, h_d, h_c, V_ref, w_cruise)
+        w0, t_refs = nlp.guess(mission, h_o, h_d, h_c, V_ref, winds)
         warm = None
         if warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
             warm = warm_start.details["raw"]
