@@ -59,8 +59,9 @@ class Mission:
 
     @classmethod
     def from_degrees(cls, origin_deg, destination_deg, departure_time_s: float = 0.0,
-                     airspeed_mps: float | None = None, request_id: str = "") -> "Mission":
-        """``origin_deg`` and ``destination_deg`` are (latitude, longitude) in degrees."""
+                     airspeed_mps: float | None = None, request_id: str = "",
+                     origin_elevation_m: float | None = None, destination_elevation_m: float | None = None) -> "Mission":
+        """``origin_deg`` and ``destination_deg`` are (latitude, longitude) in degrees; elevations m MSL."""
         (la1, lo1), (la2, lo2) = origin_deg, destination_deg
         for name, v in (("origin latitude", la1), ("origin longitude", lo1),
                         ("destination latitude", la2), ("destination longitude", lo2)):
@@ -71,7 +72,7 @@ class Mission:
             if abs(v) > lim:
                 raise MissionError(f"{name}: {v!r} deg outside [-{lim}, {lim}]")
         return cls(math.radians(la1), math.radians(lo1), math.radians(la2), math.radians(lo2),
-                   float(departure_time_s), airspeed_mps, request_id)
+                   float(departure_time_s), airspeed_mps, request_id, origin_elevation_m, destination_elevation_m)
 
     @property
     def origin_deg(self) -> tuple[float, float]:

@@ -1,0 +1,157 @@
+"""profile: full - vertiport to vertiport as one NLP (phases.py), checked against first principles."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from evtol_wind_planner.config import load_config
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.phases import PHASES
+from evtol_wind_planner.planner import Planner
+from evtol_wind_planner.wind import calm
+
+G = 9.80665
+KEWR = (40.703869, -74.176071)
+SOUTH = (40.203523, -74.176071)      # 30 nm due south
+
+
+def _haversine_m(lat1, lon1, lat2, lon2, R=6371008.8):
+    a = math.sin((lat2 - lat1) / 2) ** 2 + math.cos(lat1) * math.cos(lat2) * math.sin((lon2 - lon1) / 2) ** 2
+    return 2 * R * math.asin(math.sqrt(a))
+
+
+def _isa_rho(h):
+    T = 288.15 - 0.0065 * h
+    return 101325.0 * (T / 288.15) ** (G / (287.05287 * 0.0065)) / (287.05287 * T)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return Planner(load_config())
+
+
+@pytest.fixture(scope="module")
+def mission():
+    return Mission.from_degrees(KEWR, SOUTH, origin_elevation_m=5.0, destination_elevation_m=100.0)
+
+
+@pytest.fixture(scope="module")
+def full_fixed(planner, mission):
+    r = planner.plan(mission, calm(), "wind_optimal", "fixed", profile="full")
+    assert r.ok, r.message
+    return r
+
+
+def test_profile_cruise_is_the_default_and_unchanged(planner, mission):
+    a = planner.plan(mission, calm(), "wind_optimal", "fixed")
+    b = planner.plan(mission, calm(), "wind_optimal", "fixed", profile="cruise")
+    assert a.summary.energy_MJ == b.summary.energy_MJ and "mission_summary" not in a.details
+
+
+def test_phases_sum_to_the_mission_and_bound_it_below(planner, mission, full_fixed):
+    s = full_fixed.summary_dict()
+    ph = s["phases"]
+    assert [p["name"] for p in ph] == list(PHASES)
+    assert sum(p["energy_MJ"] for p in ph) == pytest.approx(s["mission_energy_MJ"], rel=1e-12)
+    assert sum(p["duration_s"] for p in ph) == pytest.approx(full_fixed.summary.duration_s, rel=1e-12)
+    tr = full_fixed.trajectory
+    # an independent quadrature of the reported power over the reported time (samples of all phases)
+    assert np.trapezoid(tr.power_W, tr.t_s) / 1e6 == pytest.approx(s["mission_energy_MJ"], rel=5e-3)
+    cruise = planner.plan(mission, calm(), "wind_optimal", "fixed")
+    h_c = 487.68
+    bound = cruise.summary.energy_MJ + 2940.0 * G * (h_c - 5.0) / 1e6    # potential energy from the origin pad
+    assert s["mission_energy_MJ"] >= bound
+    assert s["cruise_altitude_m"] == pytest.approx(h_c, abs=1e-6)
+    # altitudes: the pads at the mission's elevations, the cruise at 1600 ft
+    assert tr.altitude_m[0] == pytest.approx(5.0, abs=1e-9) and tr.altitude_m[-1] == pytest.approx(100.0, abs=1e-9)
+    k = tr.phase_index == PHASES.index("cruise")
+    assert np.allclose(tr.altitude_m[k], h_c, atol=1e-6)
+
+
+def test_hover_power_is_momentum_theory(full_fixed):
+    tr = full_fixed.trajectory
+    k = tr.phase_index == PHASES.index("takeoff_hover")
+    rho = _isa_rho(5.0)
+    T = 2940.0 * G
+    vh = math.sqrt(T / 4 / (2 * rho * 50.26))
+    hover = 1.75 * T * vh + rho * 50.26 * (30.12 * 4) ** 3 * 0.055 * 0.0089 * 0.97 / 8
+    assert np.allclose(tr.power_W[k], hover, rtol=1e-6)   # the NLP's airspeed floor 0.01 m/s: < 1e-7
+    assert full_fixed.summary_dict()["phases"][0]["duration_s"] == pytest.approx(15.0, rel=1e-6)  # hover_min_s
+
+
+def test_resimulation_miss_and_energy(mission, full_fixed):
+    route = _haversine_m(mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon,
+                         6371008.8 + 487.68)
+    assert full_fixed.summary.resim_miss_m < 1e-3 * route
+    assert abs(full_fixed.summary.resim_energy_rel) < 1e-3
+
+
+def test_descent_stays_out_of_the_vortex_ring_state(full_fixed):
+    fm = load_config().planner.full_mission
+    tr = full_fixed.trajectory
+    rho = np.array([_isa_rho(h) for h in tr.altitude_m])
+    vh = np.sqrt(2940.0 * G / 4 / (2 * rho * 50.26))
+    V, vz = tr.airspeed_mps, tr.climb_rate_mps
+    slow = V < fm.vrs_clear_forward_speed_vh * vh - 3 * fm.vrs_smoothing_mps
+    assert slow.sum() > 10
+    # below the clearing forward speed the descent rate stays under r0 v_h (softplus adds < 0.025 m/s here)
+    assert np.all(-vz[slow] <= fm.vrs_max_descent_rate_vh * vh[slow] + 0.025)
+    # and the limit binds: the vertical descent runs at it
+    k = tr.phase_index == PHASES.index("vertical_descent")
+    assert np.max(-vz[k]) == pytest.approx(fm.vrs_max_descent_rate_vh * vh[k].max(), rel=0.01)
+
+
+@pytest.mark.slow
+def test_without_the_vrs_limit_the_descent_would_enter_it(planner, mission, full_fixed):
+    # the check above can fail: with the limit lifted the vertical descent goes faster than r0 v_h
+    fm = planner.config.planner.full_mission
+    loose = Planner(planner.config.with_planner(full_mission=dataclasses.replace(
+        fm, vrs_max_descent_rate_vh=1.9, vrs_clear_forward_speed_vh=0.1)))
+    r = loose.plan(mission, calm(), "wind_optimal", "fixed", profile="full")
+    assert r.ok, r.message
+    tr = r.trajectory
+    k = tr.phase_index == PHASES.index("vertical_descent")
+    vh = math.sqrt(2940.0 * G / 4 / (2 * _isa_rho(100.0) * 50.26))
+    assert np.max(-tr.climb_rate_mps[k]) > 1.5 * fm.vrs_max_descent_rate_vh * vh
+    assert r.summary.energy_MJ < full_fixed.summary.energy_MJ     # the limit costs energy
+
+
+@pytest.mark.slow
+def test_free_speed_is_not_pinned_at_the_cruise_ends(planner, mission):
+    r = planner.plan(mission, calm(), "wind_optimal", "free", profile="full")
+    assert r.ok, r.message
+    tr = r.trajectory
+    k = tr.phase_index == PHASES.index("cruise")
+    V = tr.airspeed_mps[k]
+    assert abs(V[0] - 50.41) > 1.0 and abs(V[-1] - 50.41) > 1.0
+    # no re-acceleration spike at the end of the cruise: the cruise's power stays within 2 % of its median
+    P = tr.power_W[k]
+    assert P.max() < 1.02 * np.median(P)
+    cruise_only = planner.plan(mission, calm(), "wind_optimal", "free")
+    assert cruise_only.trajectory.power_W.max() > 1.1 * np.median(cruise_only.trajectory.power_W)
+
+
+def test_battery_of_a_full_mission(full_fixed):
+    s = full_fixed.summary_dict()
+    b = load_config().planner.battery
+    used = s["mission_energy_MJ"] / 3.6
+    assert s["battery_used_kWh"] == pytest.approx(used, rel=1e-12)
+    assert s["soc_at_landing"] == pytest.approx((b.initial_soc * b.usable_capacity_kWh - used) / b.usable_capacity_kWh,
+                                                rel=1e-12)
+    assert s["reserve_kWh"] > 0
+
+
+@pytest.mark.slow
+def test_mesh_converged(planner, mission, full_fixed):
+    c = planner.config
+    fm, tc = c.planner.full_mission, c.planner.transcription
+    fine = Planner(c.with_planner(
+        full_mission=dataclasses.replace(fm, hover_segments=2 * fm.hover_segments,
+                                         vertical_segments=2 * fm.vertical_segments,
+                                         transition_segments=2 * fm.transition_segments),
+        transcription=dataclasses.replace(tc, segments=2 * tc.segments)))
+    r = fine.plan(mission, calm(), "wind_optimal", "fixed", profile="full")
+    assert r.ok
+    assert abs(r.summary.energy_MJ - full_fixed.summary.energy_MJ) < 1e-3 * r.summary.energy_MJ
