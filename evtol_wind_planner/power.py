@@ -26,7 +26,6 @@ planner's envelope (:data:`NEWTON_STEPS`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 
