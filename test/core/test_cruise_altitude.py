@@ -1,0 +1,60 @@
+"""altitude: optimal - the cruise altitude that minimises the mission energy, climb included."""
+
+import dataclasses
+
+import pytest
+
+from evtol_wind_planner.config import load_config
+from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.planner import Planner
+from evtol_wind_planner.wind import LinearWind, calm, uniform
+
+KEWR = (40.703869, -74.176071)
+SOUTH = (40.203523, -74.176071)      # 30 nm due south
+LOW, HIGH = 304.8, 914.4             # 1000 ft and 3000 ft MSL: the default band's ends
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class TwoLevelWind(LinearWind):
+    """Calm at and below 1000 ft, a uniform wind at 3000 ft; between them the level below (piecewise constant)."""
+
+    aloft: LinearWind | None = None
+    levels_m = (LOW, HIGH)
+
+    def at_altitude(self, altitude_m):
+        return self.aloft if altitude_m >= HIGH else calm()
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return Planner(load_config())
+
+
+def test_strong_tailwind_aloft_is_worth_the_climb(planner):
+    m = Mission.from_degrees(KEWR, SOUTH)
+    field = TwoLevelWind(0, 0, 0, 0, 0, 0, name="two-level", aloft=uniform(-15.0, 0.0))   # 15 m/s toward south
+    fixed = planner.plan(m, field, "wind_optimal", "fixed", profile="full", altitude="fixed")
+    best = planner.plan(m, field, "wind_optimal", "fixed", profile="full", altitude="optimal")
+    assert fixed.ok and best.ok, (fixed.message, best.message)
+    assert fixed.summary_dict()["cruise_altitude_m"] == pytest.approx(487.68)   # calm there (level below)
+    assert best.summary_dict()["cruise_altitude_m"] == pytest.approx(HIGH)
+    saving = 1 - best.summary.energy_MJ / fixed.summary.energy_MJ
+    # the climb to 3000 ft costs m g 427 m = 12.3 MJ more; a 15 m/s tailwind at V = 50.41 m/s cuts the cruise
+    # time by 15 / 65.41 = 23 %: about 20 % of the mission energy net (measured: see the README)
+    assert 0.10 < saving < 0.30
+
+
+@pytest.mark.slow
+def test_without_levels_density_alone_decides(planner):
+    m = Mission.from_degrees(KEWR, SOUTH)
+    best = planner.plan(m, calm(), "wind_optimal", "fixed", profile="full", altitude="optimal")
+    assert best.ok, best.message
+    h = best.summary_dict()["cruise_altitude_m"]
+    assert LOW - 1e-6 <= h <= HIGH + 1e-6
+    # no altitude of the band does better: fixed-altitude missions at both ends and at 1600 ft
+    for h_fixed in (LOW, 487.68, HIGH):
+        c = load_config()
+        c = dataclasses.replace(c, aircraft=dataclasses.replace(c.aircraft, cruise_altitude_m=h_fixed))
+        r = Planner(c).plan(m, calm(), "wind_optimal", "fixed", profile="full", altitude="fixed")
+        assert r.ok
+        assert best.summary.energy_MJ <= r.summary.energy_MJ * (1 + 1e-6), h_fixed
