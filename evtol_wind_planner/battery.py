@@ -41,8 +41,8 @@ class BatteryAssessment:
         return self.shortfall_kWh <= 0.0
 
     def as_dict(self) -> dict:
-        return {"battery_used_kWh": self.used_kWh, "reserve_kWh": self.reserve_kWh,
-                "soc_at_landing": self.soc_at_landing}
+        return {"battery_used_kWh": float(self.used_kWh), "reserve_kWh": float(self.reserve_kWh),
+                "soc_at_landing": float(self.soc_at_landing), "battery_shortfall_kWh": float(self.shortfall_kWh)}
 
 
 def best_endurance(config: Config, altitude_m: float) -> tuple[float, float]:
@@ -92,4 +92,5 @@ def apply(result: PlanResult, energy_J: float, config: Config, battery: BatteryC
     b = battery or config.planner.battery
     msg = (f"energy {a.used_kWh:.2f} kWh + reserve {a.reserve_kWh:.2f} kWh ({b.reserve_policy}) exceeds the usable "
            f"{a.available_kWh:.2f} kWh by {a.shortfall_kWh:.2f} kWh; plan not published")
-    return dataclasses.replace(result, status="INSUFFICIENT_ENERGY", message=msg, details=details)
+    summary = dataclasses.replace(result.summary, solver_status="INSUFFICIENT_ENERGY") if result.summary else None
+    return dataclasses.replace(result, status="INSUFFICIENT_ENERGY", message=msg, details=details, summary=summary)

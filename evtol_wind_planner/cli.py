@@ -6,6 +6,7 @@ Bad arguments give one line on stderr naming the argument, and exit code 2.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -68,6 +69,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", default="wind_optimal", choices=MODES)
     p.add_argument("--speed", default="fixed", choices=SPEEDS)
     p.add_argument("--departure", type=float, default=0.0, metavar="EPOCH_S", help="departure time (UNIX s)")
+    p.add_argument("--profile", default="cruise", choices=("cruise", "full"),
+                   help="cruise: the paper's top-of-climb to top-of-descent; full: vertiport to vertiport")
+    p.add_argument("--altitude", default=None, choices=("fixed", "optimal"),
+                   help="profile full: cruise altitude fixed (aircraft.yaml) or optimal in the configured band "
+                        "(default: planner.yaml full_mission.altitude)")
+    p.add_argument("--battery-kWh", dest="battery_kWh", type=float, default=None, metavar="KWH",
+                   help="usable battery capacity (kWh) to check the plan against (profile full: default "
+                        "planner.yaml battery; cruise: no check unless given)")
+    p.add_argument("--origin-elevation", type=float, default=None, metavar="M", help="origin vertiport, m MSL")
+    p.add_argument("--destination-elevation", type=float, default=None, metavar="M",
+                   help="destination vertiport, m MSL")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
 
@@ -93,8 +105,16 @@ def _finite_or_none(d: dict) -> dict:
 def cmd_plan(args, config) -> int:
     from .planner import Planner
 
-    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=args.departure)
-    result = Planner(config).plan(mission, args.wind, args.mode, args.speed)
+    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=args.departure,
+                                   origin_elevation_m=args.origin_elevation,
+                                   destination_elevation_m=args.destination_elevation)
+    battery = None
+    if args.battery_kWh is not None:
+        if not (math.isfinite(args.battery_kWh) and args.battery_kWh > 0):
+            raise MissionError(f"--battery-kWh: {args.battery_kWh!r} must be a positive number")
+        battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
+    result = Planner(config).plan(mission, args.wind, args.mode, args.speed, profile=args.profile,
+                                  altitude=args.altitude, battery=battery)
     summary = _finite_or_none(result.summary_dict())
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
@@ -104,7 +124,11 @@ def cmd_plan(args, config) -> int:
     else:
         print(f"{result.status}: {result.message}")
         for k, v in summary.items():
-            print(f"  {k:>14}: {v}")
+            if k == "phases":
+                for ph in v:
+                    print(f"  {'phase':>14}: {ph['name']:<17} {ph['energy_MJ']:9.3f} MJ {ph['duration_s']:8.1f} s")
+            else:
+                print(f"  {k:>14}: {v}")
     return 0 if result.ok else 1
 
 

@@ -604,12 +604,14 @@ def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, batt
         else:
             message = (f"full mission {mode}/{speed}: {energy / 1e6:.2f} MJ in {duration:.1f} s, cruise at "
                        f"{h_cruise:.1f} m; re-simulation miss {miss:.2f} m")
-    phases = [{"name": n, "energy_MJ": o["energy_J"] / 1e6, "duration_s": o["duration_s"]} for n, o in zip(PHASES, outs)]
+    phases = [{"name": n, "energy_MJ": float(o["energy_J"]) / 1e6, "duration_s": float(o["duration_s"])}
+              for n, o in zip(PHASES, outs)]
     summary = Summary(energy_MJ=energy / 1e6, duration_s=duration, distance_nm=route / geodesy.METERS_PER_NM,
                       max_power_kW=float(np.max(traj.power_W)) / 1e3, solver_status=status,
                       iterations=raw["iterations"], solve_time_ms=raw["solve_time_s"] * 1e3, resim_miss_m=miss,
                       resim_energy_rel=e_rel)
     mission_summary = {"profile": "full", "mission_energy_MJ": energy / 1e6, "cruise_altitude_m": h_cruise,
+                       "cruise_energy_MJ": float(outs[CRUISE]["energy_J"]) / 1e6,
                        "phases": phases}
     details = {"raw": raw, "structure": key, "mission_summary": mission_summary, "phase_outputs": outs,
                "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw["ipopt_status"],

@@ -6,6 +6,8 @@ quaternion about z): in ``wgs84`` the yaw in each point's own east-north frame, 
 (heading clockwise from north, yaw counter-clockwise from east); in ``map`` the heading direction expressed
 in the origin's east-north axes (this includes the meridian convergence away from the origin).
 The ``map`` origin is the mission's origin at cruise altitude, so the ENU path begins at (0, 0, 0).
+A full-mission plan (``profile: full``) carries its altitude profile: z is the planned altitude of each pose
+(m MSL in ``wgs84``; up from the origin in ``map``, so the path starts at z = elevation - cruise altitude).
 """
 
 from __future__ import annotations
@@ -68,19 +70,25 @@ def navsatfix_to_origin(fix: NavSatFix) -> tuple[float, float, float]:
     return math.radians(fix.latitude), math.radians(fix.longitude), fix.altitude
 
 
+def _altitudes(tr, altitude_m: float) -> np.ndarray:
+    """The plan's altitude profile (profile: full), else the cruise altitude at every pose (m MSL)."""
+    if tr.altitude_m is not None:
+        return np.asarray(tr.altitude_m, float)
+    return np.full(np.shape(tr.lat_rad), float(altitude_m))
+
+
 def _geodetic_samples(result: PlanResult, altitude_m: float):
-    """(t_s, x = lon_deg, y = lat_deg, z = altitude_m, yaw_rad) of the ``wgs84`` path."""
+    """(t_s, x = lon_deg, y = lat_deg, z = altitude m MSL, yaw_rad) of the ``wgs84`` path."""
     tr = _trajectory(result)
     yaw = math.pi / 2 - np.asarray(tr.heading_rad, float)
-    return tr.t_s, np.degrees(tr.lon_rad), np.degrees(tr.lat_rad), np.full(yaw.shape, float(altitude_m)), yaw
+    return tr.t_s, np.degrees(tr.lon_rad), np.degrees(tr.lat_rad), _altitudes(tr, altitude_m), yaw
 
 
 def _enu_samples(result: PlanResult, origin: tuple[float, float, float], altitude_m: float):
     """(t_s, east_m, north_m, up_m, yaw_rad) of the ``map`` path."""
     tr = _trajectory(result)
     lat0, lon0, alt0 = origin
-    e, n, u = geodesy.enu_from_geodetic(tr.lat_rad, tr.lon_rad, np.full(tr.lat_rad.shape, float(altitude_m)),
-                                        lat0, lon0, alt0)
+    e, n, u = geodesy.enu_from_geodetic(tr.lat_rad, tr.lon_rad, _altitudes(tr, altitude_m), lat0, lon0, alt0)
     # heading direction at each point, expressed in the origin's east/north axes
     north_i, east_i = geodesy.north_east_basis(tr.lat_rad, tr.lon_rad)
     psi = np.asarray(tr.heading_rad, float)[:, None]

@@ -79,3 +79,25 @@ def test_unrepresentable_stamps_are_refused_by_name_and_value(bad):
         result_to_geodetic_path_cdr(r, ALT)
     with pytest.raises(AdapterError):
         result_to_enu_path_cdr(r, enu_origin(r, ALT), ALT)
+
+
+def test_full_mission_altitude_profile_in_both_paths_and_the_cdr_fast_path():
+    r = _result(n=21)
+    tr = r.trajectory
+    alt = 5.0 + 480.0 * np.sin(np.linspace(0, np.pi, 21))       # up from a pad and back down, m MSL
+    r = PlanResult(**{**r.__dict__, "trajectory": Trajectory(**{**tr.__dict__, "altitude_m": alt})})
+    geo = result_to_geodetic_path(r, ALT)
+    np.testing.assert_allclose([p.pose.position.z for p in geo.poses], alt, atol=1e-12)
+    _same(result_to_geodetic_path_cdr(r, ALT), geo)
+    origin = enu_origin(r, ALT)
+    enu = result_to_enu_path(r, origin, ALT)
+    _same(result_to_enu_path_cdr(r, origin, ALT), enu)
+    # back to altitudes by hand on the sphere of the package's ENU (R = 6371008.8 m): |r0 u0 + E e + N n + U u| - R
+    la, lo = origin[0], origin[1]
+    u0 = np.array([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)])
+    e0 = np.array([-np.sin(lo), np.cos(lo), 0.0])
+    n0 = np.array([-np.sin(la) * np.cos(lo), -np.sin(la) * np.sin(lo), np.cos(la)])
+    P = np.array([(6371008.8 + origin[2]) * u0 + p.pose.position.x * e0 + p.pose.position.y * n0
+                  + p.pose.position.z * u0 for p in enu.poses])
+    np.testing.assert_allclose(np.linalg.norm(P, axis=1) - 6371008.8, alt, atol=1e-6)
+    assert enu.poses[0].pose.position.z == pytest.approx(5.0 - ALT, abs=1e-9)

@@ -49,3 +49,19 @@ def test_bad_arguments_one_line_exit_2(args, needle):
     assert r.returncode == 2
     assert needle in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_plan_full_profile_json_keys_and_battery():
+    args = ["plan", "--origin", "40.0,-74.0", "--destination", "40.15,-74.0", "--profile", "full", "--json"]
+    r = run(*args)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert set(out) >= KEYS | {"mission_energy_MJ", "cruise_altitude_m", "phases", "battery_used_kWh", "reserve_kWh",
+                               "soc_at_landing"}
+    assert out["battery_used_kWh"] == pytest.approx(out["mission_energy_MJ"] / 3.6, rel=1e-12)
+    assert sum(p["energy_MJ"] for p in out["phases"]) == pytest.approx(out["mission_energy_MJ"], rel=1e-12)
+    # a battery that cannot hold energy + reserve: exit 1, INSUFFICIENT_ENERGY
+    small = out["battery_used_kWh"] + 1.0
+    r = run(*args, "--battery-kWh", str(small))
+    assert r.returncode == 1
+    assert json.loads(r.stdout)["solver_status"] == "INSUFFICIENT_ENERGY"
