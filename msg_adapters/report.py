@@ -21,7 +21,9 @@ from .stamps import s_to_time
 
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
-               "plan_time_ms", "queue_wait_ms", "publish_ms")
+               "plan_time_ms", "queue_wait_ms", "publish_ms",
+               # profile: full only (empty for the cruise): phases.py / battery.py
+               "mission_energy_MJ", "cruise_altitude_m", "battery_used_kWh", "reserve_kWh", "soc_at_landing")
 # where a request's latency went (ms), as far as the node can see it: waiting in the queue, the core's plan
 # (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
 TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
