@@ -98,6 +98,22 @@ def bench_cached_and_warm(planner, repeat, speed, rng):
     return cached, warm_t, base, it_cached, it_warm
 
 
+def bench_full_mission(planner, repeat, rng):
+    """profile: full on the same jittered routes as cached_plan_ms (NLP built once; each plan cold-started)."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    missions = jittered_missions(repeat, rng)
+    planner.plan(missions[0], ny, "wind_optimal", "fixed", profile="full")  # build once
+    times, iters = [], []
+    for m in missions:
+        t = time.perf_counter()
+        r = planner.plan(m, ny, "wind_optimal", "fixed", profile="full")
+        times.append(time.perf_counter() - t)
+        iters.append(r.summary.iterations)
+    return times, iters
+
+
 def bench_scaling(config, Ns, repeat):
     from evtol_wind_planner.mission import Mission
     from evtol_wind_planner.planner import Planner
@@ -253,6 +269,10 @@ def main(argv=None) -> int:
         log(f"[speed={name}] baseline    : {fmt(stats(base))}   cached/baseline = "
             f"{np.median(cached) / np.median(base):.1f}")
 
+    full_t, full_it = bench_full_mission(planner, max(5, args.repeat // 3), rng)
+    log(f"[profile=full] cached plan: {fmt(stats(full_t))}   iterations median {np.median(full_it):.0f}   "
+        f"full/cruise = {np.median(full_t) / np.median(fixed[0]):.1f}")
+
     # accuracy: energy at the default mesh against a 4x finer one
     m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071))
     e = {}
@@ -304,6 +324,7 @@ def main(argv=None) -> int:
         print(json.dumps({
             "first_plan_s": float(np.median(firsts)),
             "cached_plan_ms": stats(fixed[0])["median"],
+            "full_mission_plan_ms": stats(full_t)["median"],
             "warm_replan_ms": stats(fixed[1])["median"],
             "cached_plan_free_ms": stats(free[0])["median"],
             "warm_replan_free_ms": stats(free[1])["median"],
