@@ -49,7 +49,7 @@ from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression
 from .battery import apply as apply_battery
 from .config import Config
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, CruiseOcp
-from .power import CASADI, drag_N, flight_power_W, hover_induced_velocity_mps, power_terms, vrs_descent_margin_mps
+from .power import CASADI, flight_power_W, hover_induced_velocity_mps, power_terms, vrs_descent_margin_mps
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import piecewise_lagrange
 from .solver import IPOPT_STATUS, Z_BOUNDS
@@ -480,7 +480,6 @@ class MissionResimulator:
             self.integrators.append(ca.integrator(
                 "resim_" + ph.name, "cvodes", {"x": y, "t": s, "p": p, "ode": ode}, 0.0, edges,
                 {"reltol": chk.resim_rtol, "abstol": chk.resim_atol, "max_num_steps": 100000}))
-        _ = drag_N  # the drag law is D = f q (eq. 7), written above with the 3-D airspeed
 
     def run(self, outs, winds, y0):
         y = np.asarray(y0, float)
@@ -558,8 +557,8 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         else:
             raw = nlp.solve(p, w0, lbx, ubx)
         raw["winds"] = winds
-        if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["objective"] * np.sum(t_refs)
-                                                       < best["objective"] * np.sum(best["p"][len(P):len(P) + 7]))):
+        raw["energy_J"] = raw["objective"] * P_REF_W * float(np.sum(t_refs))   # incl. the 1e-8 heading pull
+        if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
             best = raw
     return _assemble(planner, nlp, best, mission, wind, mode, speed, key, h_o, h_d, battery_cfg, t_start)
 

@@ -155,3 +155,15 @@ def test_mesh_converged(planner, mission, full_fixed):
     r = fine.plan(mission, calm(), "wind_optimal", "fixed", profile="full")
     assert r.ok
     assert abs(r.summary.energy_MJ - full_fixed.summary.energy_MJ) < 1e-3 * r.summary.energy_MJ
+
+
+@pytest.mark.slow
+def test_warm_replan_after_a_wind_update_equals_the_cold_plan(planner, mission, full_fixed):
+    from evtol_wind_planner.wind import uniform
+
+    w = uniform(1.0, -1.0)
+    warm = planner.plan(mission, w, "wind_optimal", "fixed", profile="full", warm_start=full_fixed)
+    cold = planner.plan(mission, w, "wind_optimal", "fixed", profile="full")
+    assert warm.ok and cold.ok
+    assert warm.summary.iterations < cold.summary.iterations
+    assert warm.summary.energy_MJ == pytest.approx(cold.summary.energy_MJ, rel=1e-6)
