@@ -36,9 +36,13 @@ setup(
         "netCDF4>=1.6,<2",
         "cfgrib>=0.9.14,<0.10",
         "eccodes>=2.37,<3",
+        "pyproj>=3.7,<3.8",
         "dask[distributed]>=2024.1",
         "tqdm>=4.66,<5",
         "matplotlib>=3.8,<4",
+        # keep-out zones (issue 12): geometry and the local metric projection
+        "shapely>=2.2,<2.3",
+        "pyproj>=3.7,<3.8",
     ],
     extras_require={
         "test": ["pytest>=8,<10", "hypothesis>=6.100,<7", "pytest-timeout>=2.3,<3", "ruff>=0.6"],

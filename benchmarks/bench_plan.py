@@ -22,6 +22,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from evtol_wind_planner.mission import SPEEDS
+
 FIRST_PLAN_SNIPPET = r"""
 import time
 t0 = time.perf_counter()
@@ -157,14 +159,16 @@ def _plan_route(args):
 
 def random_ny_routes(n, seed=7):
     from evtol_wind_planner import geodesy
+    from evtol_wind_planner.config import load_aircraft
 
     rng = np.random.default_rng(seed)
+    altitude_m = load_aircraft().cruise_altitude_m
     out = []
     for _ in range(n):
         la0 = math.radians(40.703869 + rng.uniform(-0.1, 0.1))
         lo0 = math.radians(-74.176071 + rng.uniform(-0.1, 0.1))
         la1, lo1 = geodesy.destination_point(la0, lo0, rng.uniform(0, 2 * math.pi),
-                                             rng.uniform(20, 60) * geodesy.METERS_PER_NM, 487.68)
+                                             rng.uniform(20, 60) * geodesy.METERS_PER_NM, altitude_m)
         out.append((la0, lo0, float(la1), float(lo1)))
     return out
 
@@ -226,13 +230,177 @@ def bench_idle_gaps(planner, repeat, gaps_s=(0.0, 0.02, 0.1)):
     return out
 
 
-def bench_node_latency(repeat):
-    """(latencies ms, the planner's reported IPOPT times ms), or None without the ROS shell."""
+GRID_SIZES = (13, 57, 201)
+
+
+def ny_square_grid(n, half_km=70.0, centre=(40.45, -74.176071), name=None):
+    """The NY field of eqs. 26-27 sampled on an n x n grid over a 140 km square about the headwind route."""
+    from evtol_wind_planner.wind import GridWind, paper_wind
+
+    d = half_km / 111.2
+    c = math.cos(math.radians(centre[0]))
+    return GridWind.sample(paper_wind("ny"), np.linspace(centre[0] - d, centre[0] + d, n),
+                           np.linspace(centre[1] - d / c, centre[1] + d / c, n), name=name or f"ny-{n}x{n}")
+
+
+def bench_grids(planner, repeat, rng):
+    """Gridded winds (issue 10): the first plan on each new grid shape and the cached plan, next to the
+    analytic field in the same run (plans interleaved, so both see the same machine load)."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    first, cached, energy = {}, {"analytic": {}}, {}
+    for n in GRID_SIZES:
+        key = f"{n}x{n}"
+        first[key], cached[key], energy[key] = {}, {}, {}
+        for speed in ("fixed", "free"):
+            g = ny_square_grid(n, name=f"ny-{n}-{speed}")   # a new field object: its spline fitted in the plan
+            m0 = jittered_missions(1, rng)[0]
+            t = time.perf_counter()
+            r = planner.plan(m0, g, "wind_optimal", speed)
+            first[key][speed] = time.perf_counter() - t
+            assert r.ok, r.message
+            ref = planner.plan(m0, ny, "wind_optimal", speed)
+            energy[key][speed] = r.summary.energy_MJ / ref.summary.energy_MJ - 1
+            tg, ta = [], []
+            for m in jittered_missions(repeat, rng):
+                t = time.perf_counter()
+                r = planner.plan(m, g, "wind_optimal", speed)
+                tg.append(time.perf_counter() - t)
+                assert r.ok, r.message
+                t = time.perf_counter()
+                planner.plan(m, ny, "wind_optimal", speed)
+                ta.append(time.perf_counter() - t)
+            cached[key][speed] = float(np.median(tg)) * 1e3
+            cached["analytic"].setdefault(speed, []).extend(ta)
+    cached["analytic"] = {k: float(np.median(v)) * 1e3 for k, v in cached["analytic"].items()}
+    return first, cached, energy
+
+
+def bench_cloud_unpack(repeat, n=201, n_epochs=6):
+    """(ms to unpack a n x n x n_epochs wind_field cloud in the product's layout, ms shuffled), or None
+    without the ROS message packages."""
     try:
-        from evtol_wind_planner.nodes.bench import node_latency  # the ROS shell
+        from msg_adapters.wind_cloud import cloud_to_grid, grid_to_cloud
     except ImportError:
         return None
+    from evtol_wind_planner.wind import GridWind
+
+    g0 = ny_square_grid(n)
+    t0 = 1.7e9
+    g = GridWind(g0.lat_deg, g0.lon_deg, np.stack([g0.wind_north_mps[0] * (1 + 0.1 * k) for k in range(n_epochs)]),
+                 np.stack([g0.wind_east_mps[0]] * n_epochs), times_s=t0 + 3600.0 * np.arange(n_epochs))
+    out = []
+    for shuffle in (False, True):
+        m = grid_to_cloud(g, "float32")
+        if shuffle:  # the same points in a random order (rows of the organized cloud and points within)
+            step = m.point_step
+            pts = np.frombuffer(bytes(m.data), np.uint8).reshape(-1, step)
+            m.data = pts[np.random.default_rng(0).permutation(pts.shape[0])].tobytes()
+            m.height, m.width, m.row_step = 1, pts.shape[0], pts.shape[0] * step
+        ts = []
+        for _ in range(max(5, repeat // 3)):
+            t = time.perf_counter()
+            back = cloud_to_grid(m)
+            ts.append(time.perf_counter() - t)
+        assert back.shape == g.shape
+        out.append(float(np.median(ts)) * 1e3)
+    return out
+
+
+def airspace_zones(n):
+    """Keep-out zones about the NY headwind route: ``n`` = 1, one 3 km circle on the route's midpoint; 5, that
+    one and four around it (two circles 8 km off the route, a square and a non-convex L across the
+    wind-optimal side)."""
+    from evtol_wind_planner import geodesy
+    from evtol_wind_planner.airspace import Airspace
+
+    la0, lo0, la1, lo1 = (math.radians(v) for v in (40.703869, -74.176071, 40.203523, -74.176071))
+
+    def at(f, off_m):  # (lon, lat) deg of the point f along the route, off_m east of it
+        la, lo = geodesy.intermediate_point(la0, lo0, la1, lo1, f)
+        la, lo = geodesy.destination_point(la, lo, math.pi / 2, off_m, 487.68)
+        return [math.degrees(float(lo)), math.degrees(float(la))]
+
+    def circle(name, f, off, r):
+        return {"type": "Feature", "geometry": {"type": "Point", "coordinates": at(f, off)},
+                "properties": {"name": name, "radius_m": r}}
+
+    def polygon(name, pts):
+        ring = [at(f, off) for f, off in pts]
+        return {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},
+                "properties": {"name": name}}
+
+    feats = [circle("mid", 0.5, 0.0, 3000.0)]
+    if n == 5:
+        feats += [circle("west", 0.3, -8000.0, 2000.0), circle("east", 0.7, 8000.0, 2000.0),
+                  polygon("square", [(0.2, 2000), (0.2, 5000), (0.25, 5000), (0.25, 2000)]),
+                  polygon("ell", [(0.75, -2000), (0.75, -6000), (0.85, -6000), (0.85, -5000), (0.8, -5000),
+                                  (0.8, -2000)])]
+    return Airspace.from_geojson({"type": "FeatureCollection", "features": feats}, f"bench zones_{n}")
+
+
+def bench_airspace(planner, repeat, rng):
+    """Cached plans (ms) on the jittered NY headwind route in the NY wind without zones and with
+    :func:`airspace_zones` 1 and 5 (each solver built before the clock starts); and the candidates solved."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    missions = jittered_missions(repeat, rng)
+    out, cands = {}, {}
+    for key, zones in (("zones_0", None), ("zones_1", airspace_zones(1)), ("zones_5", airspace_zones(5))):
+        r = planner.plan(missions[0], ny, "wind_optimal", "fixed", airspace=zones)   # build
+        assert r.ok, r.message
+        ts = []
+        for m in missions:
+            t = time.perf_counter()
+            r = planner.plan(m, ny, "wind_optimal", "fixed", airspace=zones)
+            ts.append(time.perf_counter() - t)
+            assert r.ok, r.message
+        out[key] = stats(ts)
+        cands[key] = len(r.details.get("airspace_candidates", [])), r.details.get("zones_considered", 0)
+    return out, cands
+
+
+def bench_node_latency(repeat):
+    """(latencies ms, the planner's reported IPOPT times ms) through the three node processes."""
+    from evtol_wind_planner.nodes.bench import node_latency  # imported here: only this part needs ROS
+
     return node_latency(repeat)
+
+
+def grid_only(planner, args, rng, log) -> int:
+    g_first, g_cached, g_energy = bench_grids(planner, max(5, args.repeat // 3), rng)
+    unpack = bench_cloud_unpack(args.repeat)
+    for speed in ("fixed", "free"):
+        a = g_cached["analytic"][speed]
+        log(f"[speed={speed}] cached plan, analytic {a:.2f} ms; " + ", ".join(
+            f"{k}: {g_cached[k][speed]:.2f} ms ({g_cached[k][speed] / a:.2f}x), first {g_first[k][speed]:.3f} s, "
+            f"energy {g_energy[k][speed]:+.1e}" for k in g_first))
+    if unpack:
+        log(f"cloud 201x201x6 unpack: {unpack[0]:.1f} ms, shuffled {unpack[1]:.1f} ms")
+    gnode = None if args.skip_node else bench_grid_node_latency(max(5, args.repeat // 3))
+    grid_latency = None
+    if gnode is not None:
+        lat, fig = gnode
+        grid_latency = float(np.median(lat))
+        log(f"node latency in a 201x201 wind_field: {grid_latency:.2f} ms (the node's plan "
+            f"{np.median(fig['plan_time_ms']):.2f} ms)")
+    if args.json:
+        print(json.dumps({"grid_plan_ms": g_cached, "grid_first_plan_s": g_first, "grid_energy_rel": g_energy,
+                          "grid_node_latency_ms": grid_latency,
+                          "cloud_unpack_ms": unpack[0] if unpack else None,
+                          "cloud_unpack_shuffled_ms": unpack[1] if unpack else None}))
+    return 0
+
+
+def bench_grid_node_latency(repeat):
+    """(latencies ms, the planner's report figures) of requests in a 201 x 201 wind_field, or None."""
+    try:
+        from evtol_wind_planner.nodes.bench import grid_node_latency
+    except ImportError:
+        return None
+    return grid_node_latency(repeat)
 
 
 def main(argv=None) -> int:
@@ -241,16 +409,18 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--skip-study", action="store_true")
     ap.add_argument("--skip-node", action="store_true")
+    ap.add_argument("--grid-only", action="store_true", help="only the gridded-wind and cloud figures (issue 10)")
     args = ap.parse_args(argv)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     firsts = []
-    for _ in range(3):
+    for _ in range(0 if args.grid_only else 3):
         out = subprocess.run([sys.executable, "-c", FIRST_PLAN_SNIPPET], capture_output=True, text=True, check=True,
                              env={**os.environ, "PYTHONWARNINGS": "ignore"})
         firsts.append(float(out.stdout.strip().splitlines()[-1]))
-    log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(firsts):.3f} s  "
-        f"[{min(firsts):.3f} - {max(firsts):.3f}]")
+    if firsts:
+        log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(firsts):.3f} s  "
+            f"[{min(firsts):.3f} - {max(firsts):.3f}]")
 
     from evtol_wind_planner.config import load_config
     from evtol_wind_planner.mission import Mission
@@ -260,6 +430,8 @@ def main(argv=None) -> int:
     config = load_config()
     rng = np.random.default_rng(0)
     planner = Planner(config)
+    if args.grid_only:
+        return grid_only(planner, args, rng, log)
     fixed = bench_cached_and_warm(planner, args.repeat, "fixed", rng)
     free = bench_cached_and_warm(planner, args.repeat, "free", rng)
     N = config.planner.transcription.segments
@@ -276,7 +448,7 @@ def main(argv=None) -> int:
     # accuracy: energy at the default mesh against a 4x finer one
     m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071))
     e = {}
-    for speed in ("fixed", "free"):
+    for speed in SPEEDS:
         fine_tc = dataclasses.replace(config.planner.transcription, segments=4 * N)
         e_def = planner.plan(m, paper_wind("ny"), "wind_optimal", speed).summary.energy_MJ
         e_fine = Planner(config.with_planner(transcription=fine_tc)).plan(m, paper_wind("ny"), "wind_optimal",
@@ -284,10 +456,40 @@ def main(argv=None) -> int:
         e[speed] = abs(e_def - e_fine) / e_fine
     log(f"energy error vs a 4x finer mesh (N={N} vs {4 * N}): fixed {e['fixed']:.2e}, free {e['free']:.2e}")
 
+    zones, zone_cands = bench_airspace(planner, args.repeat, np.random.default_rng(11))
+    for key, st in zones.items():
+        log(f"[airspace {key}] cached plan: {fmt(st)}  ({zone_cands[key][1]} zones considered, "
+            f"{zone_cands[key][0]} candidates solved; x{st['median'] / zones['zones_0']['median']:.1f} the no-zone plan)")
+
     Ns = [20, 40, 80, 160, 320]
     med, slope = bench_scaling(config, Ns, max(5, args.repeat // 3))
     log("plan time vs mesh: " + ", ".join(f"N={n}: {t * 1e3:.1f} ms" for n, t in zip(Ns, med))
         + f"  -> exponent {slope:.2f}")
+
+    g_first, g_cached, g_energy = bench_grids(planner, max(5, args.repeat // 3), rng)
+    for speed in ("fixed", "free"):
+        a = g_cached["analytic"][speed]
+        log(f"[speed={speed}] gridded NY field (eqs. 26-27 sampled over 140 km), cached plan vs the analytic "
+            f"field's {a:.2f} ms in the same run: " + ", ".join(
+                f"{k}: {g_cached[k][speed]:.2f} ms ({g_cached[k][speed] / a:.2f}x)" for k in g_first))
+        log(f"[speed={speed}]   first plan on a new grid shape: " + ", ".join(
+            f"{k}: {g_first[k][speed]:.3f} s" for k in g_first) + "; energy - analytic: " + ", ".join(
+            f"{k}: {g_energy[k][speed]:+.1e}" for k in g_first))
+    unpack = bench_cloud_unpack(args.repeat)
+    if unpack is None:
+        log("cloud unpack: not measured (no ROS message packages)")
+    else:
+        log(f"wind_field cloud 201x201x6 epochs (float32) -> GridWind: {unpack[0]:.1f} ms; points shuffled: "
+            f"{unpack[1]:.1f} ms")
+
+    grid_latency = None
+    gnode = None if args.skip_node else bench_grid_node_latency(max(5, args.repeat // 3))
+    if gnode is not None:
+        lat, fig = gnode
+        grid_latency = float(np.median(lat))
+        over = np.asarray(lat) - np.asarray(fig["plan_time_ms"])
+        log(f"node latency, requests in a 201x201 wind_field cloud: {grid_latency:.2f} ms, the node's plan "
+            f"{np.median(fig['plan_time_ms']):.2f} ms, latency - plan {np.median(over):.2f} ms")
 
     study = None
     if not args.skip_study:
@@ -337,7 +539,17 @@ def main(argv=None) -> int:
             "iterations": {"cached": float(np.median(fixed[3])), "warm": float(np.median(fixed[4])),
                            "cached_free": float(np.median(free[3])), "warm_free": float(np.median(free[4]))},
             "energy_error_rel": e,
+            # issue 10: by grid size ("13x13", ...; "analytic" = the same route in the analytic field, same
+            # run) and speed
+            "grid_plan_ms": g_cached,
+            "grid_first_plan_s": g_first,
+            "grid_energy_rel": g_energy,
+            "cloud_unpack_ms": unpack[0] if unpack else None,
+            "cloud_unpack_shuffled_ms": unpack[1] if unpack else None,
+            "grid_node_latency_ms": grid_latency,
             "mesh_nodes": N,
+            # cached plans with keep-out zones next to the same plan without (ms, medians)
+            "airspace_plan_ms": {k: v["median"] for k, v in zones.items()},
         }))
     return 0
 

@@ -29,8 +29,34 @@ checks:
   max_resim_energy_rel: 1.0e-3      # |re-simulated - planned energy| / planned above this: rejected too
   local_optimum_tolerance: 1.0e-6   # wind_optimal worse than the baseline by more than this (relative): retry
   baseline_samples: 401             # quadrature points along the geodesic for the optimizer-free baseline
+  outside_forecast: warn            # a flight departing/arriving outside a multi-epoch forecast's time span:
+                                    #   warn (wind held at the first/last epoch; report WARN) | error (WIND_COVERAGE)
 model:
   include_wind_rate_terms: false    # eqs. 1-2 dW/dt terms; the paper sets them to zero (Section III.B)
+airspace:                           # keep-out zones (evtol_wind_planner/airspace.py, README "Airspace")
+  margin_m: 100.0                   # NLP: collocation points stay this far outside every zone (covers the path between them)
+  smoothing_m: 20.0                 # polygon rows: log-sum-exp length; adds at most smoothing ln 3 (22 m) to the margin
+  guess_clearance_m: 250.0          # candidate paths (initial guesses) keep this far from zones (> margin + smoothing ln 3)
+  max_detour_factor: 1.5            # zones outside the ellipse of paths <= this x the route cost nothing
+  plausible_duration_factor: 1.5    # time windows: a zone active within t0 .. t0 + this x the great-circle duration is enforced
+  max_candidates: 4                 # candidate paths per plan (the shortest distinct ways around)
+  candidate_window: 0.03            # solve those flown (wind triangle) within this fraction of the fastest's time
+  max_sided_zones: 3                # zones on the great circle whose left/right sides are enumerated (2^n side choices)
+  max_slots: 64                     # NLP zone slots (circles, triangles) above which the request is refused
+  resim_points_per_interval: 8      # dense re-simulation outputs per mesh interval for the clearance check
+  max_tightenings: 2                # a dense-check intrusion re-solves with that zone's margin grown by 2 depth + margin_m
+  check_step_m: 10.0                # the re-simulated track is densified to this step before the shapely check
+wind_window:                        # gridded winds: the NLP sees a route-aligned window resampled at solve time
+  along_points: 12                  # uniform cubic B-spline coefficients along the track  } the NLP's structure:
+  cross_points: 7                   #   ... and across it                                   } independent of the grid
+  min_epochs: 2                     # time slices of a multi-epoch forecast (more if the flight spans more epochs)
+  along_margin: 0.1                 # window beyond each end point (route lengths)
+  half_width: 0.25                  # cross-track half width (route lengths); widened when the path presses on it
+  oversample: 3                     # least-squares fit samples per coefficient spacing
+  edge_fraction: 0.8                # a path beyond this fraction of the half width (or margin) outgrows the window
+  widen_factor: 2.0                 # ... and is re-solved in a window this much wider
+  max_widenings: 3                  # after that many widenings the plan carries a warning
+  span_factor: 1.5                  # epochs selected to cover this multiple of the great-circle flight time
 full_mission:                       # profile: full (phases.py); the paper plans the cruise only: assumptions unless cited
   hover_min_s: 15.0                 # takeoff and landing hover, each at least (assumption)
   hover_max_s: 120.0                #   and at most

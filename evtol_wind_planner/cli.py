@@ -9,13 +9,14 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 
+from .airspace import Airspace, AirspaceError
 from .config import ConfigError, load_config
 from .mission import MODES, SPEEDS, Mission, MissionError
-from .wind import PAPER_WINDS, WindError, paper_wind, uniform
-
-WIND_NAMES = ("calm", *PAPER_WINDS)
+from .studies.cli import add_subcommands
+from .wind import WIND_NAMES, WindError, paper_wind, uniform
 
 
 class _Parser(argparse.ArgumentParser):
@@ -40,8 +41,15 @@ def parse_latlon(text: str, name: str) -> tuple[float, float]:
     return lat, lon
 
 
+class WindFile(str):
+    """A ``--wind`` argument naming a GRIB2/NetCDF file: read once the route is known (its region)."""
+
+
 def parse_wind(text: str):
-    """``calm``, ``dfw``, ``ny``, ``dfw-simulated`` or ``uniform:WN,WE`` (m/s, toward north/east)."""
+    """``calm``, ``dfw``, ``ny``, ``dfw-simulated``, ``uniform:WN,WE`` (m/s, toward north/east) or the path
+    of a GRIB2/NetCDF forecast file."""
+    if text not in WIND_NAMES and not text.startswith("uniform:") and os.path.isfile(text):
+        return WindFile(text)
     if text.startswith("uniform:"):
         try:
             wn, we = (float(v) for v in text[len("uniform:"):].split(","))
@@ -52,7 +60,8 @@ def parse_wind(text: str):
         return uniform(wn, we)
     if text in WIND_NAMES:
         return paper_wind(text)
-    raise argparse.ArgumentTypeError(f"--wind: {text!r} unknown; use one of {', '.join(WIND_NAMES)} or uniform:WN,WE")
+    raise argparse.ArgumentTypeError(f"--wind: {text!r} unknown; use one of {', '.join(WIND_NAMES)}, uniform:WN,WE "
+                                     f"or the path of a GRIB2/NetCDF file")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,11 +73,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan one mission and print its summary")
     p.add_argument("--origin", required=True, type=lambda s: parse_latlon(s, "--origin"), metavar="LAT,LON")
     p.add_argument("--destination", required=True, type=lambda s: parse_latlon(s, "--destination"), metavar="LAT,LON")
-    p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME",
-                   help=f"{', '.join(WIND_NAMES)} or uniform:WN,WE (m/s)")
+    p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME|FILE",
+                   help=f"{', '.join(WIND_NAMES)}, uniform:WN,WE (m/s), or a GRIB2/NetCDF forecast file (all its "
+                        f"epochs at the cruise altitude, over the route)")
+    p.add_argument("--wind-resolution-km", type=float, default=10.0, metavar="KM",
+                   help="--wind FILE: the regular lat/lon grid the file is resampled to (default 10 km)")
     p.add_argument("--mode", default="wind_optimal", choices=MODES)
     p.add_argument("--speed", default="fixed", choices=SPEEDS)
-    p.add_argument("--departure", type=float, default=0.0, metavar="EPOCH_S", help="departure time (UNIX s)")
+    p.add_argument("--departure", type=float, default=None, metavar="EPOCH_S",
+                   help="departure time (UNIX s); default 0, or the first epoch of a --wind FILE")
     p.add_argument("--profile", default="cruise", choices=("cruise", "full"),
                    help="cruise: the paper's top-of-climb to top-of-descent; full: vertiport to vertiport")
     p.add_argument("--altitude", default=None, choices=("fixed", "optimal"),
@@ -82,13 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="destination vertiport, m MSL")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
+    p.add_argument("--airspace", metavar="FILE", help="keep-out zones: a GeoJSON FeatureCollection (README 'Airspace')")
 
-    try:  # the studies extension adds wind-analyze, study, reproduce
-        from .studies.cli import add_subcommands
-    except ImportError:
-        pass
-    else:
-        add_subcommands(sub)
+    add_subcommands(sub)  # wind-analyze, study, reproduce
     return ap
 
 
@@ -102,34 +111,74 @@ def _finite_or_none(d: dict) -> dict:
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
 
 
+def airspace_summary(result) -> dict:
+    """The airspace keys of a result: zones considered (0 without an airspace), the closest approach to an
+    active zone along the re-simulated path (m; negative inside; None without one), and the candidates."""
+    d = result.details
+    out = {"zones_considered": int(d.get("zones_considered", 0)), "min_zone_clearance_m": d.get("min_zone_clearance_m")}
+    if "airspace_candidates" in d:
+        num = lambda v: float(v) if math.isfinite(v) else None  # noqa: E731
+        out["airspace_candidates"] = [{k: (num(v) if k in ("energy_MJ", "path_length_m") else v) for k, v in c.items()}
+                                      for c in d["airspace_candidates"]]
+    return out
+
+
 def cmd_plan(args, config) -> int:
     from .planner import Planner
 
-    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=args.departure,
+    wind, departure = args.wind, args.departure
+    if isinstance(wind, WindFile):
+        wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km)
+        if departure is None:
+            departure = float(wind.epochs_s[0]) if wind.epochs_s is not None else 0.0
+    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0,
                                    origin_elevation_m=args.origin_elevation,
                                    destination_elevation_m=args.destination_elevation)
+    airspace = Airspace.load(args.airspace) if args.airspace else None
     battery = None
     if args.battery_kWh is not None:
         if not (math.isfinite(args.battery_kWh) and args.battery_kWh > 0):
             raise MissionError(f"--battery-kWh: {args.battery_kWh!r} must be a positive number")
         battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
-    result = Planner(config).plan(mission, args.wind, args.mode, args.speed, profile=args.profile,
+    result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace, profile=args.profile,
                                   altitude=args.altitude, battery=battery)
-    summary = _finite_or_none(result.summary_dict())
+    summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
+    forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
+                if result.details.get(k)}
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
             json.dump(result.trajectory.as_dict(), fh)
     if args.json:
-        print(json.dumps(summary, default=_json_default))
+        print(json.dumps({**summary, **forecast}, default=_json_default))
     else:
         print(f"{result.status}: {result.message}")
-        for k, v in summary.items():
+        for k, v in {**summary, **forecast}.items():
+            if k == "airspace_candidates":
+                for c in v:
+                    print(f"  {'candidate':>14}: {c['label']}: {c['status']} {c['energy_MJ']} MJ")
+                continue
             if k == "phases":
                 for ph in v:
                     print(f"  {'phase':>14}: {ph['name']:<17} {ph['energy_MJ']:9.3f} MJ {ph['duration_s']:8.1f} s")
-            else:
-                print(f"  {k:>14}: {v}")
+                continue
+            print(f"  {k:>14}: {v}")
     return 0 if result.ok else 1
+
+
+def forecast_over_route(path: str, origin_deg, destination_deg, config, resolution_km: float):
+    """The file's gridded field - every epoch, at the cruise altitude - over the route's bounding box and
+    a margin of half the route length (at least 20 km) on every side."""
+    from .geodesy import EARTH_RADIUS_M
+    from .weather.forecast import read_forecast
+
+    lat0, lat1 = sorted((origin_deg[0], destination_deg[0]))
+    lon0, lon1 = sorted((origin_deg[1], destination_deg[1]))
+    route_m = Mission.from_degrees(origin_deg, destination_deg).distance_m(config.aircraft.cruise_altitude_m)
+    pad = max(20_000.0, 0.5 * route_m)
+    dlat = math.degrees(pad / EARTH_RADIUS_M)
+    dlon = math.degrees(pad / (EARTH_RADIUS_M * math.cos(math.radians(0.5 * (lat0 + lat1)))))
+    return read_forecast(path, (lat0 - dlat, lat1 + dlat, lon0 - dlon, lon1 + dlon),
+                         (config.aircraft.cruise_altitude_m,), resolution_km)
 
 
 def main(argv=None) -> int:
@@ -140,7 +189,7 @@ def main(argv=None) -> int:
         if args.command == "plan":
             return cmd_plan(args, config)
         return args.func(args, config)
-    except (ConfigError, MissionError, WindError) as exc:
+    except (ConfigError, MissionError, WindError, AirspaceError) as exc:
         print(f"evtol-wind-planner: error: {exc}", file=sys.stderr)
         return 2
 

@@ -27,6 +27,8 @@ __all__ = [
     "ModelConfig",
     "FullMissionConfig",
     "BatteryConfig",
+    "AirspaceConfig",
+    "WindWindowConfig",
     "PlannerConfig",
     "Config",
     "config_dir",
@@ -189,6 +191,25 @@ class ChecksConfig:
     max_resim_energy_rel: float = _spec(default=1e-3)
     local_optimum_tolerance: float = _spec(_nonnegative, ">= 0", default=1e-6)
     baseline_samples: int = _spec(lambda v: v >= 11, "an integer >= 11", default=401)
+    # a flight that departs or arrives outside a multi-epoch forecast's time span: "warn" (the wind is held
+    # at the first/last epoch, the plan is reported with a warning) or "error" (status WIND_COVERAGE)
+    outside_forecast: str = field(default="warn", metadata={"choices": ("warn", "error")})
+
+
+@dataclass(frozen=True)
+class WindWindowConfig:
+    """The route-aligned window through which the NLP sees a gridded wind (:mod:`..wind_window`)."""
+
+    along_points: int = _spec(lambda v: 4 <= v <= 64, "an integer in [4, 64]", default=12)
+    cross_points: int = _spec(lambda v: 4 <= v <= 64, "an integer in [4, 64]", default=7)
+    min_epochs: int = _spec(lambda v: 1 <= v <= 16, "an integer in [1, 16]", default=2)
+    along_margin: float = _spec(default=0.1)
+    half_width: float = _spec(default=0.25)
+    oversample: int = _spec(lambda v: 1 <= v <= 8, "an integer in [1, 8]", default=3)
+    edge_fraction: float = _spec(lambda v: 0 < v < 1, "in (0, 1)", default=0.8)
+    widen_factor: float = _spec(lambda v: v > 1, "> 1", default=2.0)
+    max_widenings: int = _spec(_nonnegative, ">= 0", default=3)
+    span_factor: float = _spec(lambda v: v >= 1, ">= 1", default=1.5)
 
 
 @dataclass(frozen=True)
@@ -245,18 +266,44 @@ class BatteryConfig:
 
 
 @dataclass(frozen=True)
+class AirspaceConfig:
+    """Keep-out zones (evtol_wind_planner.airspace): NLP margin and smoothing, which zones count, candidates."""
+
+    margin_m: float = _spec(_nonnegative, ">= 0", default=100.0)
+    smoothing_m: float = _spec(default=20.0)
+    guess_clearance_m: float = _spec(default=250.0)
+    max_detour_factor: float = _spec(lambda v: v > 1, "> 1", default=1.5)
+    plausible_duration_factor: float = _spec(lambda v: v >= 1, ">= 1", default=1.5)
+    max_candidates: int = _spec(lambda v: 1 <= v <= 16, "an integer in [1, 16]", default=4)
+    candidate_window: float = _spec(_nonnegative, ">= 0", default=0.03)
+    max_sided_zones: int = _spec(lambda v: 0 <= v <= 4, "an integer in [0, 4]", default=3)
+    max_slots: int = _spec(lambda v: 1 <= v <= 256, "an integer in [1, 256]", default=64)
+    resim_points_per_interval: int = _spec(lambda v: 1 <= v <= 64, "an integer in [1, 64]", default=8)
+    max_tightenings: int = _spec(lambda v: 0 <= v <= 5, "an integer in [0, 5]", default=2)
+    check_step_m: float = _spec(default=10.0)
+
+    def validate(self, where: str) -> None:
+        need = self.margin_m + self.smoothing_m * math.log(3.0)
+        if self.guess_clearance_m <= need:
+            raise ConfigError(f"{where}.guess_clearance_m: {self.guess_clearance_m} must exceed margin_m + "
+                              f"smoothing_m ln 3 = {need:.1f} m (the initial guess must satisfy the zone rows)")
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     ipopt: IpoptConfig = field(default_factory=IpoptConfig)
     checks: ChecksConfig = field(default_factory=ChecksConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
+    airspace: AirspaceConfig = field(default_factory=AirspaceConfig)
+    wind_window: WindWindowConfig = field(default_factory=WindWindowConfig)
     full_mission: FullMissionConfig = field(default_factory=FullMissionConfig)
     battery: BatteryConfig = field(default_factory=BatteryConfig)
 
 
 _NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig,
-                                   FullMissionConfig, BatteryConfig)}
+                                   AirspaceConfig, WindWindowConfig, FullMissionConfig, BatteryConfig)}
 
 
 @dataclass(frozen=True)

@@ -44,9 +44,11 @@ import casadi as ca
 import numpy as np
 
 from . import geodesy
+from .airspace import CIRCLE_PARAMS, TRIANGLE_PARAMS
 from .atmosphere import density_kgpm3
 from .config import Config
-from .power import CASADI, cruise_power_W
+from .mission import OPTIMISATION_MODES, SPEEDS
+from .power import CASADI, cruise_power_W, wind_rate_along_across
 from .wind import WindField
 
 OMEGA_REF_RADPS = 0.01   # turn-rate scale
@@ -69,23 +71,27 @@ class OcpSpec:
     speed: str                   # fixed | free
     wind_key: tuple              # WindField.structure_key()
     wind_rate_terms: bool
+    zone_slots: tuple = (0, 0)   # keep-out zone slots (circles, triangles), see evtol_wind_planner.airspace
 
 
 class CruiseOcp:
     """Scaled dynamics, running cost and path constraints for one :class:`OcpSpec`."""
 
     def __init__(self, spec: OcpSpec, wind: WindField, config: Config):
-        if spec.mode not in ("wind_optimal", "great_circle"):
-            raise ValueError(f"mode {spec.mode!r} is not an optimisation mode (wind_optimal, great_circle)")
-        if spec.speed not in ("fixed", "free"):
-            raise ValueError(f"speed {spec.speed!r} unknown (fixed, free)")
+        if spec.mode not in OPTIMISATION_MODES:
+            raise ValueError(f"mode {spec.mode!r} is not an optimisation mode ({', '.join(OPTIMISATION_MODES)})")
+        if spec.speed not in SPEEDS:
+            raise ValueError(f"speed {spec.speed!r} unknown ({', '.join(SPEEDS)})")
         self.spec = spec
         self.config = config
         self.wind_template = wind
         self.nu = 1 if spec.speed == "fixed" else 2
         self.nx = 3 if spec.speed == "fixed" else 4
         self.n_wind = len(wind.parameter_vector())
-        self.np = NP_MISSION + self.n_wind
+        # keep-out zone parameters follow the wind's (evtol_wind_planner.airspace: one row per slot)
+        self.n_circle_slots, self.n_triangle_slots = spec.zone_slots
+        self.n_zone = self.n_circle_slots * CIRCLE_PARAMS + self.n_triangle_slots * TRIANGLE_PARAMS
+        self.np = NP_MISSION + self.n_wind + self.n_zone
         ac = config.aircraft
         self.h = ac.cruise_altitude_m
         self.R = geodesy.EARTH_RADIUS_M + self.h
@@ -112,7 +118,7 @@ class CruiseOcp:
         ac = q["ac"]
         lat, lon, psi, omega, V, tf = q["lat"], q["lon"], q["psi"], q["omega"], q["V"], q["tf"]
         t = p[P["t0"]] + tf * s
-        pw = p[NP_MISSION:]
+        pw = p[NP_MISSION:NP_MISSION + self.n_wind]
         wind = self.wind_template.function(lat, lon, t, pw)
         wn, we = wind[0], wind[1]
         vn = V * ca.cos(psi) + wn
@@ -123,8 +129,7 @@ class CruiseOcp:
         if self.spec.wind_rate_terms:  # total derivatives along the flight, for eqs. 1-2
             rates = ca.vertcat(lat_dot, lon_dot, 1.0)
             dwn, dwe = ca.dot(wind[2:5], rates), ca.dot(wind[5:8], rates)
-            along = dwn * ca.cos(psi) + dwe * ca.sin(psi)
-            across = dwn * ca.sin(psi) - dwe * ca.cos(psi)
+            along, across = wind_rate_along_across(dwn, dwe, psi, CASADI)
         terms, trim = cruise_power_W(V, omega, self.rho, ac, CASADI, along, across, q["accel"])
         power_W = terms.total_W
         L, t_ref, V_ref = p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
@@ -144,9 +149,38 @@ class CruiseOcp:
             tn, te = ca.dot(tang, e_n), ca.dot(tang, e_e)
             g += [(ve * tn - vn * te) / V_ref,
                   (vn * tn + ve * te - q["lim"].min_along_track_speed_mps) / V_ref]
+        if self.n_zone:
+            g += self._zone_rows(self._position(lat, lon), p)
         outputs = ca.vertcat(lat, lon, V, psi, omega, wn, we, trim.thrust_N, trim.pitch_rad, trim.roll_rad,
                              terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), outputs
+
+    @staticmethod
+    def _position(lat, lon):
+        """Earth-centred unit vector of a point (CasADi)."""
+        return ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
+
+    def _zone_rows(self, pos, p):
+        """One row >= 0 per zone slot at Earth-centred position ``pos`` (module docstring of
+        evtol_wind_planner.airspace), scaled by the route length: circles R^2 |pos - c|^2 - b (exact chord
+        form), triangles the log-sum-exp of the three signed edge distances (m)."""
+        pz = p[NP_MISSION + self.n_wind:]
+        R = self.R
+        route = R * p[P["L"]]
+        ell = self.config.planner.airspace.smoothing_m
+        rows = []
+        for k in range(self.n_circle_slots):
+            b = pz[k * CIRCLE_PARAMS: (k + 1) * CIRCLE_PARAMS]
+            d = pos - b[0:3]
+            rows.append(b[4] * (R ** 2 * ca.dot(d, d) - b[3]) / route ** 2 + (1 - b[4]))
+        base = self.n_circle_slots * CIRCLE_PARAMS
+        for k in range(self.n_triangle_slots):
+            b = pz[base + k * TRIANGLE_PARAMS: base + (k + 1) * TRIANGLE_PARAMS]
+            e = [R * ca.dot(b[3 * i: 3 * i + 3], pos) - b[9 + i] for i in range(3)]
+            top = ca.fmax(ca.fmax(e[0], e[1]), e[2])   # shift for a stable log-sum-exp (its value and
+            lse = top + ell * ca.log(sum(ca.exp((ei - top) / ell) for ei in e))  # derivatives are smooth)
+            rows.append(lse / route)
+        return rows
 
     OUTPUT_NAMES = ("lat", "lon", "V", "psi", "omega", "wn", "we", "thrust", "pitch", "roll",
                     "p_induced", "p_parasite", "p_profile", "t")
@@ -169,9 +203,13 @@ class CruiseOcp:
         if self.spec.mode == "great_circle":
             lbg += [0.0, 0.0]
             ubg += [0.0, np.inf]
+        n_slots = self.n_circle_slots + self.n_triangle_slots
+        lbg += [0.0] * n_slots     # keep-out zones: every row >= 0
+        ubg += [np.inf] * n_slots
         self.path_lbg, self.path_ubg = np.array(lbg, float), np.array(ubg, float)
         # eq. 23 (an equality in the one node control) holds at the nodes only; the inequalities everywhere
-        self.path_node_only = np.array([False, False] + [True, False] * (self.spec.mode == "great_circle"))
+        self.path_node_only = np.array([False, False] + [True, False] * (self.spec.mode == "great_circle")
+                                       + [False] * n_slots)
 
     def control_bounds(self):
         lim = self.lim
@@ -191,10 +229,8 @@ class CruiseOcp:
     # ------------------------------------------------------------------------------------------------
     def parameters(self, mission, wind: WindField, t_ref_s: float, V_ref_mps: float) -> np.ndarray:
         L = mission.central_angle_rad()
-        p1 = geodesy.unit_vector(mission.origin_lat, mission.origin_lon)
-        p2 = geodesy.unit_vector(mission.destination_lat, mission.destination_lon)
-        n = np.cross(p1, p2)
-        n /= np.linalg.norm(n)
+        n = geodesy.great_circle_normal(mission.origin_lat, mission.origin_lon, mission.destination_lat,
+                                        mission.destination_lon)
         head = [mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon, L,
                 mission.departure_time_s, t_ref_s, V_ref_mps, *n]
         return np.concatenate([np.asarray(head, float), wind.parameter_vector()])

@@ -20,14 +20,17 @@ import time
 import numpy as np
 
 from . import geodesy
-from .baseline import fly_great_circle, geodesic_samples
+from .airspace import Airspace, Candidate, MissionAirspace
+from .baseline import BaselineInfeasible, fly_great_circle, geodesic_samples
+from .baseline import _triangle as _wind_triangle
 from .config import Config, load_config
 from .mission import MODES, SPEEDS, Mission
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import Resimulator
 from .solver import RawSolution, SolverCache
-from .wind import WindField
+from .wind import GridWind, WindField
+from .wind_window import RouteWindow, grid_crop, route_window
 
 
 class Planner:
@@ -78,21 +81,29 @@ class Planner:
     # -- planning -----------------------------------------------------------------------------------
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
              warm_start: PlanResult | None = None, max_wall_time_s: float | None = None,
-             profile: str = "cruise", altitude: str | None = None, battery=None) -> PlanResult:
-        """``profile`` cruise (the paper's problem) or full (vertiport to vertiport, :mod:`phases`);
-        ``altitude`` fixed | optimal (full only; None: the config's); ``battery`` a BatteryConfig to check
-        the plan against (full: the config's when None; cruise: no check when None)."""
+             airspace: Airspace | None = None, profile: str = "cruise", altitude: str | None = None,
+             battery=None) -> PlanResult:
+        """``airspace``: keep-out zones (:mod:`evtol_wind_planner.airspace`); None plans as if there were none.
+        ``profile`` cruise (the paper's problem) or full (vertiport to vertiport, :mod:`phases`; no keep-out
+        zones yet); ``altitude`` fixed | optimal (full only; None: the config's); ``battery`` a BatteryConfig
+        to check the plan against (full: the config's when None; cruise: no check when None)."""
         if profile != "cruise" or battery is not None:
             return self._plan_profile(mission, wind, mode, speed, warm_start, max_wall_time_s, profile,
-                                      altitude, battery)
+                                      altitude, battery, airspace)
         t_start = time.perf_counter()
+        wind = wind.at_altitude(self.config.aircraft.cruise_altitude_m)  # a multi-level forecast: the cruise level
         failure = self.check(mission, wind, mode, speed)
         if failure is not None:
             return failure
+        if airspace is not None:
+            return self._forecast_span(self._plan_in_airspace(mission, wind, mode, speed, warm_start, max_wall_time_s,
+                                                              airspace, t_start), mission, wind)
         if mode == "baseline":
-            return fly_great_circle(mission, wind, self.config, speed)
+            return self._forecast_span(fly_great_circle(mission, wind, self.config, speed), mission, wind)
         # the guard's yardstick: the great circle at the held airspeed is feasible for every mode and policy
         yardstick = fly_great_circle(mission, wind, self.config, "fixed")
+        field = wind                  # the original field: the baseline, the bounds and the re-simulation
+        wind = self._nlp_wind(field, mission, yardstick)  # what the NLP sees (a gridded field: its window)
         spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms)
         solver = self.solvers.get(spec, wind, max_wall_time_s)
         warm = self._usable_warm_start(warm_start, self.solvers.structure(spec))
@@ -102,7 +113,7 @@ class Planner:
             nonlocal guess_base
             if guess_base is None:
                 guess_base = yardstick if speed == "fixed" else fly_great_circle(
-                    mission, wind, self.config, speed, samples=solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05)
+                    mission, field, self.config, speed, samples=solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05)
             return guess_base
 
         if warm is None and guess().trajectory is None:
@@ -123,7 +134,105 @@ class Planner:
                     again.iterations += raw.iterations + gc.iterations
                     again.solve_time_s += raw.solve_time_s + gc.solve_time_s
                     raw = again
-        return self._assemble(solver, raw, mission, wind, mode, speed, yardstick, retried, t_start)
+        window_report = None
+        if wind is not field:
+            raw, wind, window_report = self._fit_window(
+                solver, raw, mission, field, wind, yardstick,
+                lambda w: self._solve(solver, mission, w, None if warm is not None else guess(), warm))
+        result = self._assemble(solver, raw, mission, field, mode, speed, yardstick, retried, t_start)
+        if window_report is not None:
+            result.details["wind_window"] = window_report
+            if window_report.get("warning"):
+                result = result.with_warning(window_report["warning"])
+        return self._forecast_span(result, mission, field)
+
+    # -- gridded winds: the window the NLP sees, its edges, the forecast's span -----------------------
+    def _nlp_wind(self, field: WindField, mission: Mission, yardstick: PlanResult,
+                  half_width: float | None = None, along_margin: float | None = None) -> WindField:
+        """A gridded field's route window (fixed NLP structure); any other field as it is."""
+        if not isinstance(field, GridWind):
+            return field
+        ww = self.config.planner.wind_window
+        span = (yardstick.summary.duration_s if yardstick.ok else mission.distance_m(
+            self.config.aircraft.cruise_altitude_m) / self.config.aircraft.cruise_airspeed_mps) * ww.span_factor
+        return route_window(field, mission, span, ww.along_points, ww.cross_points, ww.min_epochs,
+                            ww.along_margin if along_margin is None else along_margin,
+                            ww.half_width if half_width is None else half_width, ww.oversample)
+
+    def _fit_window(self, solver, raw: RawSolution, mission: Mission, field: GridWind, window: RouteWindow,
+                    yardstick: PlanResult, cold):
+        """Re-solve in a wider window (same NLP, new parameters) while the path presses on the window's
+        edge - warm from a converged solution, else cold (``cold(window)``) - and report what was done."""
+        ww = self.config.planner.wind_window
+        report = {"size": [window.n_a, window.n_c, window.n_k], "widenings": 0,
+                  "half_width": window.geometry.half_width, "along_margin": window.geometry.along_margin}
+        for _ in range(ww.max_widenings + 1):
+            X, U, z = solver.unpack(raw.w)
+            out = np.asarray(solver.outputs(X.T, U.T, z, raw.p, solver.sample_s[None, :]))  # rows: lat, lon, ...
+            why, c_max, beyond = window.outgrown(out[0], out[1], ww.edge_fraction)
+            report["reason"] = why
+            if not why:
+                return raw, window, report
+            if report["widenings"] == ww.max_widenings:
+                report["warning"] = (f"the path still presses on the wind window's edge after "
+                                     f"{ww.max_widenings} widenings ({why}); the wind beyond it is held")
+                return raw, window, report
+            g = window.geometry
+            # widen what is pressed: by widen_factor, or at once to where the path went (with room to spare)
+            room = ww.widen_factor / ww.edge_fraction
+            half_width = max(g.half_width * ww.widen_factor, c_max * room) \
+                if c_max > ww.edge_fraction * g.half_width else g.half_width
+            margin = max(g.along_margin * ww.widen_factor, beyond * room) \
+                if beyond > ww.edge_fraction * g.along_margin else g.along_margin
+            wider = self._nlp_wind(field, mission, yardstick, half_width, margin)
+            if wider.structure_key() != window.structure_key():
+                report["warning"] = f"the wind window cannot be widened in place ({why})"
+                return raw, window, report
+            if raw.status == "OK":
+                p = solver.ocp.parameters(mission, wider, float(raw.p[P["t_ref"]]), float(raw.p[P["V_ref"]]))
+                again = solver.solve(p, raw.w, *self._bounds(solver, mission, wider, p), raw.lam_x, raw.lam_g)
+            else:  # a failed solve (e.g. stalled on the wind held beyond the edge) is no starting point
+                again = cold(wider)
+            report["widenings"] += 1
+            report["half_width"], report["along_margin"] = wider.geometry.half_width, wider.geometry.along_margin
+            if again.status != "OK" and raw.status == "OK":
+                report["warning"] = f"the re-solve in a wider wind window failed ({again.ipopt_status}; {why})"
+                return raw, window, report
+            again.iterations += raw.iterations
+            again.solve_time_s += raw.solve_time_s
+            raw, window = again, wider
+        return raw, window, report
+
+    def _forecast_span(self, result: PlanResult, mission: Mission, field: WindField) -> PlanResult:
+        """Which epochs and levels the plan used; a flight outside a multi-epoch forecast's span is a
+        warning or a WIND_COVERAGE failure (``checks.outside_forecast``)."""
+        levels = list(field.levels_used_m())
+        result.details["wind_levels_used_m"] = levels
+        epochs = getattr(field, "epochs_s", None)
+        if epochs is None or result.trajectory is None:
+            result.details["wind_epochs_used_s"] = [] if epochs is None else [float(e) for e in epochs]
+            return result
+        t = result.trajectory.t_s
+        t0, t1 = float(t[0]), float(t[-1])
+        if epochs.size == 1:
+            used = [float(epochs[0])]
+        else:  # the epochs whose weight (linear in time, held beyond the ends) is non-zero during the flight
+            dt = float(epochs[1] - epochs[0])
+            s0, s1 = (float(np.clip((x - epochs[0]) / dt, 0, epochs.size - 1)) for x in (t0, t1))
+            used = [float(e) for e in epochs[int(math.floor(s0 + 1e-9)): int(math.ceil(s1 - 1e-9)) + 1]]
+        result.details["wind_epochs_used_s"] = used
+        if epochs.size < 2 or (t0 >= epochs[0] - 1e-6 and t1 <= epochs[-1] + 1e-6):
+            return result
+        from .weather.data import iso_utc
+
+        why = (f"the flight ({iso_utc(t0)} .. {iso_utc(t1)}) lies partly outside the forecast's time span "
+               f"({iso_utc(float(epochs[0]))} .. {iso_utc(float(epochs[-1]))})")
+        if self.config.planner.checks.outside_forecast == "error" and result.ok:
+            return PlanResult.failure("WIND_COVERAGE", f"{why} (checks.outside_forecast: error)", result.mode,
+                                      result.speed, result.wind_source, result.request_id, **result.details)
+        if result.ok:
+            return result.with_warning(f"{why}: the wind is held at the first/last epoch")
+        return result
 
     @staticmethod
     def _usable_warm_start(warm_start: PlanResult | None, structure: tuple) -> RawSolution | None:
@@ -184,15 +293,16 @@ class Planner:
             U.append(np.gradient(V, tq) / ACCEL_REF_MPS2)
         return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
 
-    def _resimulator(self, solver, wind: WindField) -> Resimulator:
-        key = (tuple(solver.sample_s), wind.structure_key())
+    def _resimulator(self, solver, wind: WindField, points_per_interval: int = 1) -> Resimulator:
+        key = (tuple(solver.sample_s), wind.structure_key()) + ((points_per_interval,) if points_per_interval > 1 else ())
         r = self._resims.get(key)
         if r is None:
-            r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config)
+            r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config,
+                                                points_per_interval)
         return r
 
     def _assemble(self, solver, raw: RawSolution, mission: Mission, wind: WindField, mode: str, speed: str,
-                  yardstick: PlanResult, retried: bool, t_start: float) -> PlanResult:
+                  yardstick: PlanResult, retried: bool, t_start: float, resim_points: int = 1) -> PlanResult:
         X, U, z = solver.unpack(raw.w)
         out = np.asarray(solver.outputs(X.T, U.T, z, raw.p, solver.sample_s[None, :]))
         names = solver.ocp.OUTPUT_NAMES
@@ -211,9 +321,12 @@ class Planner:
         status, message = raw.status, f"IPOPT: {raw.ipopt_status}"
         resim = None
         if raw.status == "OK":
-            resim = self._resimulator(solver, wind).run(
+            flown = wind
+            if isinstance(wind, GridWind):  # the original field where the plan goes, in pure SX
+                flown = grid_crop(wind, o["lat"], o["lon"], float(o["t"][0]), float(o["t"][-1])) or wind
+            resim = self._resimulator(solver, flown, resim_points).run(
                 o["thrust"], o["pitch"], o["roll"], mission.departure_time_s, duration, mission.origin_lat,
-                mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), wind,
+                mission.origin_lon, float(o["V"][0]), float(o["psi"][0]), flown,
                 mission.destination_lat, mission.destination_lon, energy)
             checks = self.config.planner.checks
             tol_m = checks.max_resim_miss_fraction * route
@@ -238,25 +351,197 @@ class Planner:
         details = {"raw": raw, "spec": solver.spec, "structure": self.solvers.structure(solver.spec),
                    "baseline_energy_MJ": ys.energy_MJ if ys else float("nan"),
                    "baseline_duration_s": ys.duration_s if ys else float("nan"),
-                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status}
+                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw.ipopt_status,
+                   "resim": resim}
         # a failed solve keeps its last iterate for diagnosis; ``ok`` is False, so nothing publishes it
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
                           summary=summary, trajectory=traj,
                           request_id=mission.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h), details=details)
 
+    # -- keep-out zones (evtol_wind_planner.airspace) -------------------------------------------------------
+    def _plan_in_airspace(self, mission: Mission, wind: WindField, mode: str, speed: str,
+                          warm_start: PlanResult | None, max_wall_time_s: float | None, airspace: Airspace,
+                          t_start: float) -> PlanResult:
+        """A plan that enters no active zone, or a failure naming the zone.
+
+        ``baseline`` and ``great_circle`` fly the great circle: if it crosses a zone active when it is
+        flown, AIRSPACE_CONFLICT. ``wind_optimal``: with no zone considered (band, window, corridor) the
+        plan is the zone-free one (same NLP, same numbers); otherwise one collocation solve per candidate
+        way around (NLP with one row per zone slot at every collocation point), each checked densely, and
+        the best OK plan is returned with every candidate's energy in ``details["airspace_candidates"]``.
+        The local-optimum guard and warm starts are not used there (the candidates play the guard's role).
+        """
+        ac, acfg = self.config.aircraft, self.config.planner.airspace
+        h = ac.cruise_altitude_m
+        yardstick = fly_great_circle(mission, wind, self.config, "fixed")
+        V = mission.airspeed_mps or ac.cruise_airspeed_mps
+        duration = yardstick.summary.duration_s if yardstick.summary else mission.distance_m(h) / V
+        t0 = mission.departure_time_s
+        frame = MissionAirspace(airspace, mission, h, (t0, t0 + acfg.plausible_duration_factor * duration),
+                                acfg.margin_m, acfg.smoothing_m, acfg.max_detour_factor)
+        fail = lambda status, msg, **d: PlanResult.failure(  # noqa: E731
+            status, msg, mode, speed, wind.describe(), mission.request_id, zones_considered=len(frame.zones), **d)
+        for label, la, lo in (("origin", mission.origin_lat, mission.origin_lon),
+                              ("destination", mission.destination_lat, mission.destination_lon)):
+            chk = frame.check_track([la, la], [lo, lo], [t0, t0])
+            if not chk.ok:
+                return fail("AIRSPACE_CONFLICT", f"the {label} lies inside active zone {chk.violations[0][0]!r} "
+                                                 f"({chk.violations[0][1]:.1f} m from its edge)")
+        if mode in ("baseline", "great_circle"):
+            gc = yardstick if speed == "fixed" else fly_great_circle(mission, wind, self.config, speed)
+            if gc.trajectory is not None:
+                tr = gc.trajectory
+                chk = frame.check_track(tr.lat_rad, tr.lon_rad, tr.t_s, acfg.check_step_m)
+                if not chk.ok:
+                    name, depth = chk.violations[0]
+                    return fail("AIRSPACE_CONFLICT", f"{mode} flies the great circle, which enters active zone "
+                                                     f"{name!r} by {depth:.1f} m; no plan",
+                                min_zone_clearance_m=chk.min_clearance_m)
+            result = gc if mode == "baseline" and speed == "fixed" else self.plan(mission, wind, mode, speed,
+                                                                                  warm_start, max_wall_time_s)
+            return self._airspace_verdict(result, frame, wind, max_wall_time_s=max_wall_time_s)
+        if not frame.zones:
+            return self._airspace_verdict(self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s),
+                                          frame, wind, max_wall_time_s=max_wall_time_s)
+        slots = frame.slots()
+        if max(slots) > acfg.max_slots:
+            return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} triangle slots near the route "
+                                           f"exceed airspace.max_slots {acfg.max_slots}")
+        spec = OcpSpec(mode, speed, wind.structure_key(), self.config.planner.model.include_wind_rate_terms,
+                       zone_slots=slots)
+        solver = self.solvers.get(spec, wind, max_wall_time_s)
+        zone_p = frame.nlp_parameters(slots)
+        cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
+        if not cands:
+            return fail("AIRSPACE_CONFLICT", f"no way around the zones {[z.name for z in frame.zones]} "
+                                             f"(origin or destination enclosed)")
+        flights = [self._fly_candidate(frame, c, wind, mission, V) for c in cands]
+        fastest = min(f["duration_s"] for f in flights)
+        results, table = [], []
+        for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
+            row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
+            if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
+                table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
+                continue
+            w0, extra, lam = self._guess_along(solver, mission, frame, fl), {}, ()
+            head = solver.ocp.parameters(mission, wind, fl["duration_s"], V)
+            for attempt in range(acfg.max_tightenings + 1):
+                # the path between samples cut into a zone: grow that zone's margin by twice the depth
+                # and the margin, re-solve warm from the solution (the dense check stays the judge)
+                p = np.concatenate([head, zone_p if not extra else frame.nlp_parameters(slots, extra)])
+                raw = solver.solve(p, w0, *self._bounds(solver, mission, wind, p), *lam)
+                r = self._assemble(solver, raw, mission, wind, mode, speed, yardstick, False, t_start,
+                                   acfg.resim_points_per_interval)
+                r = self._airspace_verdict(r, frame, wind, solver)
+                if r.status != "AIRSPACE_VIOLATION" or attempt == acfg.max_tightenings:
+                    break
+                for name, depth in r.details["airspace_violations"]:
+                    extra[name] = extra.get(name, 0.0) + 2.0 * depth + acfg.margin_m
+                w0, lam = raw.w, (raw.lam_x, raw.lam_g)      # warm: the same NLP, a few numbers moved
+            if extra:
+                r = dataclasses.replace(r, details={**r.details, "airspace_tightened_m": extra})
+            results.append(r)
+            table.append({**row, "status": r.status,
+                          "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
+        ok = [r for r in results if r.ok]
+        best = min(ok, key=lambda r: r.summary.energy_MJ) if ok else next(
+            (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])
+        details = {**best.details, "airspace_candidates": table,
+                   "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
+        return dataclasses.replace(best, details=details)
+
+    def _fly_candidate(self, frame: MissionAirspace, cand: Candidate, wind: WindField, mission: Mission,
+                       V_mps: float, n: int = 129) -> dict:
+        """A candidate path flown at ``V_mps`` in the wind at departure (wind triangle, no optimisation):
+        the estimated duration that ranks the candidates, and the positions and headings of the guess."""
+        frac = np.linspace(0.0, 1.0, n)
+        lat, lon = frame.sample_path(cand, frac)
+        leg = geodesy.initial_course_rad(lat[:-1], lon[:-1], lat[1:], lon[1:])
+        # the course at a point: the mean of the legs before and after it (the ends: their one leg)
+        course = np.concatenate([leg[:1], leg[:-1] + 0.5 * geodesy.wrap_pi(leg[1:] - leg[:-1]), leg[-1:]])
+        wn, we = wind.wind_mps(lat, lon, mission.departure_time_s)
+        try:
+            heading, vgs = _wind_triangle(np.full(n, V_mps), wn, we, course)
+        except BaselineInfeasible:
+            return {"duration_s": float("inf")}
+        ds = frac * cand.length_m
+        t = np.concatenate([[0.0], np.cumsum(np.diff(ds) / (0.5 * (vgs[:-1] + vgs[1:])))])
+        return {"duration_s": float(t[-1]), "t": t, "frac": frac, "heading": np.unwrap(heading), "cand": cand}
+
+    def _guess_along(self, solver, mission: Mission, frame: MissionAirspace, flight: dict) -> np.ndarray:
+        """Initial guess on a flown candidate (:meth:`_fly_candidate`): its positions and headings at the
+        samples' times, constant airspeed."""
+        T = flight["duration_s"]
+        tq = solver.sample_s * T
+        lat, lon = frame.sample_path(flight["cand"], np.interp(tq, flight["t"], flight["frac"]))
+        psi = np.interp(tq, flight["t"], flight["heading"])
+        lim = self.config.planner.limits
+        omega = np.clip(np.gradient(psi, tq), -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
+        xi_n, xi_e = solver.ocp.scale_position(mission, lat, lon)
+        X, U = [xi_n, xi_e, psi], [omega / OMEGA_REF_RADPS]
+        if solver.ocp.nx == 4:
+            X.append(np.ones_like(tq))
+            U.append(np.zeros_like(tq))
+        return solver.pack(np.column_stack(X), np.column_stack(U), 1.0)
+
+    def _airspace_verdict(self, result: PlanResult, frame: MissionAirspace, wind: WindField,
+                          solver=None, max_wall_time_s: float | None = None) -> PlanResult:
+        """The dense check: an OK plan whose track enters a zone active when it is flown becomes
+        AIRSPACE_VIOLATION (the zone and the depth named). The track is the plan's re-simulation at
+        ``airspace.resim_points_per_interval`` outputs per interval (a collocation plan) or its own
+        samples (the baseline); ``details`` gain ``zones_considered`` and ``min_zone_clearance_m``."""
+        acfg = self.config.planner.airspace
+        tr = result.trajectory
+        extra = {"zones_considered": len(frame.zones)}
+        if tr is None:
+            return dataclasses.replace(result, details={**result.details, **extra})
+        lat, lon, t = tr.lat_rad, tr.lon_rad, tr.t_s
+        spec = result.details.get("spec")
+        resim = result.details.get("resim")
+        if result.ok and resim is not None and resim.track_t_s is not None and solver is not None \
+                and resim.track_t_s.size == len(solver.scheme.sample_groups()) * acfg.resim_points_per_interval + 1:
+            lat, lon, t = resim.track_lat_rad, resim.track_lon_rad, resim.track_t_s   # already dense
+        elif result.ok and spec is not None:
+            if solver is None:   # the plan's own (cached) solver: its samples and intervals
+                solver = self.solvers.get(spec, wind, max_wall_time_s)
+            key = (tuple(solver.sample_s), wind.structure_key(), "dense", acfg.resim_points_per_interval)
+            r = self._resims.get(key)
+            if r is None:
+                r = self._resims[key] = Resimulator(solver.sample_s, solver.scheme.sample_groups(), wind, self.config,
+                                                    acfg.resim_points_per_interval)
+            dense = r.run(tr.thrust_N, tr.pitch_rad, tr.roll_rad, float(t[0]), float(t[-1] - t[0]),
+                          float(lat[0]), float(lon[0]), float(tr.airspeed_mps[0]),
+                          float(tr.heading_rad[0]), wind, float(lat[-1]), float(lon[-1]), 1.0)
+            lat, lon, t = dense.track_lat_rad, dense.track_lon_rad, dense.track_t_s
+        chk = frame.check_track(lat, lon, t, acfg.check_step_m)
+        extra.update(min_zone_clearance_m=chk.min_clearance_m, closest_zone=chk.closest_zone,
+                     airspace_violations=chk.violations)
+        if result.ok and not chk.ok:
+            name, depth = chk.violations[0]
+            msg = (f"the re-simulated path enters active zone {name!r} by {depth:.1f} m; plan rejected "
+                   f"({result.message})")
+            summary = dataclasses.replace(result.summary, solver_status="AIRSPACE_VIOLATION") if result.summary else None
+            return dataclasses.replace(result, status="AIRSPACE_VIOLATION", message=msg, summary=summary,
+                                       details={**result.details, **extra})
+        return dataclasses.replace(result, details={**result.details, **extra})
+
     # -- profiles beyond the cruise (additive: the cruise path above is unchanged) ------------------------
     def _plan_profile(self, mission, wind, mode, speed, warm_start, max_wall_time_s, profile, altitude,
-                      battery_cfg) -> PlanResult:
+                      battery_cfg, airspace=None) -> PlanResult:
         from . import battery as battery_mod
 
         if profile == "cruise":
-            r = self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s)
+            r = self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s, airspace)
             energy = r.summary.energy_MJ * 1e6 if r.summary else float("nan")
             return battery_mod.apply(r, energy, self.config, battery_cfg)
         if profile != "full":
             return PlanResult.failure("INVALID_MISSION", f"profile: {profile!r} unknown; choose one of "
                                       f"{list(PROFILES)}", mode, speed, wind.describe(), mission.request_id)
+        if airspace is not None:
+            return PlanResult.failure("INVALID_MISSION", "profile: full does not take keep-out zones yet (airspace); "
+                                      "plan profile: cruise with them", mode, speed, wind.describe(),
+                                      mission.request_id)
         from .phases import plan_full_mission
 
         return plan_full_mission(self, mission, wind, mode, speed, warm_start, max_wall_time_s, altitude,

@@ -5,11 +5,16 @@ arrays for tests and the independent checks, and CasADi expressions for the opti
 
 Conventions
 -----------
-* The rotor angle of attack alpha of eqs. 10 and 14 is the angle between the air stream and the
-  tip-path plane: sin(alpha) is the air stream's component along the thrust axis divided by V. In level
-  flight the stream is horizontal along the heading and sin(alpha) = cos(phi) sin(theta)
-  (:func:`level_flight_sin_alpha`; theta the tip-path-plane pitch, positive nose down, phi its roll), so
-  T V sin(alpha) = F_x V: the power of the thrust's along-track component.
+* The rotor angle of attack alpha of eqs. 10 and 14 is, as the paper's nomenclature defines it, the angle
+  of the air stream relative to the rotor tip-path plane (eq. 10: "angle of attack (alpha) between the
+  air-stream and the rotor disk"). The functions take sin(alpha): the free stream's component along the
+  thrust axis (the disk's normal) divided by V, positive when the disk is tilted into the free stream.
+  In level flight the free stream is -V along the heading and the thrust axis is
+  (cos phi sin theta, sin phi, cos phi cos theta) in (forward, right, up) axes, so
+  sin(alpha) = cos(phi) sin(theta) (:func:`level_flight_sin_alpha`); by eq. 1 at dV/dt = 0 (no wind-rate
+  terms) this is D / T, and eq. 14 gives T V sin(alpha) = D V in a turn as in straight flight.
+  (alpha = theta, the tip-path-plane pitch alone, holds only for phi = 0: in a 30 deg bank at V_cruise it
+  overstates the parasite power by 1 / cos(phi), 103.6 kW against 89.7 kW.)
 * ``thrust_N`` is the net thrust T of all rotors (eq. 6: T = n T_rotor, rotors identical).
 * Induced power (eq. 13) sums over the rotors: kappa * n * T_rotor * v_i = kappa T v_i.
 * Profile power is eq. 15/16 exactly as printed: rho A_rotor (Omega R)^3 sigma C_d F_P / 8, a single
@@ -41,9 +46,10 @@ CASADI = SimpleNamespace(sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos, atan2=ca.atan2, l
                          fmax=ca.fmax, name="casadi")
 
 # Newton steps from the alpha = 0 root. Over the planner's default envelope (trim at V 15-95 m/s, |dV/dt| <= 1 m/s^2,
-# turn rates to 0.2 rad/s: pitch -0.1..0.3 rad) 3 steps are exact to < 1e-13 m/s (test_power); each step
-# is ~20 % of the NLP's Hessian. Outside it they are less exact: 1e-10 m/s at V 15 with an effective
-# |dV/dt| of 3 (wind-rate terms add to it), 4e-5 m/s at V 5-10 decelerating, 1e-6 at alpha 0.5 rad.
+# turn rates to 0.2 rad/s: sin(alpha) = cos(phi) sin(theta) in -0.1..0.3) 3 steps are exact to < 1e-13 m/s
+# (test_power; measured 2e-14 m/s); each step is ~20 % of the NLP's Hessian. Outside it they are less exact:
+# 1e-10 m/s at V 15 with an effective |dV/dt| of 3 (wind-rate terms add to it), 4e-5 m/s at V 5-10
+# decelerating, 1e-6 at sin(alpha) 0.5.
 NEWTON_STEPS = 3
 
 
@@ -57,8 +63,14 @@ def hover_induced_velocity_mps(thrust_N, rho_kgpm3: float, ac: AircraftConfig, b
     return be.sqrt(thrust_N / ac.rotor_count / (2.0 * rho_kgpm3 * ac.rotor_disk_area_m2))
 
 
+def level_flight_sin_alpha(pitch_rad, roll_rad, be=NUMPY):
+    """sin(alpha) = cos(phi) sin(theta): the horizontal free stream's component along the thrust axis of a
+    tip-path plane pitched by theta and rolled by phi, over V (see the module docstring)."""
+    return be.cos(roll_rad) * be.sin(pitch_rad)
+
+
 def induced_velocity(airspeed_mps, sin_alpha, vh_mps, be=NUMPY, steps: int = NEWTON_STEPS):
-    """Forward-flight induced velocity (m/s), differentiable form of eq. 10.
+    """Forward-flight induced velocity (m/s), differentiable form of eq. 10; ``sin_alpha`` = sin(alpha).
 
     ``sin_alpha`` is the air stream's component along the thrust axis divided by V (see
     :func:`level_flight_sin_alpha`). In units of v_h (w = v_i/v_h, mu = V/v_h) the quartic is
@@ -79,27 +91,23 @@ def induced_velocity(airspeed_mps, sin_alpha, vh_mps, be=NUMPY, steps: int = NEW
 def induced_velocity_exact(airspeed_mps: float, sin_alpha: float, vh_mps: float) -> float:
     """The root of the quartic (eq. 10) on the momentum-theory branch, via ``numpy.roots``.
 
-    For sin(alpha) >= 0 (level flight, climb) the quartic has exactly one positive root (Descartes' rule
-    of signs), not above v_h. In descent (sin(alpha) < 0) it may have three; the branch continuous with
-    hover (the normal working state) is the largest, above v_h. Below the VRS limits of
-    :func:`vrs_descent_margin_mps` it is the only one.
+    For sin(alpha) >= 0 (level flight, climb) the root that is real, positive and not above v_h (exactly
+    one, Descartes' rule of signs). In descent (sin(alpha) < 0) the quartic may have three positive roots;
+    the branch continuous with hover (the normal working state) is the largest, above v_h. Below the VRS
+    limits of :func:`vrs_descent_margin_mps` it is the only one.
     """
     V, s = float(airspeed_mps), float(sin_alpha)
     roots = np.roots([1.0, 2 * V * s, V * V, 0.0, -vh_mps ** 4])
     real = roots[np.abs(roots.imag) <= 1e-9 * max(1.0, vh_mps)].real
-    ok = real[real > 0]
-    if ok.size != 1 and s >= 0 or ok.size == 0:
-        raise ArithmeticError(f"eq. 10 has {ok.size} positive real roots for V={V}, sin_alpha={s}: {roots}")
-    return float(ok.max())
-
-
-def level_flight_sin_alpha(pitch_rad, roll_rad, be=NUMPY):
-    """sin(alpha) of level flight: the horizontal air stream's component along the thrust axis over V.
-
-    The thrust axis is (cos phi sin theta, sin phi, cos phi cos theta) in (along-heading, right, up); the
-    air stream comes along the heading, so sin(alpha) = cos(phi) sin(theta).
-    """
-    return be.cos(roll_rad) * be.sin(pitch_rad)
+    if s < 0:
+        ok = real[real > 0]
+        if ok.size == 0:
+            raise ArithmeticError(f"eq. 10 has no positive real root for V={V}, sin(alpha)={s}: {roots}")
+        return float(ok.max())
+    ok = real[(real > 0) & (real <= vh_mps * (1 + 1e-12))]
+    if ok.size != 1:
+        raise ArithmeticError(f"eq. 10 has {ok.size} real roots in (0, v_h] for V={V}, sin(alpha)={s}: {roots}")
+    return float(ok[0])
 
 
 def profile_power_W(rho_kgpm3: float, ac: AircraftConfig) -> float:
@@ -123,10 +131,10 @@ class PowerTerms:
 
 
 def power_terms(airspeed_mps, thrust_N, sin_alpha, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY) -> PowerTerms:
-    """Power required (eq. 16) for net thrust T, airspeed V and sin(alpha) of the rotor.
+    """Power required (eq. 16) for net thrust T, rotor angle of attack sin(alpha) and airspeed V.
 
-    ``sin_alpha`` is the air stream's component along the thrust axis divided by V (level flight:
-    :func:`level_flight_sin_alpha`).
+    ``sin_alpha``: the free stream's component along the thrust axis over V, positive when the disk is
+    tilted into the free stream (level flight: :func:`level_flight_sin_alpha`).
 
     induced  = kappa T v_i              (eqs. 11, 13)
     parasite = T V sin(alpha)           (eq. 14)
@@ -179,6 +187,14 @@ def cruise_power_W(airspeed_mps, turn_rate_radps, rho_kgpm3: float, ac: Aircraft
                              wind_rate_along_mps2, wind_rate_across_mps2, acceleration_mps2)
     sin_alpha = level_flight_sin_alpha(trim.pitch_rad, trim.roll_rad, be)
     return power_terms(airspeed_mps, trim.thrust_N, sin_alpha, rho_kgpm3, ac, be), trim
+
+
+def wind_rate_along_across(dwn_dt_mps2, dwe_dt_mps2, heading_rad, be=NUMPY):
+    """The wind's total rate of change along the flight (dW_N/dt, dW_E/dt; m/s^2) projected on the heading psi:
+    (along, across) = (dW_N/dt cos psi + dW_E/dt sin psi, dW_N/dt sin psi - dW_E/dt cos psi), the
+    ``wind_rate_along_mps2`` / ``wind_rate_across_mps2`` of :func:`quasi_steady_trim` (eqs. 1-2)."""
+    return (dwn_dt_mps2 * be.cos(heading_rad) + dwe_dt_mps2 * be.sin(heading_rad),
+            dwn_dt_mps2 * be.sin(heading_rad) - dwe_dt_mps2 * be.cos(heading_rad))
 
 
 # Steps of :func:`induced_velocity` in climbing and descending flight (phases.py): the climb/descent

@@ -27,6 +27,7 @@ Kinds
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -34,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["WindField", "LinearWind", "GridWind", "LinearFit", "fit_linear", "uniform", "calm",
-           "paper_wind", "PAPER_WINDS", "WindError"]
+           "paper_wind", "PAPER_WINDS", "WIND_NAMES", "WindError"]
 
 
 class WindError(ValueError):
@@ -48,6 +49,17 @@ class WindField:
     kind: str = "abstract"
     name: str = "wind"
     varies_in_time: bool = False
+    #: ascending altitude levels (m MSL) of a multi-level field, or None (one level: the field as it is)
+    levels_m: np.ndarray | None = None
+
+    def at_altitude(self, altitude_m: float) -> "WindField":
+        """The field at ``altitude_m`` (m MSL): a multi-level grid interpolates linearly in height between
+        its levels (clamped beyond the ends); every other field is the same at every height (self)."""
+        return self
+
+    def levels_used_m(self) -> tuple:
+        """The altitude levels (m MSL) this field was interpolated from, () if it was not."""
+        return ()
 
     def structure_key(self) -> tuple:
         raise NotImplementedError
@@ -110,14 +122,6 @@ class WindField:
 
     def describe(self) -> str:
         return self.name
-
-    # -- altitude (multi-level fields override these two) --------------------------------------------
-    #: the field's levels (m MSL, ascending), or None: the same wind at every height
-    levels_m = None
-
-    def at_altitude(self, altitude_m: float) -> "WindField":
-        """The horizontal field at ``altitude_m`` (m MSL); a field without levels is the same everywhere."""
-        return self
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,6 +203,7 @@ PAPER_WINDS = {
     # eqs. 28-29: simulated DFW field, W_N from +15 to -15 m/s across the route, W_E = 15 m/s
     "dfw-simulated": dict(a_N=-2931.03, b_N=0.0, c_N=-1736.68, a_E=15.0, b_E=0.0, c_E=0.0),
 }
+WIND_NAMES = ("calm", *PAPER_WINDS)    # the names paper_wind knows
 
 
 def paper_wind(name: str) -> LinearWind:
@@ -208,7 +213,7 @@ def paper_wind(name: str) -> LinearWind:
     try:
         return LinearWind(**PAPER_WINDS[name], name=name)
     except KeyError:
-        raise WindError(f"wind name {name!r} unknown; choose one of {['calm', *PAPER_WINDS]}") from None
+        raise WindError(f"wind name {name!r} unknown; choose one of {list(WIND_NAMES)}") from None
 
 
 def _regular_axis(values, what: str) -> np.ndarray:
@@ -229,11 +234,16 @@ def _regular_axis(values, what: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class GridWind(WindField):
-    """Wind samples on a regular latitude/longitude grid, optionally at several epochs.
+    """Wind samples on a regular latitude/longitude grid, optionally at several epochs and altitude levels.
 
     ``lat_deg`` (n_lat,), ``lon_deg`` (n_lon,) ascending and evenly spaced; ``wind_north_mps`` and
-    ``wind_east_mps`` of shape (n_lat, n_lon) or (n_time, n_lat, n_lon); ``times_s`` (n_time,) epoch
-    seconds when there is a time axis; ``valid_time_s`` the epoch the field is valid for (or None).
+    ``wind_east_mps`` of shape (n_lat, n_lon) or (n_time, n_lat, n_lon) - or, with ``levels_m``,
+    (n_level, n_lat, n_lon) or (n_time, n_level, n_lat, n_lon); ``times_s`` (n_time,) UNIX seconds when
+    there is a time axis (evenly spaced); ``levels_m`` (n_level,) strictly ascending altitudes (m MSL, any
+    spacing); ``valid_time_s`` the epoch a single-epoch field is valid for (or None).
+
+    A multi-level field is a forecast, not yet a wind: :meth:`at_altitude` gives the (time, lat, lon)
+    field at one height, and only that is evaluated or planned in.
     """
 
     lat_deg: np.ndarray
@@ -243,6 +253,8 @@ class GridWind(WindField):
     times_s: np.ndarray | None = None
     valid_time_s: float | None = None
     name: str = "grid"
+    levels_m: np.ndarray | None = None
+    interpolated_from_m: tuple = ()   # the levels an at_altitude() result was interpolated from
 
     kind = "grid"
 
@@ -255,18 +267,36 @@ class GridWind(WindField):
             raise WindError(f"{self.name}: longitude {lon[0] if lon[0] < -180 else lon[-1]!r} deg outside [-180, 360]")
         wn = np.asarray(self.wind_north_mps, float)
         we = np.asarray(self.wind_east_mps, float)
-        if wn.ndim == 2:
-            wn, we = wn[None], we[None]
-        expected = (lat.size, lon.size)
+        levels = None
+        if self.levels_m is not None:
+            levels = np.asarray(self.levels_m, float).ravel()
+            if levels.size < 1 or not np.all(np.isfinite(levels)):
+                raise WindError(f"{self.name}: levels_m {self.levels_m!r} must be finite altitudes (m MSL)")
+            if np.any(np.diff(levels) <= 0):
+                i = int(np.argmax(np.diff(levels) <= 0))
+                raise WindError(f"{self.name}: levels_m not strictly ascending at index {i + 1} "
+                                f"({levels[i]!r} then {levels[i + 1]!r} m)")
+            if wn.ndim == 3:
+                wn, we = wn[None], we[None]
+            expected = (levels.size, lat.size, lon.size)
+            for label, w in (("wind_north", wn), ("wind_east", we)):
+                if w.ndim != 4 or w.shape[1:] != expected:
+                    raise WindError(f"{self.name}: {label} has shape {np.shape(w)}, expected {expected} "
+                                    f"(levels x latitudes x longitudes) or (times, {', '.join(map(str, expected))})")
+        else:
+            if wn.ndim == 2:
+                wn, we = wn[None], we[None]
+            expected = (lat.size, lon.size)
+            for label, w in (("wind_north", wn), ("wind_east", we)):
+                if w.ndim != 3 or w.shape[1:] != expected:
+                    raise WindError(f"{self.name}: {label} has shape {np.shape(w)}, expected {expected} "
+                                    f"(latitudes x longitudes) or (times, {expected[0]}, {expected[1]})")
         for label, w in (("wind_north", wn), ("wind_east", we)):
-            if w.ndim != 3 or w.shape[1:] != expected:
-                raise WindError(f"{self.name}: {label} has shape {np.shape(w)}, expected {expected} "
-                                f"(latitudes x longitudes) or (times, {expected[0]}, {expected[1]})")
             bad = ~np.isfinite(w)
             if bad.any():
-                k, i, j = np.argwhere(bad)[0]
-                raise WindError(f"{self.name}: {label} value {w[k, i, j]!r} at latitude {lat[i]:g} deg, "
-                                f"longitude {lon[j]:g} deg is not finite")
+                idx = np.argwhere(bad)[0]
+                raise WindError(f"{self.name}: {label} value {w[tuple(idx)]!r} at latitude {lat[idx[-2]]:g} deg, "
+                                f"longitude {lon[idx[-1]]:g} deg is not finite")
         if wn.shape != we.shape:
             raise WindError(f"{self.name}: wind_north shape {wn.shape} differs from wind_east shape {we.shape}")
         times = None
@@ -276,11 +306,14 @@ class GridWind(WindField):
             times = _regular_axis(self.times_s, f"{self.name}: times_s")
             if times.size != wn.shape[0]:
                 raise WindError(f"{self.name}: times_s has {times.size} values for {wn.shape[0]} epochs")
+        elif self.times_s is not None and np.size(self.times_s) == 1 and self.valid_time_s is None:
+            object.__setattr__(self, "valid_time_s", float(np.ravel(self.times_s)[0]))
         object.__setattr__(self, "lat_deg", lat)
         object.__setattr__(self, "lon_deg", lon)
         object.__setattr__(self, "wind_north_mps", wn)
         object.__setattr__(self, "wind_east_mps", we)
         object.__setattr__(self, "times_s", times)
+        object.__setattr__(self, "levels_m", levels)
 
     @property
     def n_time(self) -> int:
@@ -291,13 +324,56 @@ class GridWind(WindField):
         return self.n_time > 1
 
     @property
+    def epochs_s(self) -> np.ndarray | None:
+        """The epochs (UNIX s) of the samples: ``times_s``, ``[valid_time_s]``, or None."""
+        if self.times_s is not None:
+            return self.times_s
+        return None if self.valid_time_s is None else np.array([float(self.valid_time_s)])
+
+    @property
     def shape(self) -> tuple:
         return (self.n_time, self.lat_deg.size, self.lon_deg.size)
 
+    def _flat(self) -> None:
+        if self.levels_m is not None:
+            raise WindError(f"{self.name}: a field with {self.levels_m.size} altitude levels is evaluated at one "
+                            f"height: call at_altitude(altitude_m) first")
+
+    # -- heights ----------------------------------------------------------------------------------
+    def at_altitude(self, altitude_m: float) -> "GridWind":
+        """The (time, lat, lon) field at ``altitude_m`` (m MSL): linear in height between the bracketing
+        levels, the nearest level beyond the ends (clamped). A single-level field is returned as it is."""
+        if self.levels_m is None:
+            return self
+        z = self.levels_m
+        h = float(altitude_m)
+        if not math.isfinite(h):
+            raise WindError(f"{self.name}: altitude {altitude_m!r} m is not finite")
+        if z.size == 1 or h <= z[0]:
+            k0 = k1 = 0
+            w = 0.0
+        elif h >= z[-1]:
+            k0 = k1 = z.size - 1
+            w = 0.0
+        else:
+            k0 = int(np.searchsorted(z, h, side="right") - 1)
+            k1 = k0 + 1
+            w = (h - z[k0]) / (z[k1] - z[k0])
+        wn = (1 - w) * self.wind_north_mps[:, k0] + w * self.wind_north_mps[:, k1]
+        we = (1 - w) * self.wind_east_mps[:, k0] + w * self.wind_east_mps[:, k1]
+        used = (float(z[k0]),) if (k0 == k1 or w == 0.0) else (float(z[k0]), float(z[k1]))
+        return GridWind(self.lat_deg, self.lon_deg, wn, we, times_s=self.times_s, valid_time_s=self.valid_time_s,
+                        name=self.name, interpolated_from_m=used)
+
+    def levels_used_m(self) -> tuple:
+        return self.interpolated_from_m
+
+    # -- the spline ------------------------------------------------------------------------------
     def _degrees(self) -> tuple[int, int]:
         return min(3, self.lat_deg.size - 1), min(3, self.lon_deg.size - 1)
 
     def structure_key(self) -> tuple:
+        self._flat()
         return ("grid", self.shape)
 
     @cached_property
@@ -309,14 +385,21 @@ class GridWind(WindField):
         return (make_interp_spline(np.arange(n_lat, dtype=float), np.zeros(n_lat), k=k1).t,
                 make_interp_spline(np.arange(n_lon, dtype=float), np.zeros(n_lon), k=k2).t)
 
-    def _coefficients(self, values: np.ndarray) -> np.ndarray:
-        """B-spline coefficients of one (n_lat, n_lon) slice, first axis fastest (CasADi's order)."""
+    @cached_property
+    def _coefs(self) -> np.ndarray:
+        """B-spline coefficients (2 components, n_time, n_lat, n_lon) on the index grid, fitted once."""
         from scipy.interpolate import make_interp_spline
 
+        self._flat()
         (n_lat, n_lon), (k1, k2) = self.shape[1:], self._degrees()
-        c = make_interp_spline(np.arange(n_lat, dtype=float), values, k=k1, axis=0).c      # (n_lat, n_lon)
-        c = make_interp_spline(np.arange(n_lon, dtype=float), c, k=k2, axis=1).c           # (n_lon, n_lat)
-        return np.ascontiguousarray(c).ravel()
+        w = np.stack([self.wind_north_mps, self.wind_east_mps])              # (2, n_t, n_lat, n_lon)
+        c = make_interp_spline(np.arange(n_lat, dtype=float), w, k=k1, axis=2).c   # (n_lat, 2, n_t, n_lon)
+        c = make_interp_spline(np.arange(n_lon, dtype=float), c, k=k2, axis=3).c   # (n_lon, n_lat, 2, n_t)
+        return np.ascontiguousarray(np.transpose(c, (2, 3, 1, 0)))
+
+    def _coefficients(self, component: int, epoch: int) -> np.ndarray:
+        """One slice's coefficients, first axis fastest (CasADi's order)."""
+        return self._coefs[component, epoch].T.ravel()
 
     def parameter_vector(self) -> np.ndarray:
         return self._parameters
@@ -330,7 +413,7 @@ class GridWind(WindField):
             head += [self.times_s[0], self.times_s[1] - self.times_s[0]]
         else:
             head += [0.0, 1.0]
-        coefs = [self._coefficients(w[k]) for w in (self.wind_north_mps, self.wind_east_mps) for k in range(self.n_time)]
+        coefs = [self._coefficients(c, k) for c in (0, 1) for k in range(self.n_time)]
         return np.concatenate([np.asarray(head, float), *coefs])
 
     @cached_property
@@ -345,6 +428,7 @@ class GridWind(WindField):
         return ca.Function("wind_bspline", [x, c], [y], {"never_inline": True})
 
     def symbolic(self, lat, lon, t, p):
+        self._flat()
         n_t, n_lat, n_lon = self.shape
         m = n_lat * n_lon
         # fractional grid indices, clamped: CasADi's bspline is 0 outside its knots, so without the clamp
@@ -369,6 +453,125 @@ class GridWind(WindField):
             we += w * we_k[k]
         return wn, we
 
+    @cached_property
+    def uniform_coefficients(self) -> np.ndarray:
+        """The same spline in the *uniform* cubic B-spline basis B(u + 1 - j), j = 0..n+1, on each index axis
+        u (2 components, n_time, n_lat + 2, n_lon + 2), or None for an axis with fewer than 4 points.
+
+        A not-a-knot cubic spline is a C2 cubic with breakpoints at (some of) the integers, so it lies in
+        the span of the uniform B-splines on the integer knots: the conversion (a least-squares solve on
+        3 samples per cell, exact to rounding) loses nothing, and any block of these coefficients
+        evaluates to the original field wherever the block's basis is complete (see
+        :func:`~evtol_wind_planner.wind_window.grid_crop`)."""
+        from scipy.interpolate import BSpline
+
+        if min(self.shape[1:]) < 4:
+            return None
+        from .wind_window import bspline_basis
+
+        T = []
+        for n, t in zip(self.shape[1:], self._knots):
+            u = np.linspace(0.0, n - 1.0, 3 * (n - 1) + 1)
+            T.append(np.linalg.lstsq(bspline_basis(u + 1.0, n + 2), BSpline.design_matrix(u, t, 3).toarray(),
+                                     rcond=None)[0])
+        return np.einsum("ai,qkij,bj->qkab", T[0], self._coefs, T[1], optimize=True)
+
+    # -- the same spline in numpy (resampling, checks): no CasADi call, no parameter vector ----------
+    def _design(self, lat_rad, lon_rad):
+        from scipy.interpolate import BSpline
+
+        n_lat, n_lon = self.shape[1:]
+        (k1, k2), (t1, t2) = self._degrees(), self._knots
+        i = np.clip((lat_rad - math.radians(self.lat_deg[0])) / math.radians(self.lat_deg[1] - self.lat_deg[0]),
+                    0, n_lat - 1)
+        j = np.clip((lon_rad - math.radians(self.lon_deg[0])) / math.radians(self.lon_deg[1] - self.lon_deg[0]),
+                    0, n_lon - 1)
+        return BSpline.design_matrix(i, t1, k1), BSpline.design_matrix(j, t2, k2)
+
+    def slice_mps(self, epoch, lat_rad, lon_rad):
+        """(W_N, W_E) of epoch ``epoch`` (an index, or one per point) at points (1-D arrays, rad), from the
+        same spline as the NLP's (evaluated locally in its uniform B-spline form: 16 coefficients a point)."""
+        lat_rad, lon_rad = np.asarray(lat_rad, float).ravel(), np.asarray(lon_rad, float).ravel()
+        D = self.uniform_coefficients
+        if D is None:  # an axis of < 4 points: the lower-degree spline through scipy's design matrices
+            Bi, Bj = self._design(lat_rad, lon_rad)
+            ks = np.broadcast_to(np.asarray(epoch, int), lat_rad.shape)
+            out = np.zeros((2, lat_rad.size))
+            for k in np.unique(ks):
+                sel = ks == k
+                for q in (0, 1):
+                    out[q, sel] = np.asarray(Bj.multiply(Bi @ self._coefs[q, k]).sum(axis=1)).ravel()[sel]
+            return out[0], out[1]
+        idx, wts = [], []
+        for x, x0, dx, n in ((lat_rad, self.lat_deg[0], self.lat_deg[1] - self.lat_deg[0], self.shape[1]),
+                             (lon_rad, self.lon_deg[0], self.lon_deg[1] - self.lon_deg[0], self.shape[2])):
+            u = np.clip((x - math.radians(x0)) / math.radians(dx), 0, n - 1)
+            i = np.minimum(np.floor(u), n - 2).astype(int)
+            f = u - i
+            g = 1 - f
+            f3, g3 = f * f * f, g * g * g
+            idx.append(i[:, None] + np.arange(4))
+            wts.append(np.stack([g3, 3 * f3 - 6 * f * f + 4, 3 * g3 - 6 * g * g + 4, f3], axis=1) * (1 / 6))
+        k = np.broadcast_to(np.asarray(epoch, int), lat_rad.shape)[:, None, None]
+        rows, cols = idx[0][:, :, None], idx[1][:, None, :]
+        w = wts[0][:, :, None] * wts[1][:, None, :]
+        c = D[:, k, rows, cols]                                     # (2, points, 4, 4)
+        v = (c * w).sum(axis=(2, 3))
+        return v[0], v[1]
+
+    @cached_property
+    def _scalar_axes(self):
+        return tuple((math.radians(ax[0]), math.radians(ax[1] - ax[0]), ax.size) for ax in (self.lat_deg, self.lon_deg))
+
+    def _point_mps(self, lat: float, lon: float, t: float) -> tuple[float, float]:
+        """:meth:`wind_mps` at one point, in plain Python (the same local uniform B-spline evaluation)."""
+        D = self.uniform_coefficients
+        ij, ws = [], []
+        for x, (x0, dx, n) in zip((lat, lon), self._scalar_axes):
+            u = min(max((x - x0) / dx, 0.0), n - 1.0)
+            i = min(int(math.floor(u)), n - 2)
+            f = u - i
+            g = 1.0 - f
+            ij.append(i)
+            ws.append(((g * g * g) / 6, (3 * f * f * f - 6 * f * f + 4) / 6, (3 * g * g * g - 6 * g * g + 4) / 6,
+                       (f * f * f) / 6))
+        if self.n_time == 1:
+            ks, kw = (0,), (1.0,)
+        else:
+            s = min(max((t - self.times_s[0]) / (self.times_s[1] - self.times_s[0]), 0.0), self.n_time - 1.0)
+            k0 = min(int(math.floor(s)), self.n_time - 2)
+            ks, kw = (k0, k0 + 1), (1.0 - (s - k0), s - k0)
+        (i, j), (wa, wb) = ij, ws
+        out = []
+        for q in (0, 1):
+            acc = 0.0
+            for k, wk in zip(ks, kw):
+                if wk == 0.0:
+                    continue
+                block = D[q, k, i:i + 4, j:j + 4].tolist()
+                acc += wk * sum(wa[r] * sum(wb[c] * block[r][c] for c in range(4)) for r in range(4))
+            out.append(acc)
+        return out[0], out[1]
+
+    def wind_mps(self, lat, lon, t_s=0.0):
+        self._flat()
+        lat, lon, t = np.broadcast_arrays(np.asarray(lat, float), np.asarray(lon, float), np.asarray(t_s, float))
+        shape = lat.shape
+        la, lo, tt = lat.ravel(), lon.ravel(), t.ravel()
+        if la.size == 1 and self.uniform_coefficients is not None:  # one point (an ODE step): no array overhead
+            wn, we = self._point_mps(float(la[0]), float(lo[0]), float(tt[0]))
+            return np.full(shape, wn), np.full(shape, we)
+        if self.n_time == 1:
+            wn, we = self.slice_mps(0, la, lo)
+            return wn.reshape(shape), we.reshape(shape)
+        # linear in time between the bracketing epochs, held beyond the ends: both epochs in one gather
+        s = np.clip((tt - self.times_s[0]) / (self.times_s[1] - self.times_s[0]), 0, self.n_time - 1)
+        k0 = np.minimum(np.floor(s), self.n_time - 2).astype(int)
+        f = s - k0
+        wn, we = self.slice_mps(np.concatenate([k0, k0 + 1]), np.tile(la, 2), np.tile(lo, 2))
+        n = la.size
+        return (((1 - f) * wn[:n] + f * wn[n:]).reshape(shape), ((1 - f) * we[:n] + f * we[n:]).reshape(shape))
+
     def bounds_rad(self):
         return (np.radians(self.lat_deg[0]), np.radians(self.lat_deg[-1]),
                 np.radians(self.lon_deg[0]), np.radians(self.lon_deg[-1]))
@@ -377,8 +580,13 @@ class GridWind(WindField):
         return float(np.max(np.hypot(self.wind_north_mps, self.wind_east_mps)))
 
     def describe(self) -> str:
+        extra = f"x{self.n_time} epochs" if self.n_time > 1 else ""
+        if self.levels_m is not None:
+            extra += f"x{self.levels_m.size} levels"
+        if self.interpolated_from_m:
+            extra += f" at levels {'/'.join(f'{z:g}' for z in self.interpolated_from_m)} m"
         return (f"{self.name} (grid {self.lat_deg.size}x{self.lon_deg.size}"
-                f"{f'x{self.n_time} epochs' if self.n_time > 1 else ''}, lat {self.lat_deg[0]:.4f}..{self.lat_deg[-1]:.4f}, "
+                f"{extra}, lat {self.lat_deg[0]:.4f}..{self.lat_deg[-1]:.4f}, "
                 f"lon {self.lon_deg[0]:.4f}..{self.lon_deg[-1]:.4f} deg)")
 
     @classmethod

@@ -23,7 +23,7 @@ from msg_adapters.path import (enu_origin, enu_path_arrays, geodetic_path_arrays
 from msg_adapters.report import REPORT_KEYS, TIMING_KEYS, result_to_status, status_values
 from msg_adapters.stamps import request_id, s_to_time
 
-ALT = 487.68
+ALT = 1600 * 0.3048   # m: the paper's cruise altitude, 1600 ft (any altitude would do for the adapters)
 lat_st = st.floats(-85, 85)
 lon_st = st.floats(-179.9, 179.9)
 
@@ -202,6 +202,25 @@ def test_report_levels(status):
     v = status_values(s)
     assert v["status"] == status and v["mode"] == "great_circle" and v["energy_MJ"] == ""
     assert s.message == f"{status}: why"
+
+
+@pytest.mark.parametrize("status", sorted(STATUS_CODES))
+def test_warnings_raise_an_ok_report_to_warn_and_are_named_in_it(status):
+    # issue 10 item 2: a plan made while the last wind_field stood rejected; the same rule for every warning
+    base = PlanResult.failure(status, "why", "wind_optimal", "fixed", "calm", request_id="3.000000000")
+    clean = status_values(result_to_status(base, "p"))
+    assert (clean["warnings"], clean["wind_rejected"]) == (0.0, "")
+    r = base.with_warning("stale wind: x is 4000.0 s old").with_warning(
+        "last wind_field rejected (fields: missing field 'wind_east'); planned in calm", wind_rejected="inf")
+    s = result_to_status(r, "wind_optimal_planner")
+    # OK and OK_RETRIED become WARN; SUPERSEDED is WARN anyway; a failure stays ERROR
+    assert s.level == (DiagnosticStatus.ERROR if status not in ("OK", "OK_RETRIED", "SUPERSEDED")
+                       else DiagnosticStatus.WARN)
+    assert s.message == (f"{status}: why; WARN stale wind: x is 4000.0 s old; WARN last wind_field rejected "
+                         f"(fields: missing field 'wind_east'); planned in calm")
+    v = status_values(s)
+    assert v["warnings"] == 2.0 and v["wind_rejected"] == "inf"   # a reason stays text, even one like a number
+    assert r.status == status and base.details == {}                       # warnings change neither
 
 
 def test_markers_line_strip_and_wind_arrows():

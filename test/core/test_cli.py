@@ -9,7 +9,7 @@ import pytest
 
 EXE = str(Path(sys.executable).with_name("evtol-wind-planner"))
 KEYS = {"energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations", "solve_time_ms",
-        "resim_miss_m", "mode", "speed"}
+        "resim_miss_m", "mode", "speed", "zones_considered", "min_zone_clearance_m"}
 
 
 def run(*args, cwd="/"):
@@ -23,7 +23,7 @@ def test_plan_json_table_7_from_any_directory():
     out = json.loads(r.stdout)
     assert set(out) == KEYS
     assert out["mode"] == "wind_optimal" and out["speed"] == "fixed" and out["solver_status"] == "OK"
-    assert out["duration_s"] == pytest.approx(1413.76, rel=5e-3)
+    assert out["duration_s"] == pytest.approx(1413.76, rel=2e-3)   # the paper's Table 7; measured -0.10 %
 
 
 def test_plan_baseline_uniform_wind_by_hand():
@@ -31,9 +31,11 @@ def test_plan_baseline_uniform_wind_by_hand():
     r = run("plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--wind", "uniform:10,0",
             "--mode", "baseline", "--json")
     out = json.loads(r.stdout)
-    d_m = 0.5 * 3.141592653589793 / 180 * (6371008.8 + 487.68)
-    assert out["duration_s"] == pytest.approx(d_m / 60.41, rel=1e-6)
-    assert out["energy_MJ"] == pytest.approx(157.3375e3 * d_m / 60.41 / 1e6, rel=1e-4)
+    d_m = 0.5 * 3.141592653589793 / 180 * (6371008.8 + 1600 * 0.3048)   # cruise at 1600 ft (Section II)
+    assert out["duration_s"] == pytest.approx(d_m / 60.41, rel=1e-12)   # measured 5e-15
+    # 157337.4913 W: momentum theory at V_cruise (test_power); the output has 17 digits, the quadrature is
+    # exact for a constant power: measured 2.9e-10 off (the hand value's rounding)
+    assert out["energy_MJ"] == pytest.approx(157337.4913 * d_m / 60.41 / 1e6, rel=3e-9)
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -65,3 +67,32 @@ def test_plan_full_profile_json_keys_and_battery():
     r = run(*args, "--battery-kWh", str(small))
     assert r.returncode == 1
     assert json.loads(r.stdout)["solver_status"] == "INSUFFICIENT_ENERGY"
+
+
+def test_plan_with_airspace_file_goes_around_and_reports_the_zone_keys(tmp_path):
+    # due north 30 nm; a 2 km circle on the midpoint (40.25, -74.0)
+    doc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [-74.0, 40.25]},
+         "properties": {"name": "stadium", "radius_m": 2000}}]}
+    f = tmp_path / "zones.geojson"
+    f.write_text(json.dumps(doc))
+    args = ["plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--airspace", str(f), "--json"]
+    out = json.loads(run(*args).stdout)
+    assert out["solver_status"] == "OK" and out["zones_considered"] == 1
+    assert 0 < out["min_zone_clearance_m"] < 200
+    assert {c["label"] for c in out["airspace_candidates"]} == {"stadium:left", "stadium:right"}
+    r = run(*args[:-1], "--mode", "great_circle")
+    assert r.returncode == 1 and r.stdout.startswith("AIRSPACE_CONFLICT") and "'stadium'" in r.stdout
+    plain = json.loads(run(*args[:5], "--json").stdout)
+    assert plain["zones_considered"] == 0 and plain["min_zone_clearance_m"] is None
+
+
+def test_plan_with_malformed_airspace_one_line_exit_2(tmp_path):
+    f = tmp_path / "bad.geojson"
+    f.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [-74.0, 40.25]},
+         "properties": {"name": "stadium", "radius_m": -1}}]}))
+    r = run("plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--airspace", str(f))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "features[0] ('stadium')" in r.stderr and "radius_m -1" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -42,8 +42,9 @@ def test_intermediate_and_destination_points_lie_on_the_arc():
 
 def test_enu_round_trip_and_axes():
     lat0, lon0 = R(40.7), R(-74.2)
-    e, n, u = geodesy.enu_from_geodetic(lat0 + 1e-3, lon0, 487.68, lat0, lon0, 487.68)
-    assert abs(e) < 1e-6 and n == pytest.approx((geodesy.EARTH_RADIUS_M + 487.68) * 1e-3, rel=1e-6)
+    h = 1600 * 0.3048   # m: the cruise altitude, 1600 ft
+    e, n, u = geodesy.enu_from_geodetic(lat0 + 1e-3, lon0, h, lat0, lon0, h)
+    assert abs(e) < 1e-6 and n == pytest.approx((geodesy.EARTH_RADIUS_M + h) * 1e-3, rel=1e-6)
     e, n, u = geodesy.enu_from_geodetic(lat0, lon0 + 1e-3, 0.0, lat0, lon0, 0.0)
     # a parallel curves away from the tangent plane: n = R sin(lat) cos(lat) dlon^2 / 2 = 1.57 m
     assert e == pytest.approx(geodesy.EARTH_RADIUS_M * math.cos(lat0) * 1e-3, rel=1e-6)
@@ -61,8 +62,10 @@ def test_paper_winds_at_their_vertiports():
     assert 26 < float(wn) < 31 and abs(float(we)) < 3
     # eqs. 28-29: W_N = +15 at the origin, -15 at the destination (to rounding of the printed coefficients)
     sim = paper_wind("dfw-simulated")
-    assert float(sim.wind_mps(R(32.901767), R(-97.193954))[0]) == pytest.approx(15.0, abs=0.2)
-    assert float(sim.wind_mps(R(32.897850), R(-96.204208))[0]) == pytest.approx(-15.0, abs=0.2)
+    for lon_deg, printed in ((-97.193954, 15.0), (-96.204208, -15.0)):
+        wn = float(sim.wind_mps(R(32.9), R(lon_deg))[0])
+        assert wn == pytest.approx(-1736.68 * R(lon_deg) - 2931.03, abs=1e-9)   # eq. 28 by hand
+        assert wn == pytest.approx(printed, abs=0.01)      # +14.995 / -15.005: the printed coefficients' rounding
     with pytest.raises(WindError, match="unknown"):
         paper_wind("la")
 

@@ -36,8 +36,11 @@ def test_mesh_refinement_changes_energy_by_less_than_0_1_percent(config, route, 
         r = with_mesh(config, segments=n * k).plan(mission_of(route), paper_wind(route.wind), "wind_optimal", speed)
         assert r.ok, r.message
         e.append(r.summary.energy_MJ)
-    assert abs(e[1] - e[0]) / e[2] < 1e-3
-    assert abs(e[2] - e[0]) / e[2] < 1e-3
+    # measured: fixed 2.2e-9 (ny-headwind) / 1.2e-12 (table-7); free 6.4e-4 / 4.2e-4 (its speed transients
+    # at the pinned ends converge slowly); the free bound is the README's 0.1 % claim, 1.6 x the measurement
+    tol = {"fixed": 2e-8, "free": 1e-3}[speed]
+    assert abs(e[1] - e[0]) / e[2] < tol
+    assert abs(e[2] - e[0]) / e[2] < tol
 
 
 @pytest.mark.parametrize("degree, segments", [(1, 200), (2, 40), (3, 24)])
@@ -52,19 +55,23 @@ def test_radau_and_hermite_simpson_agree(config, planner, degree, segments):
         # degree 1 is implicit Euler, first order: even 200 intervals miss the destination by ~290 m
         # in re-simulation and are rejected, but its energy must be the right one
         assert b.ok or (degree == 1 and b.status == "RESIM_MISS"), b.message
-        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=2e-3 if degree == 1 else 1e-4)
-        assert abs(b.summary.resim_energy_rel) < 1e-3
+        # measured: degree 1 8.0e-4, degree 2 3.4e-8, degree 3 1.3e-9 (ny-headwind; table-7 closer)
+        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=2e-3 if degree == 1 else 4e-7)
+        assert abs(b.summary.resim_energy_rel) < 5e-9   # measured 4.4e-10
 
 
 def test_resimulation_reproduces_the_plan(planner):
     for route in (NY_HEAD, T7):
         r = planner.plan(mission_of(route), paper_wind(route.wind), "wind_optimal", "fixed")
-        assert r.summary.resim_miss_m < 1e-3 * mission_of(route).distance_m()
-        assert abs(r.summary.resim_energy_rel) < 1e-4
+        # measured: misses 0.45 m (ny-headwind) and 0.02 m, energy 4.5e-11 and 2e-13; the planner rejects
+        # above 0.1 % of the route (55-93 m) and 1e-3 in energy
+        assert r.summary.resim_miss_m < 5.0
+        assert abs(r.summary.resim_energy_rel) < 5e-10
         # an independent invariant: the along-path integral of ground speed is the track length
+        # (trapezoid over the plan's samples: measured 7.4e-5 and 2.5e-5)
         tr = r.trajectory
         track = np.trapezoid(tr.ground_speed_mps, tr.t_s)
-        assert track == pytest.approx(r.ground_track_distance_m, rel=2e-3)
+        assert track == pytest.approx(r.ground_track_distance_m, rel=7e-4)
 
 
 @pytest.mark.parametrize("route", [NY_HEAD, T7, {r.scenario: r for r in routes("ny")}["tailwind"]],
@@ -96,7 +103,7 @@ def test_grid_edge_end_points_plan_like_the_analytic_field(planner):
         m = Mission.from_degrees((40.1, -74.3), dest)
         a, b = planner.plan(m, w), planner.plan(m, g)
         assert a.ok and b.ok, (dest, b.message)
-        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-6)
+        assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=3e-10)   # measured 2.9e-11
 
 
 def test_warm_start_only_from_a_valid_plan_of_the_same_structure(config):
@@ -117,19 +124,19 @@ def test_cached_and_warm_plans_equal_cold_plans(config):
     first = cold.plan(m, w)
     again = cold.plan(m, w)  # the NLP is built once and reused
     assert len(cold.solvers) == 1
-    assert again.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-6)
+    assert again.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-12)   # measured: identical
     shifted = paper_wind("ny")
     shifted = dataclasses.replace(shifted, a_N=shifted.a_N + 2.0)
     warm = cold.plan(m, shifted, warm_start=first)
     fresh = Planner(config).plan(m, shifted)
     assert warm.ok and fresh.ok
-    assert warm.summary.energy_MJ == pytest.approx(fresh.summary.energy_MJ, rel=1e-6)
+    assert warm.summary.energy_MJ == pytest.approx(fresh.summary.energy_MJ, rel=2e-12)   # measured 2e-13
     assert warm.summary.energy_MJ != pytest.approx(first.summary.energy_MJ, rel=1e-3)
 
 
 def test_local_optimum_guard_recovers_from_a_bad_guess(config, monkeypatch):
     """A heading guess that winds once around (what a naive 2 pi unwrap of the guess produces) converges
-    to a local optimum that flies a loop: 231.7 MJ on Table 7's route against 224.8 MJ for the great circle
+    to a local optimum that flies a loop: 231.2 MJ on Table 7's route against 224.8 MJ for the great circle
     (measured). The guard must notice and return a plan no worse than the baseline."""
     p = Planner(config)
     m, w = mission_of(T7), paper_wind("dfw-simulated")
@@ -150,7 +157,8 @@ def test_local_optimum_guard_recovers_from_a_bad_guess(config, monkeypatch):
     base = fly_great_circle(m, w, config)
     assert bad.status == "OK_RETRIED", bad.message
     assert bad.summary.energy_MJ <= base.summary.energy_MJ * (1 + 1e-6)
-    assert bad.summary.energy_MJ == pytest.approx(good.summary.energy_MJ, rel=1e-4)
+    # re-solved from the great-circle solution it lands on the same optimum: measured identical
+    assert bad.summary.energy_MJ == pytest.approx(good.summary.energy_MJ, rel=1e-9)
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -166,7 +174,8 @@ def test_random_ny_routes_wind_optimal_never_worse_than_baseline(planner, config
     gc = planner.plan(m, w, "great_circle", "fixed")
     assert wo.ok and gc.ok, (wo.message, gc.message)
     assert wo.summary.energy_MJ <= base.summary.energy_MJ * (1 + 1e-6)
-    assert gc.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=2e-3)
+    # measured over 40 random routes: 9.3e-7 (10 x that)
+    assert gc.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-5)
 
 
 def test_bad_missions_are_reported_not_raised(planner):
@@ -195,7 +204,7 @@ def test_gridded_wind_reproduces_the_analytic_field(planner):
     m = mission_of(NY_HEAD)
     a, b = planner.plan(m, ny), planner.plan(m, grid)
     assert b.ok, b.message
-    assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=1e-8)
+    assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=3e-11)   # measured 2.8e-12
     n = len(planner.solvers)
     other = GridWind.sample(dataclasses.replace(ny, a_N=ny.a_N + 3.0), lat, lon)
     c = planner.plan(m, other)
@@ -222,12 +231,14 @@ def test_time_varying_wind_rate_terms(config):
         r = Planner(cfg).plan(m, field, "wind_optimal")
         base = fly_great_circle(m, field, cfg)
         assert r.ok, r.message
-        assert r.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-4)
+        # measured 2.7e-11 without the rate terms (constant power), 3.6e-5 with them (the power then varies,
+        # and the baseline integrates a time-varying wind's P dt by the trapezoid rule: the likely part)
+        assert r.summary.energy_MJ == pytest.approx(base.summary.energy_MJ, rel=1e-4 if rates else 3e-10)
         energies[rates] = r.summary.energy_MJ
     # the extra horizontal force m dW/dt (dW/dt = 20/3600 m/s^2) costs parasite-like power m (dW/dt) V
     # over the flight: 2940 * 0.005556 * 50.41 * 1043.6 s = 0.859 MJ (induced power changes are second order)
     extra = 2940 * (20 / 3600) * 50.41 * r.summary.duration_s / 1e6
-    assert energies[True] - energies[False] == pytest.approx(extra, rel=0.02)
+    assert energies[True] - energies[False] == pytest.approx(extra, rel=1e-2)   # measured 0.36 % below
 
 
 def test_time_varying_baseline_does_not_depend_on_the_epoch(config):

@@ -22,7 +22,7 @@ from msg_adapters.report import status_values
 from msg_adapters.stamps import s_to_time
 from msg_adapters.wind_cloud import grid_to_cloud, pack_points
 
-from robust_helpers import now_s, ny_path
+from robust_helpers import ALT, now_s, ny_path
 
 ERROR, WARN, OK = DiagnosticStatus.ERROR, DiagnosticStatus.WARN, DiagnosticStatus.OK
 NY = DEFAULT_CENTER_DEG["ny"]
@@ -31,6 +31,33 @@ _next = iter(range(1000, 100000))
 
 def rid():
     return f"{next(_next)}.000000000"
+
+
+PLAN_TOPICS = {"~/path": "_path_pub", "~/path_geodetic": "_geo_pub", "~/enu_origin": "_origin_pub",
+               "~/markers": "_marker_pub"}
+
+
+class PublishRecorder:
+    """Stands in for one of the node's publishers: keeps every message (or CDR bytes), then publishes it."""
+
+    def __init__(self, pub):
+        self.pub, self.msgs = pub, []
+
+    def publish(self, msg):
+        self.msgs.append(msg)
+        self.pub.publish(msg)
+
+    def __getattr__(self, name):
+        return getattr(self.pub, name)
+
+
+def record_publications(live, monkeypatch) -> dict:
+    """Every message the node publishes on its plan topics from now on (topic -> PublishRecorder)."""
+    recorders = {}
+    for topic, attr in PLAN_TOPICS.items():
+        recorders[topic] = PublishRecorder(getattr(live.node, attr))
+        monkeypatch.setattr(live.node, attr, recorders[topic])
+    return recorders
 
 
 # -- mission requests --------------------------------------------------------------------------------
@@ -89,10 +116,10 @@ MISSION_CASES = {
 
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("case", list(MISSION_CASES))
-def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, case):
+def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, monkeypatch, case):
     mutate, status, patterns = MISSION_CASES[case]
     r = rid()
-    n_paths = live.node._counts["published"]
+    published = record_publications(live, monkeypatch)
     live.node._on_mission(mutate(ny_path(r)))
     rep = live.wait_report(r)
     v = status_values(rep)
@@ -104,16 +131,21 @@ def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, ca
     assert v["iterations"] == "" and v["energy_MJ"] == ""          # refused before any solve
     live.wait_idle()
     assert len(live.statuses(r)) == 1                               # exactly one report
-    assert live.node._counts["published"] == n_paths                # nothing published
+    assert {t: rec.msgs for t, rec in published.items()} == {t: [] for t in PLAN_TOPICS}   # nothing published
 
 
 @pytest.mark.timeout(300)
-def test_departures_within_the_tolerance_and_in_the_future_are_planned(live):
-    for t in (now_s() - 10.0, now_s() + 3600.0, 0.0):
+def test_departures_within_the_tolerance_and_in_the_future_are_planned(live, monkeypatch):
+    published = record_publications(live, monkeypatch)
+    for k, t in enumerate((now_s() - 10.0, now_s() + 3600.0, 0.0)):
         r = rid()
         live.node._on_mission(_stamp(ny_path(r), t) if t else ny_path(r))
         rep = live.wait_report(r)
         assert status_values(rep)["status"] == "OK" and rep.level == OK, rep.message
+        live.wait_idle()
+        # each OK topic request publishes its plan once on every plan topic (what the malformed-mission
+        # test counts, so that it can see a publication)
+        assert [len(rec.msgs) for rec in published.values()] == [k + 1] * len(PLAN_TOPICS)
 
 
 @pytest.mark.timeout(120)
@@ -132,6 +164,29 @@ def test_malformed_get_plan_is_answered_empty_with_a_report(live):
     rep = live.wait_report(r)
     assert status_values(rep)["status"] == "INVALID_MISSION" and rep.level == ERROR
     assert "start.pose.position.y (latitude deg): 123.0 outside" in rep.message
+
+
+@pytest.mark.timeout(120)
+def test_a_good_get_plan_is_answered_but_never_published(live, monkeypatch):
+    """~/get_plan answers only its caller: an OK plan, nothing on the plan topics."""
+    import time
+
+    published = record_publications(live, monkeypatch)
+    req = GetPlan.Request()
+    p = ny_path("0.000000000")
+    req.start, req.goal = p.poses[0], p.poses[-1]
+    r = rid()
+    req.goal.header.stamp = s_to_time(float(r.split(".")[0]))
+    coro = live.node._on_get_plan(req, GetPlan.Response())  # drive the coroutine as an executor would
+    deadline = time.monotonic() + 100.0
+    with pytest.raises(StopIteration) as done:
+        while time.monotonic() < deadline:
+            coro.send(None)
+            time.sleep(0.01)  # polling the awaited future with a bound, not a synchronisation sleep
+    assert len(done.value.value.plan.poses) > 10
+    assert status_values(live.wait_report(r))["status"] == "OK"
+    live.wait_idle()
+    assert {t: rec.msgs for t, rec in published.items()} == {t: [] for t in PLAN_TOPICS}
 
 
 # -- wind fields -------------------------------------------------------------------------------------
@@ -153,7 +208,7 @@ def _packed(mutate_cols=None, datatype="float64"):
 
 
 def _cloud(mutate):
-    m = grid_to_cloud(_grid(), altitude_m=487.68)
+    m = grid_to_cloud(_grid(), altitude_m=ALT)
     return mutate(m) or m
 
 
@@ -217,13 +272,14 @@ WIND_CASES = {
                       [r"latitude: value inf at row 0, column 1 is not finite"]),
     "-inf wind_east (float32)": (lambda: _packed(_put("wind_east", 12, 12, -math.inf), "float32"),
                                  [r"wind_east: value -inf at row 12, column 12 is not finite"]),
-    "unsorted latitudes": (lambda: _packed(lambda c: c.update(latitude=c["latitude"][::-1].copy())),
-                           [r"latitude: not a grid: .* must increase strictly along the rows"]),
+    # (rows in any order are a grid since issue 10: the points need only form a full tensor grid)
     "duplicated longitudes": (lambda: _packed(_duplicate),
-                              [r"longitude: not a grid: (-?\d+\.\d+) then \1 at index 5"]),
+                              [r"not a tensor grid: duplicate point at row 0, column 5 \(latitude (-?\d+\.\d+), "
+                               r"longitude (-?\d+\.\d+)\), the same as at row 0, column 4 \(latitude \1, longitude \2\)"]),
     "irregular longitudes": (lambda: _packed(_irregular), [r"longitude: not a regular grid: .* at index 4"]),
     "latitude varies along a row": (lambda: _packed(_skew),
-                                    [r"latitude: not a grid: value .* at row 2, column 7 differs"]),
+                                    [r"not a full tensor grid: 169 points for the 14 latitude x 13 longitude "
+                                     r"combinations .*; no point at latitude"]),
     "wrong frame": (lambda: _cloud(lambda m: setattr(m.header, "frame_id", "map")), [r"header\.frame_id: 'map'"]),
     "latitude out of range": (lambda: _packed(lambda c: c.update(latitude=c["latitude"] + 50.0)),
                               [r"latitude: 9\d\.\d+ deg outside \[-90, 90\]"]),
@@ -234,30 +290,37 @@ WIND_CASES = {
 def test_malformed_wind_fields_are_rejected_with_the_reason_and_the_last_good_field_is_kept(live):
     good = grid_to_cloud(_grid(valid=now_s()))
     live.node._on_wind(good)
-    kept = live.node._wind
+    kept = live.node.service.status().wind
     assert kept.name.startswith("wind_field@")
     d = live.diagnostics()["wind field"]
     assert d.level == OK and d.message == "from wind_field"
-    n0 = live.node._wind_rejected
+    n0 = live.node.service.status().winds_rejected
     for k, (make, patterns) in enumerate(WIND_CASES.items()):
         name, (build, pats) = make, patterns
         live.node._on_wind(build())
-        assert live.node._wind is kept, name                     # the last good field stays in use
-        assert live.node._wind_rejected == n0 + k + 1, name
+        assert live.node.service.status().wind is kept, name                     # the last good field stays in use
+        assert live.node.service.status().winds_rejected == n0 + k + 1, name
         d = live.diagnostics()["wind field"]
         assert d.level == ERROR, name
         assert d.message.startswith("last wind_field rejected: "), (name, d.message)
         for pat in pats:
             assert re.search(pat, d.message), (name, pat, d.message)
         assert {kv.key: kv.value for kv in d.values}["wind source"] == kept.describe()
-    # ... and the node keeps serving with it
+    # ... and the node keeps serving with it, each report WARN and naming the last rejection (issue 10)
     r = rid()
     live.node._on_mission(ny_path(r))
     rep = live.wait_report(r)
     v = status_values(rep)
     assert v["status"] == "OK" and v["wind_source"] == kept.describe(), rep.message
+    last = live.node.service.status().wind_error.removeprefix("last wind_field rejected: ")
+    assert rep.level == WARN and v["wind_rejected"] == last
+    assert rep.message.endswith(f"; WARN last wind_field rejected ({last}); planned in {kept.describe()}")
     live.node._on_wind(good)                                    # a good field clears the error
     assert live.diagnostics()["wind field"].level == OK
+    r = rid()
+    live.node._on_mission(ny_path(r))
+    rep = live.wait_report(r)
+    assert rep.level == OK and status_values(rep)["wind_rejected"] == "", rep.message
 
 
 @pytest.mark.timeout(300)
@@ -377,13 +440,13 @@ def test_an_exception_inside_a_solve_is_a_solver_error_and_the_worker_survives(l
 @pytest.mark.timeout(120)
 def test_a_wind_grid_larger_than_max_wind_grid_points_is_rejected_before_unpacking(live):
     live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
-    kept = live.node._wind
+    kept = live.node.service.status().wind
     big = _grid(extent=2_020_000.0)                   # 10 km spacing over 2020 km: 203 x 203 points
     m = grid_to_cloud(big)
     n = m.height * m.width
     assert n > 40401
     live.node._on_wind(m)
-    assert live.node._wind is kept
+    assert live.node.service.status().wind is kept
     d = live.diagnostics()["wind field"]
     assert d.level == ERROR
     assert f"height x width: {m.height} x {m.width} = {n} points exceeds max_wind_grid_points 40401" in d.message
