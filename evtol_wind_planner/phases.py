@@ -507,6 +507,10 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     t_start = time.perf_counter()
     config = planner.config
     fm = config.planner.full_mission
+    levelled = wind
+    # every height of a multi-level field has the same structure: checks, the NLP and its cache key use the
+    # field at the configured cruise altitude; the phases get their own heights' fields below
+    wind = wind.at_altitude(config.aircraft.cruise_altitude_m)
     failure = planner.check(mission, wind, mode, speed)
     if failure is not None:
         return failure
@@ -522,7 +526,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         candidates = [(config.aircraft.cruise_altitude_m,) * 2]
     else:
         lo, hi = fm.min_cruise_altitude_m, fm.max_cruise_altitude_m
-        levels = getattr(wind, "levels_m", None)
+        levels = levelled.levels_m
         if levels is None:
             candidates = [(lo, hi)]
         else:
@@ -543,7 +547,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     for band in candidates:
         h_c = band[0] if band[0] == band[1] else config.aircraft.cruise_altitude_m
         h_c = min(max(h_c, band[0]), band[1])
-        w_pad_o, w_cruise, w_pad_d = wind.at_altitude(h_o), wind.at_altitude(h_c), wind.at_altitude(h_d)
+        w_pad_o, w_cruise, w_pad_d = (levelled.at_altitude(h) for h in (h_o, h_c, h_d))
         winds = [w_pad_o, w_pad_o, w_cruise, w_cruise, w_cruise, w_pad_d, w_pad_d]
         w0, t_refs = nlp.guess(mission, h_o, h_d, h_c, V_ref, winds)
         warm = None

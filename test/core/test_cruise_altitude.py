@@ -2,12 +2,13 @@
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from evtol_wind_planner.config import load_config
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.planner import Planner
-from evtol_wind_planner.wind import LinearWind, calm, uniform
+from evtol_wind_planner.wind import GridWind, LinearWind, calm, uniform
 
 KEWR = (40.703869, -74.176071)
 SOUTH = (40.203523, -74.176071)      # 30 nm due south
@@ -58,3 +59,19 @@ def test_without_levels_density_alone_decides(planner):
         r = Planner(c).plan(m, calm(), "wind_optimal", "fixed", profile="full", altitude="fixed")
         assert r.ok
         assert best.summary.energy_MJ <= r.summary.energy_MJ * (1 + 1e-6), h_fixed
+
+
+def test_a_multi_level_grid_forecast_is_flown_at_its_levels(planner):
+    # main's 4-D GridWind: a field with levels is only evaluated through at_altitude(); the full mission
+    # takes each phase's height from it (calm at 1000 ft and below, 15 m/s toward south at 3000 ft)
+    lat, lon = np.linspace(39.9, 41.0, 12), np.linspace(-74.6, -73.7, 10)
+    wn = np.stack([np.zeros((12, 10)), np.full((12, 10), -15.0)])
+    grid = GridWind(lat, lon, wn, np.zeros_like(wn), levels_m=[LOW, HIGH], name="two-level grid")
+    m = Mission.from_degrees(KEWR, SOUTH)
+    r = planner.plan(m, grid, "wind_optimal", "fixed", profile="full", altitude="optimal")
+    assert r.ok, r.message
+    assert r.summary_dict()["cruise_altitude_m"] == pytest.approx(HIGH)
+    # the same winds per phase from an analytic field (pads calm: below the lowest level, clamped)
+    ref = planner.plan(m, TwoLevelWind(0, 0, 0, 0, 0, 0, name="two-level", aloft=uniform(-15.0, 0.0)),
+                       "wind_optimal", "fixed", profile="full", altitude="optimal")
+    assert r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-5)
