@@ -75,6 +75,9 @@ def add_subcommands(sub) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler address")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--json", action="store_true", help="print the comparison rows as JSON instead of a table")
+    p.add_argument("--full-mission", action="store_true",
+                   help="also plan every route vertiport to vertiport (profile full): cruise-only vs full-mission "
+                        "energy and the battery margin per route (OUT/full_mission.md)")
     p.set_defaults(func=cmd_reproduce)
 
 
@@ -128,10 +131,19 @@ def cmd_reproduce(args, config) -> int:
     from .reproduce import format_comparison, reproduce
 
     rows = reproduce(args.out, config, jobs=args.jobs, scheduler=args.scheduler, figures=not args.no_figures)
+    full = None
+    if args.full_mission:
+        from .full_mission import markdown
+        from .reproduce import reproduce_full_mission
+
+        full = reproduce_full_mission(args.out, config)
     if args.json:
-        print(json.dumps(rows))
+        print(json.dumps(rows if full is None else {"cases": rows, "full_mission": full}))
     else:
         print(format_comparison(rows))
+        if full is not None:
+            print("\ncruise-only vs full mission (wind-optimal, fixed speed; margin = usable - energy - reserve):")
+            print(markdown(full))
     return 0
 
 

@@ -50,6 +50,21 @@ def reproduce(out, config, jobs: int = 1, scheduler: str | None = None, figures:
     return rows
 
 
+def reproduce_full_mission(out, config, speed: str = "fixed", routes=None) -> list[dict]:
+    """``reproduce --full-mission``: every paper route (:data:`evtol_wind_planner.paper.ROUTES`) planned
+    cruise-only and vertiport to vertiport (``profile: full``, wind-optimal), one row per route with both
+    energies and the battery margin (:func:`evtol_wind_planner.studies.full_mission.compare`), written to
+    ``out/full_mission.md``. Not resumable: the rows are planned every time (~20 s for the eight routes)."""
+    from ..planner import Planner
+    from .full_mission import compare, markdown
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, _ = compare(Planner(config), speed=speed, **({"routes": routes} if routes is not None else {}))
+    (out / "full_mission.md").write_text(markdown(rows))
+    return rows
+
+
 def savings(rows) -> list[dict]:
     """Wind-optimal vs great-circle per route and speed policy: energy and duration savings (%)."""
     by = {(r["case"], r["route"], r["speed"], r["mode"]): r for r in rows}

@@ -164,3 +164,22 @@ def test_cli_reproduce_resumes_without_solving_and_prints(rows, capsys, monkeypa
         w.writerows(kept)
     assert main(["reproduce", "--out", str(rows[0]), "--no-figures"]) == 0
     assert solved == [dropped["key"]] and len(plans) == 1
+
+
+def test_reproduce_full_mission_table_per_route(rows, config, tmp_path):
+    from evtol_wind_planner.paper import ROUTES
+    from evtol_wind_planner.studies.reproduce import reproduce_full_mission
+
+    ny_cross = [r for r in ROUTES if (r.case, r.scenario) == ("ny", "crosswind")]
+    (row,) = reproduce_full_mission(tmp_path, config, routes=ny_cross)
+    # the cruise-only energy is the study's (the worker's plan of the same route)
+    assert row["cruise_MJ"] == pytest.approx(_get(rows, "ny", "ny-crosswind", "wind_optimal")["energy_MJ"], rel=1e-9)
+    b = config.planner.battery
+    assert row["status"] == "OK"
+    assert row["battery_used_kWh"] == pytest.approx(row["mission_MJ"] / 3.6, rel=1e-12)   # 1 kWh = 3.6 MJ
+    assert row["extra_MJ"] == pytest.approx(row["mission_MJ"] - row["cruise_MJ"], rel=1e-12)
+    # the margin by hand: what the battery holds at departure minus the mission and the reserve
+    assert row["margin_kWh"] == pytest.approx(b.usable_capacity_kWh * b.initial_soc - row["battery_used_kWh"]
+                                              - row["reserve_kWh"], rel=1e-9)
+    text = (tmp_path / "full_mission.md").read_text().splitlines()
+    assert text[0].startswith("| case | scenario | cruise_MJ | mission_MJ") and text[2].startswith("| ny | crosswind |")
