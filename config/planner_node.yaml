@@ -5,6 +5,8 @@ wind_optimal_planner:
   ros__parameters:
     mode: wind_optimal          # wind_optimal | great_circle
     speed: fixed                # fixed (V_cruise held) | free (airspeed optimised)
+    profile: cruise             # cruise (the paper's; pose z unused) | full (vertiport to vertiport; z of the first
+                                #   and last mission_request poses = the vertiports' elevations, m MSL)
     default_wind: calm          # calm | dfw | ny | dfw-simulated; used until a wind_field message arrives
     queue_size: 10              # bounded request queue; beyond it: QUEUE_OVERFLOW report
     max_request_age_s: 60.0     # queue wait above this: STALE_REQUEST report (0 = no limit)
@@ -19,6 +21,7 @@ great_circle_planner:
   ros__parameters:
     mode: great_circle
     speed: fixed
+    profile: cruise
     default_wind: calm
     queue_size: 10
     max_request_age_s: 60.0

@@ -13,6 +13,7 @@ from . import geodesy
 OPTIMISATION_MODES = ("wind_optimal", "great_circle")   # the collocation's modes (the planner nodes serve them)
 MODES = (*OPTIMISATION_MODES, "baseline")                # baseline: the great circle flown by the wind triangle
 SPEEDS = ("fixed", "free")
+PROFILES = ("cruise", "full")   # cruise: the paper's top of climb to top of descent; full: vertiport to vertiport
 
 
 class MissionError(ValueError):

@@ -24,7 +24,7 @@ from .airspace import Airspace, Candidate, MissionAirspace
 from .baseline import BaselineInfeasible, fly_great_circle, geodesic_samples
 from .baseline import _triangle as _wind_triangle
 from .config import Config, load_config
-from .mission import MODES, SPEEDS, Mission
+from .mission import MODES, PROFILES, SPEEDS, Mission
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import Resimulator
@@ -547,5 +547,3 @@ class Planner:
         return plan_full_mission(self, mission, wind, mode, speed, warm_start, max_wall_time_s, altitude,
                                  battery_cfg)
 
-
-PROFILES = ("cruise", "full")

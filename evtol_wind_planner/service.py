@@ -363,7 +363,8 @@ class PlanService:
                 if plan is None:
                     raise RuntimeError(broken)
                 result = plan(job.mission, wind, params["mode"], params["speed"],
-                              max_wall_time_s=params["solve_time_limit_s"])
+                              max_wall_time_s=params["solve_time_limit_s"],
+                              **({"profile": "full"} if params.get("profile") == "full" else {}))
                 if job.kind != "warmup":
                     result = self._with_wind_age(result, wind, from_topic, received_s, params, job.mission)
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server

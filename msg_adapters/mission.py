@@ -5,6 +5,12 @@ Contract: ``header.frame_id`` ``wgs84`` (x = longitude deg, y = latitude deg, z 
 ``header.stamp`` is the request id; ``poses[0]`` is the origin (top of climb), its stamp the departure time
 (zero: "now", filled in by the caller's clock); the last pose is the destination (top of descent). Poses in
 between are ignored (the planner chooses the path). Pose frame ids must be empty or ``wgs84``.
+
+z depends on the planner's ``profile`` (the node parameter): ``cruise`` (the default, the paper's problem)
+- z is the cruise altitude of the end points (m MSL), informative only (the planner flies
+``aircraft.cruise_altitude_m``); ``full`` (vertiport to vertiport) - z of the first and last poses are the
+origin and destination vertiports' elevations (m MSL, the pads' surface; Mission.origin_elevation_m /
+destination_elevation_m, validated there: [-610, 11000] m).
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ from nav_msgs.msg import Path
 from std_msgs.msg import Header
 
 from evtol_wind_planner import geodesy
-from evtol_wind_planner.mission import Mission, MissionError
+from evtol_wind_planner.mission import PROFILES, Mission, MissionError
 
 from .errors import GEODETIC_FRAME, AdapterError
 from .stamps import request_id, s_to_time, stamp_from_request_id, time_to_s
@@ -32,14 +38,18 @@ def _pose(lat_deg: float, lon_deg: float, alt_m: float, t_s: float) -> PoseStamp
     return p
 
 
-def mission_to_path(mission: Mission, altitude_m: float) -> Path:
-    """The ``mission_request`` message for a mission; its request id must be ``"<sec>.<nanosec>"`` or empty."""
+def mission_to_path(mission: Mission, altitude_m: float, profile: str = "cruise") -> Path:
+    """The ``mission_request`` message for a mission; its request id must be ``"<sec>.<nanosec>"`` or empty.
+    z: ``altitude_m`` (profile cruise), or the vertiports' elevations (profile full; None = 0 m MSL)."""
     msg = Path()
     msg.header.frame_id = GEODETIC_FRAME
     if mission.request_id:
         msg.header.stamp = stamp_from_request_id(mission.request_id)
     (la1, lo1), (la2, lo2) = mission.origin_deg, mission.destination_deg
-    msg.poses = [_pose(la1, lo1, altitude_m, mission.departure_time_s), _pose(la2, lo2, altitude_m, 0.0)]
+    z1 = z2 = altitude_m
+    if profile == "full":
+        z1, z2 = mission.origin_elevation_m or 0.0, mission.destination_elevation_m or 0.0
+    msg.poses = [_pose(la1, lo1, z1, mission.departure_time_s), _pose(la2, lo2, z2, 0.0)]
     return msg
 
 
@@ -59,10 +69,14 @@ def _point(pose: PoseStamped, label: str) -> tuple[float, float, float]:
 
 
 def endpoints_to_mission(start: PoseStamped, goal: PoseStamped, rid: str, now_s: float,
-                         labels=("poses[0]", "poses[-1]")) -> Mission:
-    """A Mission from origin and destination poses (validated); a zero departure stamp means ``now_s``."""
-    la1, lo1, _ = _point(start, labels[0])
-    la2, lo2, _ = _point(goal, labels[1])
+                         labels=("poses[0]", "poses[-1]"), profile: str = "cruise") -> Mission:
+    """A Mission from origin and destination poses (validated); a zero departure stamp means ``now_s``;
+    ``profile`` ``full``: the poses' z are the vertiports' elevations (module docstring)."""
+    if profile not in PROFILES:
+        raise AdapterError(f"profile: {profile!r} unknown; one of {list(PROFILES)}")
+    la1, lo1, z1 = _point(start, labels[0])
+    la2, lo2, z2 = _point(goal, labels[1])
+    elevations = {"origin_elevation_m": z1, "destination_elevation_m": z2} if profile == "full" else {}
     d = float(geodesy.distance_m(math.radians(la1), math.radians(lo1), math.radians(la2), math.radians(lo2)))
     if d < MIN_SEPARATION_M:
         raise AdapterError(f"{labels[0]} and {labels[1]}: identical end points ({la1!r}, {lo1!r}) deg and "
@@ -70,25 +84,31 @@ def endpoints_to_mission(start: PoseStamped, goal: PoseStamped, rid: str, now_s:
     t = time_to_s(start.header.stamp)
     try:
         return Mission.from_degrees((la1, lo1), (la2, lo2), departure_time_s=t if t > 0 else float(now_s),
-                                    request_id=rid)
+                                    request_id=rid, **elevations)
     except MissionError as e:
-        raise AdapterError(str(e)) from e
+        names = {"origin_elevation_m": f"{labels[0]}.pose.position.z", "destination_elevation_m":
+                 f"{labels[1]}.pose.position.z"}
+        text = str(e)
+        for field_name, where in names.items():
+            text = text.replace(field_name, f"{where} ({field_name}, profile full)")
+        raise AdapterError(text) from e
 
 
-def path_to_mission(msg: Path, now_s: float) -> Mission:
+def path_to_mission(msg: Path, now_s: float, profile: str = "cruise") -> Mission:
     """The Mission of a ``mission_request`` Path; raises AdapterError naming what is malformed."""
     if msg.header.frame_id != GEODETIC_FRAME:
         raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; mission_request must be in {GEODETIC_FRAME!r}")
     if len(msg.poses) < 2:
         raise AdapterError(f"poses: {len(msg.poses)} pose(s); need at least 2 (origin first, destination last)")
-    return endpoints_to_mission(msg.poses[0], msg.poses[-1], request_id(msg.header.stamp), now_s)
+    return endpoints_to_mission(msg.poses[0], msg.poses[-1], request_id(msg.header.stamp), now_s, profile=profile)
 
 
-def get_plan_to_mission(start: PoseStamped, goal: PoseStamped, now_s: float) -> Mission:
+def get_plan_to_mission(start: PoseStamped, goal: PoseStamped, now_s: float, profile: str = "cruise") -> Mission:
     """The Mission of a GetPlan request: start and goal in ``wgs84``; the departure time is
     ``start.header.stamp`` (zero: now) and the request id is ``goal.header.stamp``."""
     for label, p in (("start", start), ("goal", goal)):
         if p.header.frame_id != GEODETIC_FRAME:
             raise AdapterError(f"{label}.header.frame_id: {p.header.frame_id!r}; GetPlan start and goal must be "
                                f"in {GEODETIC_FRAME!r}")
-    return endpoints_to_mission(start, goal, request_id(goal.header.stamp), now_s, labels=("start", "goal"))
+    return endpoints_to_mission(start, goal, request_id(goal.header.stamp), now_s, labels=("start", "goal"),
+                                profile=profile)

@@ -4,7 +4,8 @@ the values to the core's :class:`~evtol_wind_planner.service.PlanService`.
 
 The name lists come from the core: ``mode`` from :data:`evtol_wind_planner.mission.OPTIMISATION_MODES`
 (no node serves ``baseline``, the collocation's reference), ``speed`` from
-:data:`~evtol_wind_planner.mission.SPEEDS`, ``default_wind`` from :data:`~evtol_wind_planner.wind.WIND_NAMES`.
+:data:`~evtol_wind_planner.mission.SPEEDS`, ``profile`` from :data:`~evtol_wind_planner.mission.PROFILES`,
+``default_wind`` from :data:`~evtol_wind_planner.wind.WIND_NAMES`.
 To add a parameter, add one :class:`Param` to :data:`PARAMS`; ranges given as ``lo``/``hi`` appear both in
 the ROS descriptor (``ros2 param describe``) and in the check.
 """
@@ -18,7 +19,7 @@ from typing import Callable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from evtol_wind_planner.config import ConfigError, load_aircraft, load_planner
-from evtol_wind_planner.mission import OPTIMISATION_MODES, SPEEDS
+from evtol_wind_planner.mission import OPTIMISATION_MODES, PROFILES, SPEEDS
 from evtol_wind_planner.wind import WIND_NAMES
 
 __all__ = ["PLANNER_MODES", "SPEEDS", "DEFAULT_WINDS", "Param", "PARAMS", "spec", "check", "declare",
@@ -97,6 +98,9 @@ PARAMS: tuple[Param, ...] = (
     Param("mode", "wind_optimal", f"planning mode: {' | '.join(PLANNER_MODES)}", _one_of("mode", PLANNER_MODES)),
     Param("speed", "fixed", "speed policy: fixed (V_cruise held) | free (airspeed optimised)",
           _one_of("speed", SPEEDS)),
+    Param("profile", "cruise", "flight profile: cruise (the paper's top of climb to top of descent; pose z = cruise "
+                               "altitude, unused) | full (vertiport to vertiport; z of the first and last poses = "
+                               "the vertiports' elevations, m MSL)", _one_of("profile", PROFILES)),
     Param("default_wind", "calm", "embedded wind used until a wind_field message arrives: " + " | ".join(DEFAULT_WINDS),
           _one_of("default_wind", DEFAULT_WINDS)),
     Param("queue_size", 10, "bounded request queue; a request beyond it gets a QUEUE_OVERFLOW report",

@@ -162,7 +162,7 @@ class PlannerNode(LifecycleNode):
 
     def _on_mission(self, msg: Path):
         try:
-            mission = path_to_mission(msg, self._now_s())
+            mission = path_to_mission(msg, self._now_s(), self.service.params.get("profile", "cruise"))
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed Path provokes
             self.service.report(self.service.failure(None, "INVALID_MISSION", f"mission_request: {_reason(e)}",
                                                      request_id(msg.header.stamp)))
@@ -172,7 +172,8 @@ class PlannerNode(LifecycleNode):
     async def _on_get_plan(self, request, response):
         response.plan = Path(header=Header(frame_id=GEODETIC_FRAME))
         try:
-            mission = get_plan_to_mission(request.start, request.goal, self._now_s())
+            mission = get_plan_to_mission(request.start, request.goal, self._now_s(),
+                                          self.service.params.get("profile", "cruise"))
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed request provokes
             self.service.report(self.service.failure(None, "INVALID_MISSION", f"get_plan: {_reason(e)}",
                                                      request_id(request.goal.header.stamp)))

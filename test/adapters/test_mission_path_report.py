@@ -57,6 +57,29 @@ def test_zero_departure_stamp_means_now_and_middle_poses_are_ignored():
     assert back.destination_deg == pytest.approx((40.7, -73.5))
 
 
+def test_profile_full_reads_the_vertiport_elevations_from_z_and_cruise_ignores_z():
+    m = Mission.from_degrees((40.7, -74.2), (40.7, -73.5), request_id="3.000000007")
+    msg = mission_to_path(m, ALT)
+    msg.poses[0].pose.position.z, msg.poses[-1].pose.position.z = 12.5, 301.0   # the pads, m MSL
+    full = path_to_mission(msg, now_s=1.0, profile="full")
+    assert (full.origin_elevation_m, full.destination_elevation_m) == (12.5, 301.0)
+    cruise = path_to_mission(msg, now_s=1.0)     # z is the cruise altitude there: not an elevation
+    assert cruise.origin_elevation_m is None and cruise.destination_elevation_m is None
+    start, goal = msg.poses[0], msg.poses[-1]
+    g = get_plan_to_mission(start, goal, now_s=1.0, profile="full")
+    assert (g.origin_elevation_m, g.destination_elevation_m) == (12.5, 301.0)
+    # round trip of a full mission: z carries the elevations
+    back = path_to_mission(mission_to_path(full, ALT, profile="full"), now_s=1.0, profile="full")
+    assert (back.origin_elevation_m, back.destination_elevation_m) == (12.5, 301.0)
+    # an implausible pad elevation is refused naming the pose and the field; in a cruise request it is not read
+    msg.poses[-1].pose.position.z = 20000.0
+    with pytest.raises(AdapterError, match=r"poses\[-1\]\.pose\.position\.z \(destination_elevation_m"):
+        path_to_mission(msg, now_s=1.0, profile="full")
+    assert path_to_mission(msg, now_s=1.0).destination_elevation_m is None
+    with pytest.raises(AdapterError, match="profile: 'climb' unknown"):
+        path_to_mission(msg, now_s=1.0, profile="climb")
+
+
 def _path(points, frame="wgs84"):
     msg = Path()
     msg.header.frame_id = frame

@@ -383,3 +383,25 @@ def test_a_plan_that_cannot_be_published_keeps_its_warnings():
                                                        f"WARN {warning}"
     assert r.details["warnings"] == [warning] and r.details["wind_rejected"] == "bad cloud"
     h.service.stop()
+
+
+def test_the_profile_parameter_reaches_the_planner_and_is_checked():
+    asked = []
+
+    def recording(mission, wind, mode, speed, max_wall_time_s=None, **kw):
+        asked.append(kw.get("profile", "cruise"))
+        return _ok(mission, wind, mode, speed, max_wall_time_s)
+
+    for profile, expected in (("full", "full"), ("cruise", "cruise")):
+        h = Host(plan=recording, profile=profile)
+        try:
+            h.start()
+            h.service.submit(Job(_mission("1.000000000"), "topic"))
+            h.wait_reports(1)
+        finally:
+            h.service.stop()
+        assert asked[-2:] == [expected, expected]      # the warm-up and the request
+    from evtol_wind_planner.nodes.parameters import check, spec
+
+    assert spec()["profile"][0] == "cruise"
+    assert check("profile", "full") is None and "climb" in check("profile", "climb")
