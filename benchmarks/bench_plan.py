@@ -116,6 +116,29 @@ def bench_full_mission(planner, repeat, rng):
     return times, iters
 
 
+def bench_full_mission_warm(config, repeat, rng):
+    """profile: full with full_mission.warm_from_last: each jittered route starts from the previous route's
+    solution (primal and dual). Also the largest energy difference to the cold plan of the same route."""
+    from evtol_wind_planner.planner import Planner
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    cold = Planner(config)
+    warm = Planner(config.with_planner(full_mission=dataclasses.replace(config.planner.full_mission,
+                                                                        warm_from_last=True)))
+    missions = jittered_missions(repeat + 1, rng)
+    warm.plan(missions[0], ny, "wind_optimal", "fixed", profile="full")   # build, and the first solution
+    times, iters, diff = [], [], 0.0
+    for m in missions[1:]:
+        t = time.perf_counter()
+        r = warm.plan(m, ny, "wind_optimal", "fixed", profile="full")
+        times.append(time.perf_counter() - t)
+        iters.append(r.summary.iterations)
+        c = cold.plan(m, ny, "wind_optimal", "fixed", profile="full")
+        diff = max(diff, abs(r.summary.energy_MJ / c.summary.energy_MJ - 1))
+    return times, iters, diff
+
+
 def bench_scaling(config, Ns, repeat):
     from evtol_wind_planner.mission import Mission
     from evtol_wind_planner.planner import Planner
@@ -444,6 +467,9 @@ def main(argv=None) -> int:
     full_t, full_it = bench_full_mission(planner, max(5, args.repeat // 3), rng)
     log(f"[profile=full] cached plan: {fmt(stats(full_t))}   iterations median {np.median(full_it):.0f}   "
         f"full/cruise = {np.median(full_t) / np.median(fixed[0]):.1f}")
+    fw_t, fw_it, fw_diff = bench_full_mission_warm(config, max(5, args.repeat // 3), rng)
+    log(f"[profile=full] warm from the last route: {fmt(stats(fw_t))}   iterations median {np.median(fw_it):.0f}   "
+        f"full/cruise = {np.median(fw_t) / np.median(fixed[0]):.1f}   max |energy/cold - 1| = {fw_diff:.1e}")
 
     # accuracy: energy at the default mesh against a 4x finer one
     m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071))
@@ -527,6 +553,7 @@ def main(argv=None) -> int:
             "first_plan_s": float(np.median(firsts)),
             "cached_plan_ms": stats(fixed[0])["median"],
             "full_mission_plan_ms": stats(full_t)["median"],
+            "full_mission_warm_ms": stats(fw_t)["median"],
             "warm_replan_ms": stats(fixed[1])["median"],
             "cached_plan_free_ms": stats(free[0])["median"],
             "warm_replan_free_ms": stats(free[1])["median"],

@@ -79,6 +79,9 @@ full_mission:                       # profile: full (phases.py); the paper plans
   hover_segments: 2                 # mesh intervals per phase (Hermite-Simpson)
   vertical_segments: 6
   transition_segments: 24
+  warm_from_last: false             # true: start every plan from the last solution of the same NLP (any mission);
+                                    #   5 instead of ~40 iterations, but the result then depends on the history
+                                    #   (measured up to 9e-5 of the energy either way: other local optima)
   altitude: fixed                   # fixed (aircraft cruise_altitude_m, 1600 ft) | optimal (within the band below)
   min_cruise_altitude_m: 304.8      # 1000 ft MSL
   max_cruise_altitude_m: 914.4      # 3000 ft MSL

@@ -553,6 +553,10 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         warm = None
         if warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
             warm = warm_start.details["raw"]
+        elif fm.warm_from_last and len(candidates) == 1:
+            # the last solution of this NLP, for any mission (full_mission.warm_from_last; see planner.yaml)
+            warm = planner.__dict__.setdefault("_mission_last", {}).get(key)
+        if warm is not None:
             t_refs = warm["p"][len(P):len(P) + len(PHASES)]
         p = nlp.parameters(mission, winds, t_refs, V_ref)
         lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs, wind.varies_in_time)
@@ -561,6 +565,8 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         else:
             raw = nlp.solve(p, w0, lbx, ubx)
         raw["winds"] = winds
+        if raw["status"] == "OK":
+            planner.__dict__.setdefault("_mission_last", {})[key] = raw
         raw["energy_J"] = raw["objective"] * P_REF_W * float(np.sum(t_refs))   # incl. the 1e-8 heading pull
         if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
             best = raw

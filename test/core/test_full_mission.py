@@ -167,3 +167,20 @@ def test_warm_replan_after_a_wind_update_equals_the_cold_plan(planner, mission, 
     assert warm.ok and cold.ok
     assert warm.summary.iterations < cold.summary.iterations
     assert warm.summary.energy_MJ == pytest.approx(cold.summary.energy_MJ, rel=1e-6)
+
+
+def test_warm_from_last_starts_the_next_route_from_the_previous_solution(planner):
+    cfg = load_config()
+    warm_cfg = cfg.with_planner(full_mission=dataclasses.replace(cfg.planner.full_mission, warm_from_last=True))
+    warm = Planner(warm_cfg)
+    first, second = Mission.from_degrees(KEWR, SOUTH), Mission.from_degrees((40.71, -74.17), (40.195, -74.18))
+    a = warm.plan(first, calm(), "wind_optimal", "fixed", profile="full")
+    a_cold = planner.plan(first, calm(), "wind_optimal", "fixed", profile="full")
+    assert a.summary.energy_MJ == a_cold.summary.energy_MJ   # no history yet: the cold plan itself
+    b = warm.plan(second, calm(), "wind_optimal", "fixed", profile="full")
+    b_cold = planner.plan(second, calm(), "wind_optimal", "fixed", profile="full")
+    assert b.ok and b_cold.ok
+    assert b.summary.iterations < b_cold.summary.iterations / 2    # measured 7 against 77
+    # calm air: the same optimum (measured 6e-12); in the NY wind another start may end in a neighbouring
+    # local optimum (up to 1e-4 measured, benchmarks/bench_plan.py full_mission_warm_ms)
+    assert b.summary.energy_MJ == pytest.approx(b_cold.summary.energy_MJ, rel=1e-10)
