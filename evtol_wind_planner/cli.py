@@ -6,6 +6,7 @@ Bad arguments give one line on stderr naming the argument, and exit code 2.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -81,6 +82,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", default="fixed", choices=SPEEDS)
     p.add_argument("--departure", type=float, default=None, metavar="EPOCH_S",
                    help="departure time (UNIX s); default 0, or the first epoch of a --wind FILE")
+    p.add_argument("--profile", default="cruise", choices=("cruise", "full"),
+                   help="cruise: the paper's top-of-climb to top-of-descent; full: vertiport to vertiport")
+    p.add_argument("--altitude", default=None, choices=("fixed", "optimal"),
+                   help="profile full: cruise altitude fixed (aircraft.yaml) or optimal in the configured band "
+                        "(default: planner.yaml full_mission.altitude)")
+    p.add_argument("--battery-kWh", dest="battery_kWh", type=float, default=None, metavar="KWH",
+                   help="usable battery capacity (kWh) to check the plan against (profile full: default "
+                        "planner.yaml battery; cruise: no check unless given)")
+    p.add_argument("--origin-elevation", type=float, default=None, metavar="M", help="origin vertiport, m MSL")
+    p.add_argument("--destination-elevation", type=float, default=None, metavar="M",
+                   help="destination vertiport, m MSL")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
     p.add_argument("--airspace", metavar="FILE", help="keep-out zones: a GeoJSON FeatureCollection (README 'Airspace')")
@@ -119,9 +131,17 @@ def cmd_plan(args, config) -> int:
         wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km)
         if departure is None:
             departure = float(wind.epochs_s[0]) if wind.epochs_s is not None else 0.0
-    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0)
+    mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0,
+                                   origin_elevation_m=args.origin_elevation,
+                                   destination_elevation_m=args.destination_elevation)
     airspace = Airspace.load(args.airspace) if args.airspace else None
-    result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace)
+    battery = None
+    if args.battery_kWh is not None:
+        if not (math.isfinite(args.battery_kWh) and args.battery_kWh > 0):
+            raise MissionError(f"--battery-kWh: {args.battery_kWh!r} must be a positive number")
+        battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
+    result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace, profile=args.profile,
+                                  altitude=args.altitude, battery=battery)
     summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
                 if result.details.get(k)}
@@ -136,6 +156,10 @@ def cmd_plan(args, config) -> int:
             if k == "airspace_candidates":
                 for c in v:
                     print(f"  {'candidate':>14}: {c['label']}: {c['status']} {c['energy_MJ']} MJ")
+                continue
+            if k == "phases":
+                for ph in v:
+                    print(f"  {'phase':>14}: {ph['name']:<17} {ph['energy_MJ']:9.3f} MJ {ph['duration_s']:8.1f} s")
                 continue
             print(f"  {k:>14}: {v}")
     return 0 if result.ok else 1

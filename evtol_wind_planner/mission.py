@@ -13,6 +13,7 @@ from . import geodesy
 OPTIMISATION_MODES = ("wind_optimal", "great_circle")   # the collocation's modes (the planner nodes serve them)
 MODES = (*OPTIMISATION_MODES, "baseline")                # baseline: the great circle flown by the wind triangle
 SPEEDS = ("fixed", "free")
+PROFILES = ("cruise", "full")   # cruise: the paper's top of climb to top of descent; full: vertiport to vertiport
 
 
 class MissionError(ValueError):
@@ -34,6 +35,8 @@ class Mission:
     departure_time_s: float = 0.0
     airspeed_mps: float | None = None
     request_id: str = ""
+    origin_elevation_m: float | None = None       # vertiport elevations, m MSL (profile: full; None: 0)
+    destination_elevation_m: float | None = None
 
     def __post_init__(self):
         for name in ("origin_lat", "origin_lon", "destination_lat", "destination_lon", "departure_time_s"):
@@ -50,11 +53,17 @@ class Mission:
                 raise MissionError(f"{name}: {math.degrees(v):.6f} deg outside [-180, 180]")
         if self.airspeed_mps is not None and not (math.isfinite(self.airspeed_mps) and self.airspeed_mps > 0):
             raise MissionError(f"airspeed_mps: value {self.airspeed_mps!r} must be a positive number")
+        for name in ("origin_elevation_m", "destination_elevation_m"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                                  or not -610.0 <= v <= 11000.0):
+                raise MissionError(f"{name}: value {v!r} must be a finite elevation in [-610, 11000] m MSL")
 
     @classmethod
     def from_degrees(cls, origin_deg, destination_deg, departure_time_s: float = 0.0,
-                     airspeed_mps: float | None = None, request_id: str = "") -> "Mission":
-        """``origin_deg`` and ``destination_deg`` are (latitude, longitude) in degrees."""
+                     airspeed_mps: float | None = None, request_id: str = "",
+                     origin_elevation_m: float | None = None, destination_elevation_m: float | None = None) -> "Mission":
+        """``origin_deg`` and ``destination_deg`` are (latitude, longitude) in degrees; elevations m MSL."""
         (la1, lo1), (la2, lo2) = origin_deg, destination_deg
         for name, v in (("origin latitude", la1), ("origin longitude", lo1),
                         ("destination latitude", la2), ("destination longitude", lo2)):
@@ -65,7 +74,7 @@ class Mission:
             if abs(v) > lim:
                 raise MissionError(f"{name}: {v!r} deg outside [-{lim}, {lim}]")
         return cls(math.radians(la1), math.radians(lo1), math.radians(la2), math.radians(lo2),
-                   float(departure_time_s), airspeed_mps, request_id)
+                   float(departure_time_s), airspeed_mps, request_id, origin_elevation_m, destination_elevation_m)
 
     @property
     def origin_deg(self) -> tuple[float, float]:

@@ -24,7 +24,7 @@ from .airspace import Airspace, Candidate, MissionAirspace
 from .baseline import BaselineInfeasible, fly_great_circle, geodesic_samples
 from .baseline import _triangle as _wind_triangle
 from .config import Config, load_config
-from .mission import MODES, SPEEDS, Mission
+from .mission import MODES, PROFILES, SPEEDS, Mission
 from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import Resimulator
@@ -81,11 +81,18 @@ class Planner:
     # -- planning -----------------------------------------------------------------------------------
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
              warm_start: PlanResult | None = None, max_wall_time_s: float | None = None,
-             airspace: Airspace | None = None) -> PlanResult:
+             airspace: Airspace | None = None, profile: str = "cruise", altitude: str | None = None,
+             battery=None) -> PlanResult:
         """``airspace``: keep-out zones (:mod:`evtol_wind_planner.airspace`); None plans as if there were none.
+        ``profile`` cruise (the paper's problem) or full (vertiport to vertiport, :mod:`phases`; no keep-out
+        zones yet); ``altitude`` fixed | optimal (full only; None: the config's); ``battery`` a BatteryConfig
+        to check the plan against (full: the config's when None; cruise: no check when None).
 
         A multi-level forecast is taken at the cruise altitude; a cruise altitude outside its levels (the wind
         held at the nearest level) makes an OK plan a warning."""
+        if profile != "cruise" or battery is not None:
+            return self._plan_profile(mission, wind, mode, speed, warm_start, max_wall_time_s, profile,
+                                      altitude, battery, airspace)
         h = self.config.aircraft.cruise_altitude_m
         levels = wind.levels_m
         result = self._plan(mission, wind.at_altitude(h), mode, speed, warm_start, max_wall_time_s, airspace)
@@ -576,3 +583,25 @@ class Planner:
             return dataclasses.replace(result, status="AIRSPACE_VIOLATION", message=msg, summary=summary,
                                        details={**result.details, **extra})
         return dataclasses.replace(result, details={**result.details, **extra})
+
+    # -- profiles beyond the cruise (additive: the cruise path above is unchanged) ------------------------
+    def _plan_profile(self, mission, wind, mode, speed, warm_start, max_wall_time_s, profile, altitude,
+                      battery_cfg, airspace=None) -> PlanResult:
+        from . import battery as battery_mod
+
+        if profile == "cruise":
+            r = self.plan(mission, wind, mode, speed, warm_start, max_wall_time_s, airspace)
+            energy = r.summary.energy_MJ * 1e6 if r.summary else float("nan")
+            return battery_mod.apply(r, energy, self.config, battery_cfg)
+        if profile != "full":
+            return PlanResult.failure("INVALID_MISSION", f"profile: {profile!r} unknown; choose one of "
+                                      f"{list(PROFILES)}", mode, speed, wind.describe(), mission.request_id)
+        if airspace is not None and len(airspace) > 0:   # an empty set (the node's default) is no zone
+            return PlanResult.failure("INVALID_MISSION", "profile: full does not take keep-out zones yet (airspace); "
+                                      "plan profile: cruise with them", mode, speed, wind.describe(),
+                                      mission.request_id)
+        from .phases import plan_full_mission
+
+        return plan_full_mission(self, mission, wind, mode, speed, warm_start, max_wall_time_s, altitude,
+                                 battery_cfg)
+

@@ -23,6 +23,7 @@ STATUS_CODES = {
     "RESIM_MISS": "the independent re-simulation misses the destination, or its energy, by more than the tolerance",
     "INVALID_MISSION": "the mission is malformed or outside the configured limits",
     "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
+    "INSUFFICIENT_ENERGY": "the plan's energy plus the configured reserve exceeds the battery's usable energy",
     "WIND_COVERAGE": "an end point lies outside the wind grid, or (checks.outside_forecast: error) the flight "
                      "departs or arrives outside a multi-epoch forecast's time span",
     "AIRSPACE_VIOLATION": "the re-simulated path enters an active keep-out zone (zone and depth named); plan rejected",
@@ -62,6 +63,10 @@ class Trajectory:
     power_induced_W: np.ndarray
     power_parasite_W: np.ndarray
     power_profile_W: np.ndarray
+    # profile: full only (None for the cruise, flown at the aircraft's cruise altitude)
+    altitude_m: np.ndarray | None = None        # m MSL
+    climb_rate_mps: np.ndarray | None = None    # vertical airspeed V_z, positive up
+    phase_index: np.ndarray | None = None       # index into evtol_wind_planner.phases.PHASES
 
     @property
     def power_W(self) -> np.ndarray:
@@ -72,7 +77,7 @@ class Trajectory:
         return float(np.trapezoid(self.power_W, self.t_s))
 
     def as_dict(self) -> dict:
-        d = {k: np.asarray(v).tolist() for k, v in asdict(self).items()}
+        d = {k: np.asarray(v).tolist() for k, v in asdict(self).items() if v is not None}
         d["power_W"] = self.power_W.tolist()
         return d
 
@@ -117,7 +122,9 @@ class PlanResult:
     def summary_dict(self) -> dict:
         base = self.summary.as_dict() if self.summary else {k: None for k in SUMMARY_KEYS}
         base["solver_status"] = base["solver_status"] or self.status
-        return {**base, "mode": self.mode, "speed": self.speed}
+        # profile: full adds mission_energy_MJ, cruise_altitude_m, phases, battery_used_kWh, reserve_kWh,
+        # soc_at_landing (phases.py)
+        return {**base, "mode": self.mode, "speed": self.speed, **self.details.get("mission_summary", {})}
 
     @property
     def warnings(self) -> list[str]:

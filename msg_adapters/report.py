@@ -38,10 +38,14 @@ from .stamps import s_to_time
 AIRSPACE_KEYS = ("zones_considered", "min_zone_clearance_m", "closest_zone", "airspace_candidates")
 # why the last `airspace` message was rejected when the worker took the request (service.py; empty otherwise)
 AIRSPACE_REJECTED_KEY = "airspace_rejected"
+# profile: full only (empty for the cruise; phases.py / battery.py): the whole mission's energy, the cruise
+# altitude flown (m MSL), the battery energy used and the reserve (kWh), the state of charge at landing
+MISSION_KEYS = ("mission_energy_MJ", "cruise_altitude_m", "battery_used_kWh", "reserve_kWh", "soc_at_landing")
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
                "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
-               AIRSPACE_REJECTED_KEY, "wind_epochs_used_s", "wind_levels_used_m", "wind_window_widenings")
+               AIRSPACE_REJECTED_KEY, "wind_epochs_used_s", "wind_levels_used_m", "wind_window_widenings",
+               *MISSION_KEYS)
 # the forecast a plan used: its epochs (UNIX s) and altitude levels (m MSL), comma-separated ("" = none: an
 # analytic or single-epoch/single-level field); wind_window_widenings: how often the route window the NLP
 # sees was widened (gridded winds)
