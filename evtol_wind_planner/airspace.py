@@ -42,15 +42,18 @@ Earth-centred unit vectors p.
 
 * circle: the chord condition R^2 |p - c|^2 >= (2 R sin((r + margin) / 2R))^2, smooth and exact on the
   sphere;
-* polygon: constrained Delaunay triangles (shapely), each edge a great-circle plane with outward unit
-  normal n, signed distance e = R n.p - (margin + l ln 3); outside the triangle iff max_i e_i >= -l ln 3,
-  written as the log-sum-exp l log sum exp(e_i / l) >= 0 (smooth; LSE <= max + l ln 3, so LSE >= 0
-  guarantees max_i R n_i.p >= margin: conservative by at most l ln 3 along an edge). A non-convex polygon
-  is the union of its triangles; a point is outside it iff it is outside every triangle, one constraint
-  row per triangle. Triangles need no decomposition search, stay exact for any simple polygon, and each
-  row is one smooth function; the price is a row per triangle (n - 2 for n vertices).
+* polygon: convex pieces (shapely's constrained Delaunay triangles, then adjacent pieces merged while the
+  union stays convex and has at most PIECE_EDGES edges - Hertel-Mehlhorn: at most 4x the fewest pieces).
+  Each edge of a piece is a great-circle plane with outward unit normal n; with k edges, the signed
+  distance e = R n.p - (margin + l ln k), and outside the piece iff max_i e_i >= -l ln k, written as the
+  log-sum-exp l log sum exp(e_i / l) >= 0 (smooth; LSE <= max + l ln k, so LSE >= 0 guarantees
+  max_i R n_i.p >= margin). A non-convex polygon is the union of its pieces: a point is outside it iff it
+  is outside every piece, one constraint row per piece. Each piece grown by the margin is mitred: beyond a
+  vertex of interior angle theta it reaches margin / sin(theta / 2). Convex pieces keep those angles to the
+  polygon's own corners and the merged diagonals' ends; raw triangles of a thin polygon are slivers whose
+  mitres reach kilometres (a 200 m x 20 km strip blocked a route 1.5 km away - the reason for the merge).
 
-The NLP's structure is keyed by the number of circle slots and of triangle slots, each rounded up to a
+The NLP's structure is keyed by the number of circle slots and of polygon-piece slots, each rounded up to a
 power of two; geometry is a parameter, so one built NLP serves every zone set of that size (unused slots
 carry parameters that make their row the constant 1).
 """
@@ -72,10 +75,11 @@ from shapely.geometry import LineString, Point, Polygon
 from . import geodesy
 
 __all__ = ["AirspaceError", "Zone", "Airspace", "MissionAirspace", "Candidate", "TrackCheck",
-           "CIRCLE_PARAMS", "TRIANGLE_PARAMS", "slot_count", "parse_time_s"]
+           "CIRCLE_PARAMS", "PIECE_EDGES", "PIECE_PARAMS", "convex_pieces", "slot_count", "parse_time_s"]
 
 CIRCLE_PARAMS = 5      # per circle slot: centre unit vector (3), chord threshold b (m^2), switch a (0 or 1)
-TRIANGLE_PARAMS = 12   # per triangle slot: 3 outward edge normals (9), 3 offsets (m)
+PIECE_EDGES = 6        # edges of a polygon-piece slot (a convex piece with fewer: the rest contribute nothing)
+PIECE_PARAMS = 4 * PIECE_EDGES   # per piece slot: outward edge normals (3 each), offsets (m, one each)
 _CIRCLE_QUAD_SEGS = 4  # polygon approximation of circles for the visibility graph (circumscribed)
 
 
@@ -279,6 +283,47 @@ class Airspace:
         return {"type": "FeatureCollection", "features": [z.to_feature() for z in self.zones]}
 
 
+def convex_pieces(polygon: Polygon, max_edges: int) -> list[Polygon]:
+    """A simple polygon (local metric frame) as convex pieces of at most ``max_edges`` edges: shapely's
+    constrained Delaunay triangles, then, diagonal by diagonal, two adjacent pieces merged while their
+    union is convex (Hertel-Mehlhorn). Collinear vertices of a union are dropped."""
+    tris = [Polygon(np.asarray(t.exterior.coords)[:3])
+            for t in shapely.get_parts(shapely.constrained_delaunay_triangles(polygon))]
+    scale = max(polygon.length, 1.0)
+    key = lambda xy: (round(xy[0] / scale, 9), round(xy[1] / scale, 9))  # noqa: E731
+    owner_of_edge, diagonals = {}, []
+    for i, t in enumerate(tris):
+        c = np.asarray(t.exterior.coords)[:3]
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            e = frozenset((key(c[a]), key(c[b])))
+            if e in owner_of_edge:
+                diagonals.append((owner_of_edge[e], i))
+            else:
+                owner_of_edge[e] = i
+    piece = dict(enumerate(tris))
+    root = list(range(len(tris)))
+
+    def find(i):
+        while root[i] != i:
+            root[i] = root[root[i]]
+            i = root[i]
+        return i
+
+    for i, j in diagonals:
+        a, b = find(i), find(j)
+        if a == b:
+            continue
+        u = shapely.simplify(piece[a].union(piece[b]), 0.0)
+        if u.geom_type != "Polygon" or len(u.exterior.coords) - 1 > max_edges:
+            continue
+        if u.convex_hull.area - u.area > 1e-9 * u.area:
+            continue
+        piece[a] = u
+        del piece[b]
+        root[b] = a
+    return list(piece.values())
+
+
 def slot_count(n: int) -> int:
     """Round a number of zone parts up to 0, 1, 2, 4, 8, ... (the NLP structure's key)."""
     return 0 if n <= 0 else 1 << (int(n) - 1).bit_length()
@@ -369,21 +414,20 @@ class MissionAirspace:
 
     # -- the NLP ---------------------------------------------------------------------------------------
     def parts(self):
-        """(circles, triangles) of the considered zones: circles as (zone, centre lat, lon, radius m);
-        triangles as (zone, 3x3 array of vertex unit vectors)."""
+        """(circles, pieces) of the considered zones: circles as (zone, centre lat, lon, radius m); convex
+        polygon pieces as (zone, k x 3 array of vertex unit vectors, counter-clockwise or not)."""
         if self._parts is not None:
             return self._parts
-        circles, triangles = [], []
+        circles, pieces = [], []
         for z in self.zones:
             if z.kind == "circle":
                 circles.append((z.name, z.lat_rad[0], z.lon_rad[0], z.radius_m))
                 continue
-            tri = shapely.constrained_delaunay_triangles(self.shapes[z.name])
-            for t in shapely.get_parts(tri):
-                xy = np.asarray(t.exterior.coords)[:3]
+            for piece in convex_pieces(self.shapes[z.name], PIECE_EDGES):
+                xy = np.asarray(piece.exterior.coords)[:-1]
                 la, lo = self.unproject(xy[:, 0], xy[:, 1])
-                triangles.append((z.name, geodesy.unit_vector(la, lo)))
-        self._parts = circles, triangles
+                pieces.append((z.name, geodesy.unit_vector(la, lo)))
+        self._parts = circles, pieces
         return self._parts
 
     def slots(self) -> tuple[int, int]:
@@ -391,35 +435,38 @@ class MissionAirspace:
         return slot_count(len(c)), slot_count(len(t))
 
     def nlp_parameters(self, slots: tuple[int, int], extra_margin_m: dict | None = None) -> np.ndarray:
-        """The zone parameters for an NLP with ``slots`` (circle slots, triangle slots): see the module
+        """The zone parameters for an NLP with ``slots`` (circle slots, piece slots): see the module
         docstring; unused slots make their row the constant 1. ``extra_margin_m``: zone name -> metres
         added to the margin of that zone (the planner's tightening after a dense-check intrusion)."""
         extra = extra_margin_m or {}
-        circles, triangles = self.parts()
+        circles, pieces = self.parts()
         n_c, n_t = slots
-        if len(circles) > n_c or len(triangles) > n_t:
-            raise AirspaceError(f"{len(circles)} circles / {len(triangles)} triangles exceed the slots {slots}")
-        R, lse = self.R_m, self.smoothing_m * math.log(3.0)
-        out = np.zeros(n_c * CIRCLE_PARAMS + n_t * TRIANGLE_PARAMS)
+        if len(circles) > n_c or len(pieces) > n_t:
+            raise AirspaceError(f"{len(circles)} circles / {len(pieces)} polygon pieces exceed the slots {slots}")
+        R = self.R_m
+        out = np.zeros(n_c * CIRCLE_PARAMS + n_t * PIECE_PARAMS)
         for k, (name, la, lo, r) in enumerate(circles):
             chord = 2.0 * R * math.sin((r + self.margin_m + extra.get(name, 0.0)) / (2.0 * R))
             out[k * CIRCLE_PARAMS: (k + 1) * CIRCLE_PARAMS] = [*geodesy.unit_vector(la, lo), chord ** 2, 1.0]
         base = n_c * CIRCLE_PARAMS
         route_m = self.R_m * self.mission.central_angle_rad()
+        E = PIECE_EDGES
         for k in range(n_t):
-            blk = out[base + k * TRIANGLE_PARAMS: base + (k + 1) * TRIANGLE_PARAMS]
-            if k >= len(triangles):
-                blk[9:] = -route_m        # normals 0: e_i = route length, the row is ~1
+            blk = out[base + k * PIECE_PARAMS: base + (k + 1) * PIECE_PARAMS]
+            if k >= len(pieces):
+                blk[3 * E:] = -route_m        # normals 0: e_i = route length, the row is ~1
                 continue
-            name, v = triangles[k]
+            name, v = pieces[k]
+            n_edges = v.shape[0]
             centroid = v.mean(axis=0)
-            for i in range(3):
-                n = np.cross(v[i], v[(i + 1) % 3])
+            for i in range(n_edges):
+                n = np.cross(v[i], v[(i + 1) % n_edges])
                 n /= np.linalg.norm(n)
                 if n @ centroid > 0:
                     n = -n
                 blk[3 * i: 3 * i + 3] = n
-            blk[9:] = self.margin_m + extra.get(name, 0.0) + lse
+            blk[3 * E: 3 * E + n_edges] = self.margin_m + extra.get(name, 0.0) + self.smoothing_m * math.log(n_edges)
+            blk[3 * E + n_edges:] = route_m   # normals 0: e_i = -route length, exp(e_i / l) = 0: no edge
         return out
 
     # -- the dense check -------------------------------------------------------------------------------

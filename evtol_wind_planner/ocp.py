@@ -44,7 +44,7 @@ import casadi as ca
 import numpy as np
 
 from . import geodesy
-from .airspace import CIRCLE_PARAMS, TRIANGLE_PARAMS
+from .airspace import CIRCLE_PARAMS, PIECE_EDGES, PIECE_PARAMS
 from .atmosphere import density_kgpm3
 from .config import Config
 from .mission import OPTIMISATION_MODES, SPEEDS
@@ -71,7 +71,7 @@ class OcpSpec:
     speed: str                   # fixed | free
     wind_key: tuple              # WindField.structure_key()
     wind_rate_terms: bool
-    zone_slots: tuple = (0, 0)   # keep-out zone slots (circles, triangles), see evtol_wind_planner.airspace
+    zone_slots: tuple = (0, 0)   # keep-out zone slots (circles, convex polygon pieces), see evtol_wind_planner.airspace
 
 
 class CruiseOcp:
@@ -89,8 +89,8 @@ class CruiseOcp:
         self.nx = 3 if spec.speed == "fixed" else 4
         self.n_wind = len(wind.parameter_vector())
         # keep-out zone parameters follow the wind's (evtol_wind_planner.airspace: one row per slot)
-        self.n_circle_slots, self.n_triangle_slots = spec.zone_slots
-        self.n_zone = self.n_circle_slots * CIRCLE_PARAMS + self.n_triangle_slots * TRIANGLE_PARAMS
+        self.n_circle_slots, self.n_piece_slots = spec.zone_slots
+        self.n_zone = self.n_circle_slots * CIRCLE_PARAMS + self.n_piece_slots * PIECE_PARAMS
         self.np = NP_MISSION + self.n_wind + self.n_zone
         ac = config.aircraft
         self.h = ac.cruise_altitude_m
@@ -163,7 +163,7 @@ class CruiseOcp:
     def _zone_rows(self, pos, p):
         """One row >= 0 per zone slot at Earth-centred position ``pos`` (module docstring of
         evtol_wind_planner.airspace), scaled by the route length: circles R^2 |pos - c|^2 - b (exact chord
-        form), triangles the log-sum-exp of the three signed edge distances (m)."""
+        form), convex polygon pieces the log-sum-exp of their signed edge distances (m)."""
         pz = p[NP_MISSION + self.n_wind:]
         R = self.R
         route = R * p[P["L"]]
@@ -174,11 +174,14 @@ class CruiseOcp:
             d = pos - b[0:3]
             rows.append(b[4] * (R ** 2 * ca.dot(d, d) - b[3]) / route ** 2 + (1 - b[4]))
         base = self.n_circle_slots * CIRCLE_PARAMS
-        for k in range(self.n_triangle_slots):
-            b = pz[base + k * TRIANGLE_PARAMS: base + (k + 1) * TRIANGLE_PARAMS]
-            e = [R * ca.dot(b[3 * i: 3 * i + 3], pos) - b[9 + i] for i in range(3)]
-            top = ca.fmax(ca.fmax(e[0], e[1]), e[2])   # shift for a stable log-sum-exp (its value and
-            lse = top + ell * ca.log(sum(ca.exp((ei - top) / ell) for ei in e))  # derivatives are smooth)
+        E = PIECE_EDGES
+        for k in range(self.n_piece_slots):
+            b = pz[base + k * PIECE_PARAMS: base + (k + 1) * PIECE_PARAMS]
+            e = [R * ca.dot(b[3 * i: 3 * i + 3], pos) - b[3 * E + i] for i in range(E)]
+            top = e[0]
+            for ei in e[1:]:
+                top = ca.fmax(top, ei)   # shift for a stable log-sum-exp (its value and derivatives are smooth)
+            lse = top + ell * ca.log(sum(ca.exp((ei - top) / ell) for ei in e))
             rows.append(lse / route)
         return rows
 
@@ -203,7 +206,7 @@ class CruiseOcp:
         if self.spec.mode == "great_circle":
             lbg += [0.0, 0.0]
             ubg += [0.0, np.inf]
-        n_slots = self.n_circle_slots + self.n_triangle_slots
+        n_slots = self.n_circle_slots + self.n_piece_slots
         lbg += [0.0] * n_slots     # keep-out zones: every row >= 0
         ubg += [np.inf] * n_slots
         self.path_lbg, self.path_ubg = np.array(lbg, float), np.array(ubg, float)

@@ -442,7 +442,7 @@ class Planner:
                                           frame, wind, max_wall_time_s=max_wall_time_s)
         slots = frame.slots()
         if max(slots) > acfg.max_slots:
-            return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} triangle slots near the route "
+            return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} polygon-piece slots near the route "
                                            f"exceed airspace.max_slots {acfg.max_slots}")
         # a gridded field: the NLP sees the zone-free plan's route window (its structure, hence one NLP per
         # slot count whatever the grid), each candidate's window widened to hold its detour
