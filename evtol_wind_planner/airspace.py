@@ -364,7 +364,12 @@ class MissionAirspace:
     margin_m: float
     smoothing_m: float
     max_detour_factor: float
-    zones: list = field(init=False)  # considered zones (band, window, corridor)
+    # an upper bound of the ground speed (m/s; inf: none): a zone can only be entered between the earliest
+    # arrival at it, t0 + (distance from the origin) / max, and the latest departure from it that still
+    # reaches the destination in the window, t1 - (distance to the destination) / max - a zone active only
+    # outside that interval cannot be entered while active and is not considered
+    max_ground_speed_mps: float = math.inf
+    zones: list = field(init=False)  # considered zones (band, window, corridor, reachable while active)
     shapes: dict = field(init=False)  # zone name -> shapely geometry in the local frame (all zones in band)
 
     def __post_init__(self):
@@ -382,8 +387,19 @@ class MissionAirspace:
         self.shapes = {z.name: self._shape(z) for z in self.airspace.zones if z.in_band(self.altitude_m)}
         corridor = self.corridor()
         self.zones = [z for z in self.airspace.zones
-                      if z.in_band(self.altitude_m) and z.active_during(*self.window_s)
+                      if z.in_band(self.altitude_m) and z.active_during(*self._reachable_s(z))
                       and self.shapes[z.name].intersects(corridor)]
+
+    def _reachable_s(self, z: "Zone") -> tuple[float, float]:
+        """When the aircraft can be inside zone ``z`` at all (see ``max_ground_speed_mps``)."""
+        t0, t1 = self.window_s
+        v = self.max_ground_speed_mps
+        if not math.isfinite(v) or v <= 0:
+            return t0, t1
+        shape = self.shapes[z.name]
+        d_o = shape.distance(Point(*self.o_xy))
+        d_d = shape.distance(Point(*self.d_xy))
+        return t0 + d_o / v, t1 - d_d / v
 
     # -- projection -----------------------------------------------------------------------------------
     def project(self, lat_rad, lon_rad):

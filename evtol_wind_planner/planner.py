@@ -413,8 +413,10 @@ class Planner:
         V = mission.airspeed_mps or ac.cruise_airspeed_mps
         duration = yardstick.summary.duration_s if yardstick.summary else mission.distance_m(h) / V
         t0 = mission.departure_time_s
+        v_max = self.config.planner.limits.max_airspeed_mps if speed == "free" else V
         frame = MissionAirspace(airspace, mission, h, (t0, t0 + acfg.plausible_duration_factor * duration),
-                                acfg.margin_m, acfg.smoothing_m, acfg.max_detour_factor)
+                                acfg.margin_m, acfg.smoothing_m, acfg.max_detour_factor,
+                                max_ground_speed_mps=v_max + wind.max_speed_mps())
         fail = lambda status, msg, **d: PlanResult.failure(  # noqa: E731
             status, msg, mode, speed, wind.describe(), mission.request_id, zones_considered=len(frame.zones), **d)
         # each end point at the time it is flown: the departure, and the great circle's arrival (an estimate)

@@ -321,14 +321,17 @@ def test_no_flyable_way_around_is_a_named_failure_not_an_exception(planner):
     assert "TFR:left" in res.message and "TFR:right" in res.message
 
 
-def test_the_destination_is_checked_at_its_arrival_time(planner, geo):
-    """A zone around the destination that closes 300 s after departure, the aircraft arriving ~1100 s after:
-    no 'destination lies inside active zone' refusal (it was checked at the departure time). (Planning the
-    flight still treats the zone as a wall for the whole flight - README, Airspace - so the plan itself
-    is refused as enclosed; this test pins the end-point check only.)"""
-    z = circle("Z", DEST[0], DEST[1], 2000.0, active_until=300.0)
-    res = planner.plan(mission(), CALM, airspace=collection(z))
-    assert "destination lies inside" not in res.message
+def test_a_zone_that_closes_before_the_aircraft_can_reach_it_costs_nothing(planner, geo, no_zone):
+    """A 2 km zone around the destination that closes 300 s after departure: the aircraft cannot reach it
+    sooner than (route - 2 km) / (V_cruise + max wind) ~ 1060 s in calm air (pyproj distance in the test),
+    so it is not considered and the plan is the zone-free one (it was refused: the destination was checked
+    at the departure time and the zone was a wall for the whole flight). The same zone open until after
+    the arrival is a conflict naming it."""
+    earliest_s = (geo["length"] - 2000.0) / planner.config.aircraft.cruise_airspeed_mps
+    assert earliest_s > 1000.0
+    res = planner.plan(mission(), CALM, airspace=collection(circle("Z", DEST[0], DEST[1], 2000.0, active_until=300.0)))
+    assert res.ok and res.details["zones_considered"] == 0
+    assert res.summary.energy_MJ == pytest.approx(no_zone.summary.energy_MJ, rel=1e-9)
     z_open = circle("Z", DEST[0], DEST[1], 2000.0, active_until=5000.0)
     res = planner.plan(mission(), CALM, airspace=collection(z_open))
     assert res.status == "AIRSPACE_CONFLICT" and "destination lies inside active zone 'Z'" in res.message
