@@ -74,6 +74,19 @@ class OcpSpec:
     zone_slots: tuple = (0, 0)   # keep-out zone slots (circles, convex polygon pieces), see evtol_wind_planner.airspace
 
 
+def great_circle_rows(lat, lon, vn, ve, p, V_ref, min_along_track_speed_mps):
+    """Eq. 23 in tangent form (module docstring): the ground velocity (vn, ve) parallel to n x p, n the
+    unit normal of the route's great-circle plane (parameters ``n_x..n_z``), p the position; returns
+    (cross-track ground speed, along-track ground speed - the minimum), both divided by V_ref (CasADi)."""
+    n = ca.vertcat(p[P["n_x"]], p[P["n_y"]], p[P["n_z"]])
+    pos = ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
+    tang = ca.cross(n, pos)
+    e_n = ca.vertcat(-ca.sin(lat) * ca.cos(lon), -ca.sin(lat) * ca.sin(lon), ca.cos(lat))
+    e_e = ca.vertcat(-ca.sin(lon), ca.cos(lon), 0)
+    tn, te = ca.dot(tang, e_n), ca.dot(tang, e_e)
+    return (ve * tn - vn * te) / V_ref, (vn * tn + ve * te - min_along_track_speed_mps) / V_ref
+
+
 class CruiseOcp:
     """Scaled dynamics, running cost and path constraints for one :class:`OcpSpec`."""
 
@@ -140,15 +153,7 @@ class CruiseOcp:
         dJ = tf * power_W / (P_REF_W * t_ref)
         g = [power_W / ac.max_power_W, trim.roll_rad / q["lim"].max_bank_rad]
         if self.spec.mode == "great_circle":
-            # eq. 23 in tangent form: ground velocity parallel to n x p (see module docstring)
-            n = ca.vertcat(p[P["n_x"]], p[P["n_y"]], p[P["n_z"]])
-            pos = ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
-            tang = ca.cross(n, pos)
-            e_n = ca.vertcat(-ca.sin(lat) * ca.cos(lon), -ca.sin(lat) * ca.sin(lon), ca.cos(lat))
-            e_e = ca.vertcat(-ca.sin(lon), ca.cos(lon), 0)
-            tn, te = ca.dot(tang, e_n), ca.dot(tang, e_e)
-            g += [(ve * tn - vn * te) / V_ref,
-                  (vn * tn + ve * te - q["lim"].min_along_track_speed_mps) / V_ref]
+            g += list(great_circle_rows(lat, lon, vn, ve, p, V_ref, q["lim"].min_along_track_speed_mps))
         if self.n_zone:
             g += self._zone_rows(self._position(lat, lon), p)
         outputs = ca.vertcat(lat, lon, V, psi, omega, wn, we, trim.thrust_N, trim.pitch_rad, trim.roll_rad,

@@ -48,7 +48,7 @@ from . import geodesy
 from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression
 from .battery import apply as apply_battery
 from .config import Config
-from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, CruiseOcp
+from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, CruiseOcp, great_circle_rows
 from .power import CASADI, flight_power_W, hover_induced_velocity_mps, power_terms, vrs_descent_margin_mps
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import piecewise_lagrange
@@ -131,15 +131,10 @@ class PhaseOcp:
                                      fm.vrs_descent_rate_slope, fm.vrs_smoothing_mps, CASADI)
         g = [power_W / ac.max_power_W, trim.roll_rad / lim.max_bank_rad, vrs / VZ_REF_MPS]
         if self.great_circle:   # eq. 23 in the tangent form of ocp.py
-            n = ca.vertcat(p[P["n_x"]], p[P["n_y"]], p[P["n_z"]])
-            pos = ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
-            tang = ca.cross(n, pos)
-            e_n = ca.vertcat(-ca.sin(lat) * ca.cos(lon), -ca.sin(lat) * ca.sin(lon), ca.cos(lat))
-            e_e = ca.vertcat(-ca.sin(lon), ca.cos(lon), 0)
-            tn, te = ca.dot(tang, e_n), ca.dot(tang, e_e)
-            g.append((ve * tn - vn * te) / V_ref)
+            cross_track, along_track = great_circle_rows(lat, lon, vn, ve, p, V_ref, lim.min_along_track_speed_mps)
+            g.append(cross_track)
             if self.along_track:
-                g.append((vn * tn + ve * te - lim.min_along_track_speed_mps) / V_ref)
+                g.append(along_track)
         out = ca.vertcat(lat, lon, V, psi, h, vz, omega, wn, we, trim.thrust_N, trim.pitch_rad, trim.roll_rad,
                          terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), out
