@@ -81,6 +81,7 @@ VZ_REF_MPS = 5.0      # vertical-speed scale
 # better than 1e-8 (V_h may dip below 0) and IPOPT stalls at "acceptable". Exact bounds converge.
 EXTRA_IPOPT = {"bound_relax_factor": 0.0}
 NX, NU = 6, 3
+SPEED_ROW = 3      # the path row of |v_h|^2 (PhaseOcp: P/Pmax, tilt, VRS, speed, acceleration, ...)
 DURATION_PULL = 1e-7    # objective units per t_ref of a transition phase (see MissionNlp)
 HOVER_HEADING_MPS = 0.1   # below this horizontal airspeed the reported heading is held (see _heading_and_trim)
 OUTPUT_NAMES = ("lat", "lon", "van", "vae", "h", "vz", "an", "ae", "az", "wn", "we", "Fn", "Fe", "Fu",
@@ -155,9 +156,9 @@ class PhaseOcp:
             lbg += [-1.0, -1.0]        # along-track acceleration and turn rate within their limits
             ubg += [1.0, 1.0]
         else:
-            # |v_h| <= max_airspeed (also with speed=fixed, which holds V_ref in the cruise only: a cap at V_ref
-            # here met the cruise's |v_h| = V_ref row at the junction sample, a degenerate pair IPOPT stalled
-            # on), and |a_h| <= a_max (a multirotor at low speed turns by tilting its thrust: no turn-rate row)
+            # |v_h| <= max_airspeed (with speed=fixed the transitions' samples are capped at V_ref instead by
+            # MissionNlp.g_bounds), and |a_h| <= a_max (a multirotor at low speed turns by tilting its thrust:
+            # no turn-rate row)
             lbg += [-np.inf, -np.inf]
             ubg += [1.0, 1.0]
         node = [False] * len(lbg)
@@ -279,7 +280,15 @@ class MissionNlp:
         t_refs = p[len(P):len(P) + K]
         J, G, lbg, ubg = 0, [], [], []
         t_start = head[P["t0"]]
+        row = 0
+        self.speed_cap_rows = []     # rows of g that cap the transitions' |v_h| at V_ref with speed=fixed
         for k, ph in enumerate(self.phases):
+            if speed == "fixed" and ph.name in ("transition_climb", "descent"):
+                rows = row + _path_rows(ph, SPEED_ROW)
+                # not at the sample shared with the cruise: its |v_h| = V_ref row holds there, and a cap on the
+                # same sample made a degenerate pair of active rows IPOPT stalled on
+                self.speed_cap_rows.append(rows[:-1] if ph.name == "transition_climb" else rows[1:])
+            row += ph.tr.g.shape[0] + (NX if k > 0 else 0)
             wk = w[ph.offset:ph.offset + ph.nw]
             pk = ca.vertcat(*[t_start if i == P["t0"] else t_refs[k] if i == P["t_ref"] else head[i]
                               for i in range(len(P))],
@@ -303,6 +312,8 @@ class MissionNlp:
                 ubg.append(np.zeros(NX))
         J = J / ca.sum1(t_refs)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        assert row == self.lbg.size
+        self.speed_cap_rows = np.concatenate(self.speed_cap_rows) if self.speed_cap_rows else np.zeros(0, int)
         ip = config.planner.ipopt
         opts = {"expand": True, "print_time": False, "error_on_fail": False, "calc_lam_p": False,
                 "ipopt": {"tol": ip.tol, "acceptable_tol": ip.acceptable_tol,
@@ -485,8 +496,16 @@ class MissionNlp:
             t_refs.append(dur)
         return w0, np.asarray(t_refs)
 
-    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None):
-        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+    def g_bounds(self, V_ref: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) for a mission flown at V_ref: with speed=fixed the transitions accelerate to V_ref and
+        decelerate from it, never faster (their rows are (|v_h| / max_airspeed)^2)."""
+        ubg = self.ubg.copy()
+        ubg[self.speed_cap_rows] = (V_ref / self.config.planner.limits.max_airspeed_mps) ** 2
+        return self.lbg, ubg
+
+    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None, V_ref=None):
+        lbg, ubg = self.g_bounds(V_ref) if V_ref is not None else (self.lbg, self.ubg)
+        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         solver = self.nlpsol
         if lam_x0 is not None:
             args.update(lam_x0=lam_x0, lam_g0=lam_g0)
@@ -582,6 +601,15 @@ class MissionResimulator:
 
 
 # ---------------------------------------------------------------------------------------------------
+def _path_rows(ph: PhaseLayout, r: int) -> np.ndarray:
+    """Rows (local to the phase's g) of path row r at each sample, in time order (Hermite-Simpson's layout:
+    per interval the defects, the path rows at its start node and at its midpoint; the last node's at the end)."""
+    nx, ng, N = ph.ocp.nx, ph.ocp.ng, ph.scheme.N
+    block = 2 * nx + 2 * ng
+    per_interval = np.arange(N)[:, None] * block + 2 * nx + np.array([0, ng])[None, :] + r
+    return np.concatenate([per_interval.ravel(), [N * block + r]])
+
+
 def _heading_and_trim(d: dict) -> dict:
     """Horizontal airspeed V, heading psi and turn rate omega of a phase's samples (the trim about psi is
     taken by MissionNlp.phase_outputs once every phase has a heading). The heading is the air velocity's direction; where the aircraft hovers in calm air (|v_h| below
@@ -678,9 +706,9 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         p = nlp.parameters(mission, winds, t_refs, V_ref)
         lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs)
         if warm is not None:
-            raw = nlp.solve(p, warm["w"], lbx, ubx, warm["lam_x"], warm["lam_g"])
+            raw = nlp.solve(p, warm["w"], lbx, ubx, warm["lam_x"], warm["lam_g"], V_ref=V_ref)
         else:
-            raw = nlp.solve(p, w0, lbx, ubx)
+            raw = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref)
         raw["winds"], raw["nlp_winds"] = fields, winds
         raw["energy_J"] = raw["objective"] * P_REF_W * float(np.sum(t_refs))   # incl. the DURATION_PULL term
         if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):

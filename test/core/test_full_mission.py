@@ -239,3 +239,37 @@ def test_without_monotone_altitude_the_tailwind_transition_dives_for_a_sliver_of
     h = b.trajectory.altitude_m[b.trajectory.phase_index == PHASES.index("transition_climb")]
     assert np.min(np.diff(h)) < -5.0
     assert 0.0 < 1 - b.summary.energy_MJ / a.summary.energy_MJ < 1e-3
+
+
+@pytest.mark.slow
+def test_fixed_speed_caps_the_transitions_at_V_ref_into_a_headwind(planner):
+    # speed=fixed holds V_ref in the cruise; the transitions accelerate to it and decelerate from it, never
+    # faster. Into NY's headwind flying faster than V_ref pays: uncapped the transitions did (and that mission
+    # cost 7.9 MJ less than the cruise-only plan at V_ref), with speed=free they still do (below)
+    from evtol_wind_planner.paper import ROUTES
+    from evtol_wind_planner.wind import paper_wind
+
+    rt = next(r for r in ROUTES if r.case == "ny" and r.scenario == "headwind")
+    m, ny = Mission.from_degrees(rt.origin_deg, rt.destination_deg), paper_wind(rt.wind)
+    V_ref = 50.41
+    fixed = planner.plan(m, ny, "wind_optimal", "fixed", profile="full")
+    free = planner.plan(m, ny, "wind_optimal", "free", profile="full")
+    assert fixed.summary.energy_MJ > 0 and free.summary.energy_MJ > 0, (fixed.message, free.message)
+    for r, capped in ((fixed, True), (free, False)):
+        tr = r.trajectory
+        for name in ("transition_climb", "descent"):
+            V = tr.airspeed_mps[tr.phase_index == PHASES.index(name)]
+            if capped:
+                # IPOPT's tol 1e-9 on (|v_h| / 95 m/s)^2 allows ~1e-7 m/s; measured 4e-13
+                assert V.max() <= V_ref + 1e-6, name
+                assert np.sum(np.abs(V - V_ref) < 1e-6) >= 2, name     # the cap binds, not only at the junction
+            else:
+                assert V.max() > V_ref + 5.0, name
+    s = fixed.summary_dict()
+    # slower than it would like into the headwind: dearer than the cruise-only plan at V_ref over the route
+    cruise_only = planner.plan(m, ny, "wind_optimal", "fixed")
+    assert s["mission_energy_MJ"] > cruise_only.summary.energy_MJ
+    # the bound that holds in any wind: the climb lifts 2940 kg by 487.68 m from the sea-level pad, and no phase
+    # gets energy back (P >= 0), so the phases other than the cruise cost at least m g h
+    rest = sum(p["energy_MJ"] for p in s["phases"] if p["name"] != "cruise")
+    assert rest >= 2940.0 * G * 487.68 / 1e6
