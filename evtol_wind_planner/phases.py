@@ -30,8 +30,9 @@ it); for a field with levels (``WindField.levels_m``) each level inside the band
 solved with the wind of :meth:`WindField.at_altitude` and the cheapest mission wins.
 
 Wind per phase: the pad phases see ``wind.at_altitude(pad elevation)``, the cruise
-``wind.at_altitude(cruise altitude)``, the climbing transition and the descent a wind linear in height
-between the two (:class:`HeightBlend`). The dW/dt terms of eqs. 1-2 are not modelled here
+``wind.at_altitude(cruise altitude)``, the climbing transition and the descent the field piecewise linear in
+height through the pad's height, every level of the field in between and the cruise altitude
+(:class:`HeightBlend`; the field's own definition between its levels). The dW/dt terms of eqs. 1-2 are not modelled here
 (``model.include_wind_rate_terms`` is ignored by the full profile; the paper sets them to zero).
 
 Re-simulation (:class:`MissionResimulator`): the rotor force (north, east, up) rebuilt from the reported T,
@@ -90,36 +91,59 @@ OUTPUT_NAMES = ("lat", "lon", "van", "vae", "h", "vz", "an", "ae", "az", "wn", "
 
 @dataclass(frozen=True)
 class HeightBlend:
-    """The wind of a climbing or descending phase: linear in height h between the field at the pad's
-    height (``lo``, at ``h_lo_m``) and the field at the cruise altitude (``hi``, at ``h_hi_m``), held beyond
-    them. A field without levels is the same at both heights (no change); a forecast's levels in between
-    are not seen (two heights, one blend)."""
+    """The wind of a climbing or descending phase: piecewise linear in height h through ``fields`` at the
+    ascending ``heights_m`` (the pad's height, every level of the forecast strictly between, the cruise
+    altitude), held beyond the ends - a multi-level field's own definition (``GridWind.at_altitude`` is linear
+    between its levels). A field without levels is the same at every knot (no change); with two knots it is
+    the straight line between the pad's and the cruise's field."""
 
-    lo: WindField
-    hi: WindField
-    h_lo_m: float
-    h_hi_m: float
+    fields: tuple
+    heights_m: tuple
+
+    def __post_init__(self):
+        if len(self.fields) != len(self.heights_m) or len(self.fields) < 2:
+            raise ValueError(f"HeightBlend: {len(self.fields)} fields for {len(self.heights_m)} heights (>= 2 each)")
+        if any(b <= a for a, b in zip(self.heights_m[:-1], self.heights_m[1:])):
+            raise ValueError(f"HeightBlend: heights_m {self.heights_m!r} not strictly ascending")
+
+    @property
+    def knots(self) -> int:
+        return len(self.fields)
 
     def parameter_vector(self) -> np.ndarray:
-        return np.concatenate([self.lo.parameter_vector(), self.hi.parameter_vector(), [self.h_lo_m, self.h_hi_m]])
+        return np.concatenate([f.parameter_vector() for f in self.fields] + [np.asarray(self.heights_m, float)])
+
+    def replace_fields(self, fn) -> "HeightBlend":
+        return HeightBlend(tuple(fn(f) for f in self.fields), self.heights_m)
 
 
-def wind_block_size(template: WindField, blend: bool) -> int:
-    """Length of a phase's wind parameter block (see :func:`phase_wind`)."""
+def blend_heights(levels_m, h_pad_m: float, h_cruise_m: float) -> tuple:
+    """Knots of a :class:`HeightBlend` between a pad and the cruise: both heights and the field's levels
+    strictly between them (m MSL; ascending)."""
+    lo, hi = sorted((float(h_pad_m), float(h_cruise_m)))
+    inside = [] if levels_m is None else [float(z) for z in np.ravel(levels_m) if lo < z < hi]
+    return tuple(sorted({lo, hi, *inside}))
+
+
+def wind_block_size(template: WindField, knots: int) -> int:
+    """Length of a phase's wind parameter block (see :func:`phase_wind`); ``knots`` 0: not blended."""
     n = len(template.parameter_vector())
-    return 2 * n + 2 if blend else n
+    return (n + 1) * knots if knots else n
 
 
-def phase_wind(template: WindField, blend: bool, lat, lon, t, h, pw):
+def phase_wind(template: WindField, knots: int, lat, lon, t, h, pw):
     """(w_N, w_E) of a phase at (lat, lon, t) and height h (CasADi): the template's field with the block
-    ``pw``; a blended phase's block is a :class:`HeightBlend`'s parameter vector."""
-    if not blend:
+    ``pw``; a blended phase's block (``knots`` > 0) is a :class:`HeightBlend`'s parameter vector."""
+    if not knots:
         return template.function(lat, lon, t, pw)
     n = len(template.parameter_vector())
-    lo, hi = template.function(lat, lon, t, pw[:n]), template.function(lat, lon, t, pw[n:2 * n])
-    h_lo, h_hi = pw[2 * n], pw[2 * n + 1]
-    lam = ca.fmin(ca.fmax((h - h_lo) / ca.fmax(h_hi - h_lo, 1.0), 0.0), 1.0)
-    return lo + lam * (hi - lo)
+    f = [template.function(lat, lon, t, pw[j * n:(j + 1) * n]) for j in range(knots)]
+    z = pw[knots * n:]
+    out = f[0]
+    for j in range(knots - 1):        # each segment adds its change, ramped in over its height interval
+        lam = ca.fmin(ca.fmax((h - z[j]) / ca.fmax(z[j + 1] - z[j], 1e-3), 0.0), 1.0)
+        out = out + lam * (f[j + 1] - f[j])
+    return out
 
 
 class PhaseOcp:
@@ -127,12 +151,12 @@ class PhaseOcp:
 
     nx, nu = NX, NU
 
-    def __init__(self, name: str, mode: str, speed: str, wind: WindField, config: Config):
+    def __init__(self, name: str, mode: str, speed: str, wind: WindField, config: Config, knots: int = 0):
         self.name, self.speed = name, speed
         self.config = config
         self.wind_template = wind
-        self.blend = name in BLEND_PHASES
-        self.n_wind = wind_block_size(wind, self.blend)
+        self.knots = knots if name in BLEND_PHASES else 0      # a HeightBlend's knots (climb and descent)
+        self.n_wind = wind_block_size(wind, self.knots)
         self.np = len(P) + self.n_wind
         self.great_circle = mode == "great_circle" and name not in PAD_PHASES
         self.along_track = mode == "great_circle" and name == "cruise"
@@ -184,7 +208,7 @@ class PhaseOcp:
         an, ae, az = ACCEL_REF_MPS2 * u[0], ACCEL_REF_MPS2 * u[1], ACCEL_REF_MPS2 * u[2]
         tf = t_ref * z
         t = p[P["t0"]] + tf * s
-        wind = phase_wind(self.wind_template, self.blend, lat, lon, t, h, p[len(P):])
+        wind = phase_wind(self.wind_template, self.knots, lat, lon, t, h, p[len(P):])
         wn, we = wind[0], wind[1]
         vn, ve = van + wn, vae + we
         R = geodesy.EARTH_RADIUS_M + h
@@ -247,7 +271,9 @@ class PhaseLayout:
 class MissionNlp:
     """The multiphase NLP for one (mode, speed, wind structure), built once."""
 
-    def __init__(self, mode: str, speed: str, wind: WindField, config: Config, max_wall_time_s: float | None = None):
+    def __init__(self, mode: str, speed: str, wind: WindField, config: Config, max_wall_time_s: float | None = None,
+                 knots: tuple[int, int] = (2, 2)):
+        """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`."""
         self.mode, self.speed, self.config = mode, speed, config
         fm = config.planner.full_mission
         segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
@@ -258,7 +284,7 @@ class MissionNlp:
         self.phases: list[PhaseLayout] = []
         off = 0
         for name in PHASES:
-            ocp = PhaseOcp(name, mode, speed, wind, config)
+            ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1])
             # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
             clus = config.planner.transcription.end_clustering if name == "cruise" and speed == "free" else 0.0
             scheme = HermiteSimpson(segs[name], clus)
@@ -568,12 +594,12 @@ class MissionResimulator:
             s = sym.sym("s")
             # the rotor force (north, east, up), interpolated per interval like the cruise's controls; run()
             # builds its samples from the reported thrust, pitch, roll and heading
-            blend = ph.name in BLEND_PHASES
-            p = sym.sym("p", 3 * n + 2 + wind_block_size(wind_template, blend))
+            knots = ph.ocp.knots
+            p = sym.sym("p", 3 * n + 2 + wind_block_size(wind_template, knots))
             Fn, Fe, fz = (piecewise_lagrange(s, p[i * n:(i + 1) * n], ss, groups) for i in range(3))
             t0, tf = p[3 * n], p[3 * n + 1]
             lat, lon, h, vn, ve, vu = y[0], y[1], y[2], y[3], y[4], y[5]
-            wind = phase_wind(wind_template, blend, lat, lon, t0 + tf * s, h, p[3 * n + 2:])
+            wind = phase_wind(wind_template, knots, lat, lon, t0 + tf * s, h, p[3 * n + 2:])
             R = geodesy.EARTH_RADIUS_M + h
             rho = density_expression(h)
             T = ca.sqrt(Fn ** 2 + Fe ** 2 + fz ** 2)
@@ -678,22 +704,24 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         yardstick = fly_great_circle(mission, wind, config, "fixed")
         to_nlp = lambda f: planner._nlp_wind(f, mission, yardstick)  # noqa: E731
     template = to_nlp(wind)
-    key = ("full", mode, speed, template.structure_key(), config.planner, max_wall_time_s)
     cache = planner.__dict__.setdefault("_mission_nlps", {})
-    nlp = cache.get(key)
-    if nlp is None:
-        nlp = cache[key] = MissionNlp(mode, speed, template, config, max_wall_time_s)
     V_ref = mission.airspeed_mps or config.aircraft.cruise_airspeed_mps
     best = None
     for band in candidates:
         h_c = band[0] if band[0] == band[1] else config.aircraft.cruise_altitude_m
         h_c = min(max(h_c, band[0]), band[1])
-        w_pad_o, w_cruise, w_pad_d = (levelled.at_altitude(h) for h in (h_o, h_c, h_d))
-        base = {id(f): to_nlp(f) for f in (w_pad_o, w_cruise, w_pad_d)}     # what the NLP sees
-        per_phase = lambda m: [m(w_pad_o), m(w_pad_o), HeightBlend(m(w_pad_o), m(w_cruise), h_o, h_c),  # noqa: E731
-                               m(w_cruise), HeightBlend(m(w_pad_d), m(w_cruise), h_d, h_c), m(w_pad_d), m(w_pad_d)]
-        fields = per_phase(lambda f: f)
-        winds = per_phase(lambda f: base[id(f)])
+        # the climb and the descent fly the field through every level between their pad and the cruise
+        climb_z, desc_z = (blend_heights(levelled.levels_m, h, h_c) for h in (h_o, h_d))
+        at = {z: levelled.at_altitude(z) for z in {*climb_z, *desc_z}}
+        base = {z: to_nlp(f) for z, f in at.items()}                       # what the NLP sees
+        per_phase = lambda F: [F[h_o], F[h_o], HeightBlend(tuple(F[z] for z in climb_z), climb_z), F[h_c],  # noqa: E731
+                               HeightBlend(tuple(F[z] for z in desc_z), desc_z), F[h_d], F[h_d]]
+        fields, winds = per_phase(at), per_phase(base)
+        knots = (len(climb_z), len(desc_z))
+        key = ("full", mode, speed, template.structure_key(), config.planner, max_wall_time_s, knots)
+        nlp = cache.get(key)
+        if nlp is None:
+            nlp = cache[key] = MissionNlp(mode, speed, template, config, max_wall_time_s, knots)
         w0, t_refs = nlp.guess(mission, h_o, h_d, h_c, V_ref, fields)
         warm = None
         if warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
@@ -710,9 +738,11 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         else:
             raw = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref)
         raw["winds"], raw["nlp_winds"] = fields, winds
+        raw["nlp"], raw["key"] = nlp, key
         raw["energy_J"] = raw["objective"] * P_REF_W * float(np.sum(t_refs))   # incl. the DURATION_PULL term
         if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
             best = raw
+    nlp, key = best.pop("nlp"), best["key"]
     result = _assemble(planner, nlp, best, mission, wind, mode, speed, key, h_o, h_d, battery_cfg, t_start)
     if best["status"] == "OK" and result.status != "RESIM_MISS":
         # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
@@ -754,11 +784,11 @@ def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, batt
             # the original field where the mission goes, in pure SX (a 201 x 201 grid through CasADi's MX
             # bspline made the re-simulation 14.6 s), as the cruise profile does
             t_s = traj.t_s
-            leaves = [g for f in flown for g in ((f.lo, f.hi) if isinstance(f, HeightBlend) else (f,))]
+            leaves = [g for f in flown for g in (f.fields if isinstance(f, HeightBlend) else (f,))]
             crops = {id(f): grid_crop(f, traj.lat_rad, traj.lon_rad, float(t_s[0]), float(t_s[-1])) for f in leaves}
             if all(c is not None for c in crops.values()):
-                flown = [HeightBlend(crops[id(f.lo)], crops[id(f.hi)], f.h_lo_m, f.h_hi_m) if isinstance(f, HeightBlend)
-                         else crops[id(f)] for f in flown]
+                flown = [f.replace_fields(lambda g: crops[id(g)]) if isinstance(f, HeightBlend) else crops[id(f)]
+                         for f in flown]
                 template = flown[CRUISE]
         rk = (key, template.structure_key())
         if rk not in res:

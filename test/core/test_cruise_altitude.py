@@ -81,8 +81,10 @@ def test_the_climb_and_descent_fly_the_wind_between_the_pads_and_the_cruise_leve
     # a two-level grid: calm at 1000 ft, 15 m/s toward the south at 3000 ft; GridWind is linear in height
     # between its levels and held below the lowest, so the cruise at 1600 ft (487.68 m) sees
     # -15 (487.68 - 304.8) / (914.4 - 304.8) = -4.5 m/s north and the pads (0 m) calm. The climbing transition
-    # and the descent see the wind linear in height between the pad's and the cruise's (full mission's
-    # HeightBlend): at height h, -4.5 h / 487.68 - computed here from the grid's definition.
+    # and the descent fly the grid's own profile (the full mission's HeightBlend has a knot at the 1000 ft
+    # level): calm up to 304.8 m, then -15 (h - 304.8) / 609.6 - computed here from the grid's definition.
+    # (With the pad's and the cruise's fields alone it was the straight line -4.5 h / 487.68, 2.8 m/s
+    # off at 1000 ft.)
     lat, lon = np.linspace(39.9, 41.0, 12), np.linspace(-74.6, -73.7, 10)
     wn = np.stack([np.zeros((12, 10)), np.full((12, 10), -15.0)])
     grid = GridWind(lat, lon, wn, np.zeros_like(wn), levels_m=[LOW, HIGH], name="two-level grid")
@@ -94,8 +96,29 @@ def test_the_climb_and_descent_fly_the_wind_between_the_pads_and_the_cruise_leve
     w_cruise = -15.0 * (487.68 - LOW) / (HIGH - LOW)
     for name in ("transition_climb", "descent"):
         k = tr.phase_index == PHASES.index(name)
-        expected = w_cruise * np.clip(tr.altitude_m[k] / 487.68, 0.0, 1.0)
+        expected = -15.0 * np.clip((tr.altitude_m[k] - LOW) / (HIGH - LOW), 0.0, 1.0)
         assert np.allclose(tr.wind_north_mps[k], expected, atol=1e-9), name
         assert np.ptp(tr.wind_north_mps[k]) > 3.0            # it varies along the climb (the check can fail)
     k = tr.phase_index == PHASES.index("cruise")
     assert np.allclose(tr.wind_north_mps[k], w_cruise, atol=1e-9)
+
+
+def test_a_low_level_jet_between_the_pad_and_the_cruise_is_flown_through(planner):
+    # calm at 100 m and at the cruise (487.68 m), 12 m/s toward the east at 250 m: a straight line between the
+    # pad's and the cruise's field would be calm all the way; the climb and the descent must see the jet, with
+    # the grid's own profile (linear between levels, held below the lowest) - computed here from its definition
+    lat, lon = np.linspace(39.9, 41.0, 12), np.linspace(-74.6, -73.7, 10)
+    levels = np.array([100.0, 250.0, 487.68])
+    we = np.stack([np.zeros((12, 10)), np.full((12, 10), 12.0), np.zeros((12, 10))])
+    grid = GridWind(lat, lon, np.zeros_like(we), we, levels_m=levels, name="low-level jet")
+    r = planner.plan(Mission.from_degrees(KEWR, SOUTH), grid, "wind_optimal", "fixed", profile="full")
+    assert r.ok, r.message
+    from evtol_wind_planner.phases import PHASES
+
+    tr = r.trajectory
+    for name in ("transition_climb", "descent"):
+        k = tr.phase_index == PHASES.index(name)
+        expected = np.interp(tr.altitude_m[k], levels, [0.0, 12.0, 0.0])
+        assert np.allclose(tr.wind_east_mps[k], expected, atol=1e-9), name
+        assert tr.wind_east_mps[k].max() > 6.0, name            # the climb passes through the jet
+    assert np.allclose(tr.wind_east_mps[tr.phase_index == PHASES.index("cruise")], 0.0, atol=1e-9)
