@@ -32,7 +32,7 @@ checks:
   outside_forecast: warn            # a flight departing/arriving outside a multi-epoch forecast's time span:
                                     #   warn (wind held at the first/last epoch; report WARN) | error (WIND_COVERAGE)
 model:
-  include_wind_rate_terms: false    # eqs. 1-2 dW/dt terms; the paper sets them to zero (Section III.B)
+  include_wind_rate_terms: false    # eqs. 1-2 dW/dt terms (cruise and full profiles); the paper sets them to zero (Section III.B)
 airspace:                           # keep-out zones (evtol_wind_planner/airspace.py, README "Airspace")
   margin_m: 100.0                   # NLP: collocation points stay this far outside every zone (covers the path between them)
   smoothing_m: 20.0                 # polygon rows: log-sum-exp length; adds at most smoothing ln 3 (22 m) to the margin

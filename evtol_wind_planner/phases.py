@@ -32,13 +32,15 @@ solved with the wind of :meth:`WindField.at_altitude` and the cheapest mission w
 Wind per phase: the pad phases see ``wind.at_altitude(pad elevation)``, the cruise
 ``wind.at_altitude(cruise altitude)``, the climbing transition and the descent the field piecewise linear in
 height through the pad's height, every level of the field in between and the cruise altitude
-(:class:`HeightBlend`; the field's own definition between its levels). The dW/dt terms of eqs. 1-2 are not modelled here
-(``model.include_wind_rate_terms`` is ignored by the full profile; the paper sets them to zero).
+(:class:`HeightBlend`; the field's own definition between its levels). With ``model.include_wind_rate_terms``
+the rotors accelerate the ground velocity v + W: F = m (a + dW/dt) + D v / |v| + m g e_up, dW/dt the wind's
+total rate along the flight (in time, lat, lon and, in a blend, height) - the eqs. 1-2 terms the cruise
+profile has; off by default, as the paper sets them to zero.
 
 Re-simulation (:class:`MissionResimulator`): the rotor force (north, east, up) rebuilt from the reported T,
 theta, phi and heading is interpolated per phase and Newton's law for the air-relative velocity in Cartesian
-north/east/up components, m dv/dt = F - D - m g e_up, is integrated by CVODES with the positions and the
-energy; the 3-D miss at the destination pad and the energy difference are checked against the same
+north/east/up components, m dv/dt = F - D - m g e_up (- m dW/dt with the wind-rate terms), is integrated
+by CVODES with the positions and the energy; the 3-D miss at the destination pad and the energy difference are checked against the same
 tolerances as the cruise.
 
 Gridded winds: the NLP sees the cruise's route window (:mod:`evtol_wind_planner.wind_window`) at each
@@ -132,18 +134,30 @@ def wind_block_size(template: WindField, knots: int) -> int:
 
 
 def phase_wind(template: WindField, knots: int, lat, lon, t, h, pw):
-    """(w_N, w_E) of a phase at (lat, lon, t) and height h (CasADi): the template's field with the block
-    ``pw``; a blended phase's block (``knots`` > 0) is a :class:`HeightBlend`'s parameter vector."""
+    """The wind of a phase at (lat, lon, t) and height h (CasADi), from the template's field with the block
+    ``pw`` (a blended phase's block, ``knots`` > 0, is a :class:`HeightBlend`'s parameter vector):
+    ``(w, dw_dh)`` - ``w`` as :attr:`WindField.function` gives it (W_N, W_E and their partial derivatives
+    in lat, lon, t) and ``dw_dh`` (dW_N/dh, dW_E/dh; m/s per m), zero outside a blend's knots."""
     if not knots:
-        return template.function(lat, lon, t, pw)
+        return template.function(lat, lon, t, pw), ca.DM.zeros(2)
     n = len(template.parameter_vector())
     f = [template.function(lat, lon, t, pw[j * n:(j + 1) * n]) for j in range(knots)]
     z = pw[knots * n:]
-    out = f[0]
+    out, dh = f[0], ca.DM.zeros(2)
     for j in range(knots - 1):        # each segment adds its change, ramped in over its height interval
-        lam = ca.fmin(ca.fmax((h - z[j]) / ca.fmax(z[j + 1] - z[j], 1e-3), 0.0), 1.0)
+        span = ca.fmax(z[j + 1] - z[j], 1e-3)
+        lam = ca.fmin(ca.fmax((h - z[j]) / span, 0.0), 1.0)
         out = out + lam * (f[j + 1] - f[j])
-    return out
+        dh = dh + ca.if_else(ca.logic_and(h > z[j], h < z[j + 1]), 1.0 / span, 0.0) * (f[j + 1][:2] - f[j][:2])
+    return out, dh
+
+
+def wind_rate_mps2(wind, dw_dh, lat_dot, lon_dot, climb_rate_mps):
+    """(dW_N/dt, dW_E/dt): the wind's total rate of change along the flight (m/s^2; the eqs. 1-2 terms),
+    from :func:`phase_wind`'s partials and the ground track's rates (lat, lon in rad/s, height in m/s)."""
+    rates = ca.vertcat(lat_dot, lon_dot, 1.0)
+    return (ca.dot(wind[2:5], rates) + dw_dh[0] * climb_rate_mps,
+            ca.dot(wind[5:8], rates) + dw_dh[1] * climb_rate_mps)
 
 
 class PhaseOcp:
@@ -208,15 +222,20 @@ class PhaseOcp:
         an, ae, az = ACCEL_REF_MPS2 * u[0], ACCEL_REF_MPS2 * u[1], ACCEL_REF_MPS2 * u[2]
         tf = t_ref * z
         t = p[P["t0"]] + tf * s
-        wind = phase_wind(self.wind_template, self.knots, lat, lon, t, h, p[len(P):])
+        wind, dw_dh = phase_wind(self.wind_template, self.knots, lat, lon, t, h, p[len(P):])
         wn, we = wind[0], wind[1]
         vn, ve = van + wn, vae + we
         R = geodesy.EARTH_RADIUS_M + h
         lat_dot, lon_dot = vn / R, ve / (R * ca.cos(lat))                       # eqs. 3-4 at altitude h
         rho = density_expression(h)
         floor = fm.airspeed_floor_mps
-        terms, (Fn, Fe, Fu) = force_power_W(van, vae, vz, an, ae, az, rho, ac, CASADI, airspeed_floor_mps=floor,
-                                             steps=NLP_FLIGHT_NEWTON_STEPS)
+        # the ground velocity is v + W: the rotors accelerate it by a + dW/dt (model.include_wind_rate_terms,
+        # as eqs. 1-2 in the cruise profile; the paper sets the terms to zero)
+        dwn = dwe = 0.0
+        if self.config.planner.model.include_wind_rate_terms:
+            dwn, dwe = wind_rate_mps2(wind, dw_dh, lat_dot, lon_dot, vz)
+        terms, (Fn, Fe, Fu) = force_power_W(van, vae, vz, an + dwn, ae + dwe, az, rho, ac, CASADI,
+                                             airspeed_floor_mps=floor, steps=NLP_FLIGHT_NEWTON_STEPS)
         power_W = terms.total_W
         dx = ca.vertcat(tf * lat_dot / L, tf * lon_dot * ca.cos(lat_o) / L, tf * an / V_ref, tf * ae / V_ref,
                         tf * vz / H_REF_M, tf * az / VZ_REF_MPS)
@@ -599,8 +618,12 @@ class MissionResimulator:
             Fn, Fe, fz = (piecewise_lagrange(s, p[i * n:(i + 1) * n], ss, groups) for i in range(3))
             t0, tf = p[3 * n], p[3 * n + 1]
             lat, lon, h, vn, ve, vu = y[0], y[1], y[2], y[3], y[4], y[5]
-            wind = phase_wind(wind_template, knots, lat, lon, t0 + tf * s, h, p[3 * n + 2:])
+            wind, dw_dh = phase_wind(wind_template, knots, lat, lon, t0 + tf * s, h, p[3 * n + 2:])
             R = geodesy.EARTH_RADIUS_M + h
+            lat_dot, lon_dot = (vn + wind[0]) / R, (ve + wind[1]) / (R * ca.cos(lat))
+            dwn = dwe = 0.0
+            if config.planner.model.include_wind_rate_terms:    # the air velocity changes by a - dW/dt
+                dwn, dwe = wind_rate_mps2(wind, dw_dh, lat_dot, lon_dot, vu)
             rho = density_expression(h)
             T = ca.sqrt(Fn ** 2 + Fe ** 2 + fz ** 2)
             v = ca.sqrt(vn ** 2 + ve ** 2 + vu ** 2 + config.planner.full_mission.airspeed_floor_mps ** 2)
@@ -608,9 +631,8 @@ class MissionResimulator:
             m, g = ac.mass_kg, STANDARD_GRAVITY_MPS2
             Pw = power_terms(v, T, (Fn * vn + Fe * ve + fz * vu) / (T * v), rho, ac, CASADI,
                              FLIGHT_NEWTON_STEPS).total_W
-            ode = tf * ca.vertcat((vn + wind[0]) / R, (ve + wind[1]) / (R * ca.cos(lat)), vu,
-                                  (Fn - d_over_v * vn) / m, (Fe - d_over_v * ve) / m, (fz - d_over_v * vu) / m - g,
-                                  Pw / 1e6)
+            ode = tf * ca.vertcat(lat_dot, lon_dot, vu, (Fn - d_over_v * vn) / m - dwn, (Fe - d_over_v * ve) / m - dwe,
+                                  (fz - d_over_v * vu) / m - g, Pw / 1e6)
             edges = [float(ss[gr[-1]]) for gr in groups]
             chk = config.planner.checks
             self.integrators.append(ca.integrator(

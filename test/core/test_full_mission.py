@@ -273,3 +273,49 @@ def test_fixed_speed_caps_the_transitions_at_V_ref_into_a_headwind(planner):
     # gets energy back (P >= 0), so the phases other than the cruise cost at least m g h
     rest = sum(p["energy_MJ"] for p in s["phases"] if p["name"] != "cruise")
     assert rest >= 2940.0 * G * 487.68 / 1e6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rate_terms", [False, True])
+def test_wind_rate_terms_in_the_full_mission(planner, rate_terms):
+    # model.include_wind_rate_terms: the rotors accelerate the ground velocity v + W, so the rotor force is
+    # F = m (a + dW/dt) + D v / |v| + m g e_up. A field whose north wind grows by ~10 m/s over the route
+    # (W_N = b_N (lat - lat_o)): along the flight dW_N/dt = b_N dlat/dt = b_N (v_N + W_N) / (R + h).
+    # Checked at the cruise's samples from the reported force, air velocity and acceleration, with the
+    # drag and the rate written here; off (the default, the paper's), the residual is zero.
+    from evtol_wind_planner.wind import LinearWind
+
+    m = Mission.from_degrees(KEWR, SOUTH)
+    b_N = 10.0 / (m.origin_lat - m.destination_lat)
+    field = LinearWind(-b_N * m.origin_lat, b_N, 0.0, 0.0, 0.0, 0.0, name="north gradient")
+    cfg = planner.config
+    p = planner if not rate_terms else Planner(cfg.with_planner(
+        model=dataclasses.replace(cfg.planner.model, include_wind_rate_terms=True)))
+    r = p.plan(m, field, "wind_optimal", "fixed", profile="full")
+    assert r.ok, r.message
+    # the re-simulation, with the same terms, lands on the pad (measured < 1 m; the check allows 55 m)
+    assert r.summary.resim_miss_m < 5.0 and abs(r.summary.resim_energy_rel) < 3e-4     # measured 6e-5
+    o = r.details["phase_outputs"][PHASES.index("cruise")]
+    rho = np.array([_isa_rho(h) for h in o["h"]])
+    floor = cfg.planner.full_mission.airspeed_floor_mps
+    speed = np.sqrt(o["van"] ** 2 + o["vae"] ** 2 + o["vz"] ** 2 + floor ** 2)
+    drag_n = 1.1984 * 0.5 * rho * speed * o["van"]
+    residual = o["Fn"] - 2940.0 * o["an"] - drag_n
+    lat_dot = (o["van"] + o["wn"]) / (6371008.8 + o["h"])
+    expected = 2940.0 * b_N * lat_dot if rate_terms else 0.0 * lat_dot
+    assert np.all(np.abs(expected) > 20.0) if rate_terms else True      # ~26 N: 1.5 % of the drag
+    # the ISA density here vs the model's: ~1e-6 relative of a 1800 N drag
+    assert np.allclose(residual, expected, atol=0.05), np.max(np.abs(residual - expected))
+    if rate_terms:
+        # the same terms in the cruise profile (eqs. 1-2 in heading/airspeed form, ocp.py) move NY's headwind
+        # route by the same fraction: measured -0.191 % (full mission) and -0.195 % (cruise only)
+        from evtol_wind_planner.paper import ROUTES
+        from evtol_wind_planner.wind import paper_wind
+
+        rt = next(x for x in ROUTES if x.case == "ny" and x.scenario == "headwind")
+        mm, ny = Mission.from_degrees(rt.origin_deg, rt.destination_deg), paper_wind(rt.wind)
+        change = {prof: p.plan(mm, ny, "wind_optimal", "fixed", profile=prof).summary.energy_MJ
+                  / planner.plan(mm, ny, "wind_optimal", "fixed", profile=prof).summary.energy_MJ - 1
+                  for prof in ("full", "cruise")}
+        assert change["cruise"] < -1e-3
+        assert change["full"] == pytest.approx(change["cruise"], rel=0.05)
