@@ -82,9 +82,14 @@ full_mission:                       # profile: full (phases.py); the paper plans
   hover_segments: 2                 # mesh intervals per phase (Hermite-Simpson)
   vertical_segments: 6
   transition_segments: 24
-  warm_from_last: false             # true: start every plan from the last solution of the same NLP (any mission);
-                                    #   5 instead of ~40 iterations, but the result then depends on the history
-                                    #   (measured up to 9e-5 of the energy either way: other local optima)
+  warm_from_last: false             # true: start a plan from the last solution of the same NLP if it is near:
+                                    #   5-20 instead of ~50 iterations, but the result then depends on the history
+                                    #   (measured up to 2e-5 of the energy either way: other local optima)
+  warm_from_last_max_shift_m: 5000.0          # near: both end points moved by at most this, and the wind at the
+  warm_from_last_max_wind_change_mps: 2.0     #   origin, midpoint and destination by at most this. Measured on
+                                    #   the KEWR route: shifts of 2-20 km took 3-18 iterations (cold 38-62); a
+                                    #   wind 10-20 m/s different 59-245 (cold 34-97), 1 m/s 12 (52); from another
+                                    #   of the paper's routes up to 500, with optima 2-10 % dearer
   monotone_altitude: true           # the climbing transition never descends and the descent never climbs (a
                                     #   departure/arrival profile). Without it the optimum on the paper's
                                     #   tailwind routes and Table 7's climbs to ~150 m, dives ~100 m to gain

@@ -241,6 +241,8 @@ class FullMissionConfig:
     vertical_segments: int = _spec(lambda v: 1 <= v <= 200, "an integer in [1, 200]", default=6)
     transition_segments: int = _spec(lambda v: 2 <= v <= 400, "an integer in [2, 400]", default=24)
     warm_from_last: bool = False
+    warm_from_last_max_shift_m: float = _spec(_nonnegative, ">= 0", default=5000.0)
+    warm_from_last_max_wind_change_mps: float = _spec(_nonnegative, ">= 0", default=2.0)
     monotone_altitude: bool = True
     mu_strategy: str = field(default="monotone", metadata={"choices": ("monotone", "adaptive")})
     altitude: str = field(default="fixed", metadata={"choices": ("fixed", "optimal")})

@@ -678,6 +678,20 @@ def _heading_and_trim(d: dict) -> dict:
     return {"V": V, "psi": psi, "omega": omega}
 
 
+def _shift_m(ends, mission) -> float:
+    """The larger distance (m) between the end points ``ends`` (rad: lat_o, lon_o, lat_d, lon_d) and a mission's."""
+    return max(float(geodesy.distance_m(ends[0], ends[1], mission.origin_lat, mission.origin_lon)),
+               float(geodesy.distance_m(ends[2], ends[3], mission.destination_lat, mission.destination_lon)))
+
+
+def _route_wind(mission, field: WindField) -> np.ndarray:
+    """(W_N, W_E) in m/s at the origin, the midpoint and the destination at departure: what
+    full_mission.warm_from_last compares with the last solution's."""
+    lat, lon = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon, mission.destination_lat,
+                                          mission.destination_lon, np.array([0.0, 0.5, 1.0]))
+    return np.asarray(field.wind_mps(lat, lon, mission.departure_time_s), float)
+
+
 def _elevations(mission) -> tuple[float, float]:
     return (float(getattr(mission, "origin_elevation_m", None) or 0.0),
             float(getattr(mission, "destination_elevation_m", None) or 0.0))
@@ -744,21 +758,32 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         nlp = cache.get(key)
         if nlp is None:
             nlp = cache[key] = MissionNlp(mode, speed, template, config, max_wall_time_s, knots)
-        w0, t_refs = nlp.guess(mission, h_o, h_d, h_c, V_ref, fields)
-        warm = None
+        w0, t_refs0 = nlp.guess(mission, h_o, h_d, h_c, V_ref, fields)
+        warm, start = None, "cold"
         if warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
-            warm = warm_start.details["raw"]
+            warm, start = warm_start.details["raw"], "warm_start"
         elif fm.warm_from_last and len(candidates) == 1:
-            # the last solution of this NLP, for any mission (full_mission.warm_from_last; see planner.yaml)
-            warm = planner.__dict__.setdefault("_mission_last", {}).get(key)
-        if warm is not None:
-            t_refs = warm["p"][len(P):len(P) + len(PHASES)]
+            # the last solution of this NLP, if its mission's end points are near this one's
+            # (full_mission.warm_from_last; see planner.yaml)
+            last = planner.__dict__.setdefault("_mission_last", {}).get(key)
+            if (last is not None and _shift_m(last["ends"], mission) <= fm.warm_from_last_max_shift_m
+                    and np.max(np.abs(last["route_wind"] - _route_wind(mission, fields[CRUISE])))
+                    <= fm.warm_from_last_max_wind_change_mps):
+                warm, start = last, "warm_from_last"
+        t_refs = t_refs0 if warm is None else warm["p"][len(P):len(P) + len(PHASES)]
         p = nlp.parameters(mission, winds, t_refs, V_ref)
         lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs)
         if warm is not None:
             raw = nlp.solve(p, warm["w"], lbx, ubx, warm["lam_x"], warm["lam_g"], V_ref=V_ref)
+            if raw["status"] != "OK":      # a start from another problem that failed: the cold start decides
+                p = nlp.parameters(mission, winds, t_refs0, V_ref)
+                lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs0)
+                raw, start, t_refs = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref), start + ", failed; cold", t_refs0
         else:
             raw = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref)
+        raw["start"] = start
+        raw["ends"] = (mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon)
+        raw["route_wind"] = _route_wind(mission, fields[CRUISE])
         raw["winds"], raw["nlp_winds"] = fields, winds
         raw["nlp"], raw["key"] = nlp, key
         raw["energy_J"] = raw["objective"] * P_REF_W * float(np.sum(t_refs))   # incl. the DURATION_PULL term
@@ -843,6 +868,7 @@ def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, batt
                        "phases": phases}
     details = {"raw": raw, "structure": key, "mission_summary": mission_summary, "phase_outputs": outs,
                "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw["ipopt_status"],
+               "start": raw["start"],
                "build_time_s": nlp.build_time_s}
     result = PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
                         summary=summary, trajectory=traj, request_id=mission.request_id,

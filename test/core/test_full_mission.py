@@ -184,6 +184,19 @@ def test_warm_from_last_starts_the_next_route_from_the_previous_solution(planner
     # calm air: the same optimum to IPOPT's tolerance (tol 1e-9; measured 1.7e-9 with the adaptive warm start,
     # 6e-12 with the monotone one)
     assert b.summary.energy_MJ == pytest.approx(b_cold.summary.energy_MJ, rel=1e-8)
+    assert (a.details["start"], b.details["start"]) == ("cold", "warm_from_last")
+    # end points ~1 km from the last ones start warm; a route elsewhere (here 30 nm east of the last) starts
+    # cold - from another of the paper's routes a warm start took up to 500 iterations and found optima 2-10 %
+    # dearer (measured; full_mission.warm_from_last_max_shift_m)
+    east = Mission.from_degrees((40.195, -73.5), (40.195, -72.85))
+    c = warm.plan(east, calm(), "wind_optimal", "fixed", profile="full")
+    c_cold = planner.plan(east, calm(), "wind_optimal", "fixed", profile="full")
+    assert c.details["start"] == "cold" and c.summary.energy_MJ == c_cold.summary.energy_MJ
+    # and so does the same route in a wind 5 m/s different (a 10 m/s change took 94-245 iterations warm)
+    from evtol_wind_planner.wind import uniform
+
+    d = warm.plan(east, uniform(5.0, 0.0), "wind_optimal", "fixed", profile="full")
+    assert d.details["start"] == "cold"
 
 
 @pytest.mark.slow
