@@ -155,40 +155,15 @@ class CruiseOcp:
         if self.spec.mode == "great_circle":
             g += list(great_circle_rows(lat, lon, vn, ve, p, V_ref, q["lim"].min_along_track_speed_mps))
         if self.n_zone:
-            g += self._zone_rows(self._position(lat, lon), p)
+            g += self._zone_rows(earth_centred(lat, lon), p)
         outputs = ca.vertcat(lat, lon, V, psi, omega, wn, we, trim.thrust_N, trim.pitch_rad, trim.roll_rad,
                              terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), outputs
 
-    @staticmethod
-    def _position(lat, lon):
-        """Earth-centred unit vector of a point (CasADi)."""
-        return ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))
-
     def _zone_rows(self, pos, p):
-        """One row >= 0 per zone slot at Earth-centred position ``pos`` (module docstring of
-        evtol_wind_planner.airspace), scaled by the route length: circles R^2 |pos - c|^2 - b (exact chord
-        form), convex polygon pieces the log-sum-exp of their signed edge distances (m)."""
-        pz = p[NP_MISSION + self.n_wind:]
-        R = self.R
-        route = R * p[P["L"]]
-        ell = self.config.planner.airspace.smoothing_m
-        rows = []
-        for k in range(self.n_circle_slots):
-            b = pz[k * CIRCLE_PARAMS: (k + 1) * CIRCLE_PARAMS]
-            d = pos - b[0:3]
-            rows.append(b[4] * (R ** 2 * ca.dot(d, d) - b[3]) / route ** 2 + (1 - b[4]))
-        base = self.n_circle_slots * CIRCLE_PARAMS
-        E = PIECE_EDGES
-        for k in range(self.n_piece_slots):
-            b = pz[base + k * PIECE_PARAMS: base + (k + 1) * PIECE_PARAMS]
-            e = [R * ca.dot(b[3 * i: 3 * i + 3], pos) - b[3 * E + i] for i in range(E)]
-            top = e[0]
-            for ei in e[1:]:
-                top = ca.fmax(top, ei)   # shift for a stable log-sum-exp (its value and derivatives are smooth)
-            lse = top + ell * ca.log(sum(ca.exp((ei - top) / ell) for ei in e))
-            rows.append(lse / route)
-        return rows
+        """One row >= 0 per zone slot at Earth-centred position ``pos`` (:func:`zone_rows`)."""
+        return zone_rows(pos, p[NP_MISSION + self.n_wind:], self.R, self.R * p[P["L"]],
+                         self.config.planner.airspace.smoothing_m, self.n_circle_slots, self.n_piece_slots)
 
     OUTPUT_NAMES = ("lat", "lon", "V", "psi", "omega", "wn", "we", "thrust", "pitch", "roll",
                     "p_induced", "p_parasite", "p_profile", "t")
@@ -249,3 +224,32 @@ class CruiseOcp:
         L = mission.central_angle_rad()
         return (np.asarray(lat) - mission.origin_lat) / L, \
             geodesy.wrap_pi(np.asarray(lon) - mission.origin_lon) * np.cos(mission.origin_lat) / L
+
+
+def zone_rows(pos, pz, R: float, route_m, smoothing_m: float, n_circle_slots: int, n_piece_slots: int) -> list:
+    """One row >= 0 per zone slot at Earth-centred unit position ``pos`` (module docstring of
+    evtol_wind_planner.airspace; ``pz`` the slots' parameters, MissionAirspace.nlp_parameters), scaled by the
+    route length: circles R^2 |pos - c|^2 - b (exact chord form), convex polygon pieces the log-sum-exp of
+    their signed edge distances (m). R: the sphere's radius (m; Earth's plus the cruise altitude)."""
+    ell = smoothing_m
+    rows = []
+    for k in range(n_circle_slots):
+        b = pz[k * CIRCLE_PARAMS: (k + 1) * CIRCLE_PARAMS]
+        d = pos - b[0:3]
+        rows.append(b[4] * (R ** 2 * ca.dot(d, d) - b[3]) / route_m ** 2 + (1 - b[4]))
+    base = n_circle_slots * CIRCLE_PARAMS
+    E = PIECE_EDGES
+    for k in range(n_piece_slots):
+        b = pz[base + k * PIECE_PARAMS: base + (k + 1) * PIECE_PARAMS]
+        e = [R * ca.dot(b[3 * i: 3 * i + 3], pos) - b[3 * E + i] for i in range(E)]
+        top = e[0]
+        for ei in e[1:]:
+            top = ca.fmax(top, ei)   # shift for a stable log-sum-exp (its value and derivatives are smooth)
+        lse = top + ell * ca.log(sum(ca.exp((ei - top) / ell) for ei in e))
+        rows.append(lse / route_m)
+    return rows
+
+
+def earth_centred(lat, lon):
+    """Earth-centred unit vector of a point (CasADi)."""
+    return ca.vertcat(ca.cos(lat) * ca.cos(lon), ca.cos(lat) * ca.sin(lon), ca.sin(lat))

@@ -63,7 +63,8 @@ from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression
 from .baseline import fly_great_circle
 from .battery import apply as apply_battery
 from .config import Config
-from .ocp import ACCEL_REF_MPS2, P, P_REF_W, CruiseOcp, great_circle_rows
+from .airspace import CIRCLE_PARAMS, PIECE_PARAMS, MissionAirspace
+from .ocp import ACCEL_REF_MPS2, P, P_REF_W, CruiseOcp, earth_centred, great_circle_rows, zone_rows
 from .power import (CASADI, FLIGHT_NEWTON_STEPS, NLP_FLIGHT_NEWTON_STEPS, force_power_W, heading_frame_trim,
                     hover_induced_velocity_mps, power_terms, trim_force_N, vrs_descent_margin_mps)
 from .result import PlanResult, Summary, Trajectory, track_length_m
@@ -77,6 +78,8 @@ PHASES = ("takeoff_hover", "vertical_climb", "transition_climb", "cruise", "desc
           "landing_hover")
 PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_hover")
 CRUISE = PHASES.index("cruise")
+ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone rows (the others hover or climb
+#   vertically over a pad)
 BLEND_PHASES = ("transition_climb", "descent")   # their wind: linear in height between pad and cruise (HeightBlend)
 H_REF_M = 1000.0      # altitude scale: x[4] = h / H_REF
 VZ_REF_MPS = 5.0      # vertical-speed scale
@@ -165,13 +168,19 @@ class PhaseOcp:
 
     nx, nu = NX, NU
 
-    def __init__(self, name: str, mode: str, speed: str, wind: WindField, config: Config, knots: int = 0):
+    def __init__(self, name: str, mode: str, speed: str, wind: WindField, config: Config, knots: int = 0,
+                 zone_slots: tuple[int, int] = (0, 0)):
         self.name, self.speed = name, speed
         self.config = config
         self.wind_template = wind
         self.knots = knots if name in BLEND_PHASES else 0      # a HeightBlend's knots (climb and descent)
         self.n_wind = wind_block_size(wind, self.knots)
-        self.np = len(P) + self.n_wind
+        # keep-out zone slots (airspace.MissionAirspace.nlp_parameters) after the wind block, in the phases that
+        # fly over the ground; every phase's p carries the block (one layout), the pad phases have no rows
+        self.zone_slots = tuple(zone_slots)
+        self.n_zone = zone_slots[0] * CIRCLE_PARAMS + zone_slots[1] * PIECE_PARAMS
+        self.zone_rows = self.n_zone > 0 and name in ZONE_PHASES
+        self.np = len(P) + self.n_wind + self.n_zone
         self.great_circle = mode == "great_circle" and name not in PAD_PHASES
         self.along_track = mode == "great_circle" and name == "cruise"
         lim = config.planner.limits
@@ -210,6 +219,11 @@ class PhaseOcp:
             lbg.append(0.0)
             ubg.append(np.inf)
             node.append(False)
+        if self.zone_rows:             # outside every zone slot: each row >= 0
+            n = sum(self.zone_slots)
+            lbg += [0.0] * n
+            ubg += [np.inf] * n
+            node += [False] * n
         self.path_lbg, self.path_ubg = np.array(lbg), np.array(ubg)
         self.path_node_only = np.array(node)
 
@@ -222,7 +236,7 @@ class PhaseOcp:
         an, ae, az = ACCEL_REF_MPS2 * u[0], ACCEL_REF_MPS2 * u[1], ACCEL_REF_MPS2 * u[2]
         tf = t_ref * z
         t = p[P["t0"]] + tf * s
-        wind, dw_dh = phase_wind(self.wind_template, self.knots, lat, lon, t, h, p[len(P):])
+        wind, dw_dh = phase_wind(self.wind_template, self.knots, lat, lon, t, h, p[len(P):len(P) + self.n_wind])
         wn, we = wind[0], wind[1]
         vn, ve = van + wn, vae + we
         R = geodesy.EARTH_RADIUS_M + h
@@ -269,6 +283,11 @@ class PhaseOcp:
             g.append(cross_track)
             if self.along_track:
                 g.append(along_track)
+        if self.zone_rows:
+            # the zones' sphere is the frame's (Earth + the cruise altitude), as in the cruise profile
+            R_zone = geodesy.EARTH_RADIUS_M + self.config.aircraft.cruise_altitude_m
+            g += zone_rows(earth_centred(lat, lon), p[len(P) + self.n_wind:], R_zone, R_zone * L,
+                           self.config.planner.airspace.smoothing_m, *self.zone_slots)
         out = ca.vertcat(lat, lon, van, vae, h, vz, an, ae, az, wn, we, Fn, Fe, Fu,
                          terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), out
@@ -291,8 +310,9 @@ class MissionNlp:
     """The multiphase NLP for one (mode, speed, wind structure), built once."""
 
     def __init__(self, mode: str, speed: str, wind: WindField, config: Config, max_wall_time_s: float | None = None,
-                 knots: tuple[int, int] = (2, 2)):
-        """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`."""
+                 knots: tuple[int, int] = (2, 2), zone_slots: tuple[int, int] = (0, 0)):
+        """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`; ``zone_slots``:
+        keep-out zone slots (circles, polygon pieces) in the transitions and the cruise."""
         self.mode, self.speed, self.config = mode, speed, config
         fm = config.planner.full_mission
         segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
@@ -303,7 +323,8 @@ class MissionNlp:
         self.phases: list[PhaseLayout] = []
         off = 0
         for name in PHASES:
-            ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1])
+            ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1],
+                           zone_slots)
             # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
             clus = config.planner.transcription.end_clustering if name == "cruise" and speed == "free" else 0.0
             scheme = HermiteSimpson(segs[name], clus)
@@ -318,7 +339,9 @@ class MissionNlp:
         sizes = [ph.ocp.n_wind for ph in self.phases]
         starts = len(P) + K + np.concatenate([[0], np.cumsum(sizes)]).astype(int)
         self.wind_slices = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
-        self.np = int(starts[-1])
+        n_zone = self.phases[0].ocp.n_zone
+        self.zone_slice = slice(int(starts[-1]), int(starts[-1]) + n_zone)     # shared by every phase
+        self.np = int(starts[-1]) + n_zone
         w = ca.SX.sym("w", self.nw)
         p = ca.SX.sym("p", self.np)
         head = p[:len(P)]
@@ -337,7 +360,7 @@ class MissionNlp:
             wk = w[ph.offset:ph.offset + ph.nw]
             pk = ca.vertcat(*[t_start if i == P["t0"] else t_refs[k] if i == P["t_ref"] else head[i]
                               for i in range(len(P))],
-                            p[self.wind_slices[k]])
+                            p[self.wind_slices[k]], p[self.zone_slice])
             F = ca.Function("phase", [ph.tr.w, ph.tr.p], [ph.tr.f, ph.tr.g])
             f, g = F(wk, pk)
             J = J + f * t_refs[k]
@@ -382,9 +405,13 @@ class MissionNlp:
         self.build_time_s = time.perf_counter() - t_build
 
     # -- parameters, bounds, guess --------------------------------------------------------------------
-    def parameters(self, mission, winds: list[WindField], t_refs, V_ref) -> np.ndarray:
+    def parameters(self, mission, winds: list[WindField], t_refs, V_ref, zone_p=None) -> np.ndarray:
+        """``zone_p``: MissionAirspace.nlp_parameters for this NLP's zone slots (None: no slots)."""
         head = CruiseOcp.parameters(None, mission, winds[0], 1.0, V_ref)[:len(P)]
-        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds])
+        zp = np.zeros(0) if zone_p is None else np.asarray(zone_p, float)
+        if zp.size != self.zone_slice.stop - self.zone_slice.start:
+            raise ValueError(f"zone parameters: {zp.size} values for {self.zone_slice.stop - self.zone_slice.start}")
+        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds] + [zp])
 
     def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs):
         lim, fm = self.config.planner.limits, self.config.planner.full_mission
@@ -468,19 +495,21 @@ class MissionNlp:
                 lbx[zi], ubx[zi] = fm.phase_min_s / t_refs[k], top / t_refs[k]
         return lbx, ubx
 
-    def guess(self, mission, h_o, h_d, h_cruise, V_ref, winds: list[WindField]):
+    def guess(self, mission, h_o, h_d, h_cruise, V_ref, winds: list[WindField], path=None):
         """A time-consistent kinematic guess (not feasible; IPOPT repairs it), and each phase's t_ref.
 
         Over the pads the air velocity is minus the wind (the position held); the transitions blend it
         linearly into the cruise's air velocity (V_ref along the crabbed course) - a straight line in the
-        air-velocity plane, never the 180 deg turn through zero airspeed a heading state would need."""
+        air-velocity plane, never the 180 deg turn through zero airspeed a heading state would need.
+        ``path``: (fractions -> (lat, lon) rad, length m) of a way around keep-out zones (the great circle:
+        None); the cruise's air velocity then follows the path's local course."""
         fm, lim = self.config.planner.full_mission, self.config.planner.limits
         h_vc = fm.vertical_climb_height_m
         # the transitions accelerate over ~0.9 of their longest duration: the optimum usually sits at that bound
         # (240 s / 300 s on the calm KEWR route); on the paper's routes the slowest of 16 plans then took 84
         # iterations instead of 162 (at half the acceleration limit), the median unchanged (~46)
         a = min(0.5 * lim.max_acceleration_mps2, V_ref / (0.9 * fm.transition_max_s))
-        route = mission.distance_m(h_cruise)
+        route = mission.distance_m(h_cruise) if path is None else path[1]
         t_acc = V_ref / a
         d_acc = 0.5 * a * t_acc ** 2
         wn, we = winds[CRUISE].wind_mps(mission.origin_lat, mission.origin_lon, mission.departure_time_s)
@@ -498,6 +527,18 @@ class MissionNlp:
             pads.append(np.array([-pn, -pe]))
         crab = -math.asin(max(-0.9, min(0.9, (-float(wn) * math.sin(course) + float(we) * math.cos(course)) / V_ref)))
         v_cruise = V_ref * np.array([math.cos(course + crab), math.sin(course + crab)])
+        if path is None:
+            where = lambda f: geodesy.intermediate_point(mission.origin_lat, mission.origin_lon,  # noqa: E731
+                                                         mission.destination_lat, mission.destination_lon, f)
+            v_along = lambda f: v_cruise + 0 * np.asarray(f)[:, None]  # noqa: E731
+        else:
+            where = path[0]
+
+            def v_along(f):     # V_ref along the path's local course (a centred difference of its samples)
+                f = np.asarray(f, float)
+                a, b = where(np.clip(f - 1e-3, 0, 1)), where(np.clip(f + 1e-3, 0, 1))
+                c = geodesy.initial_course_rad(a[0], a[1], b[0], b[1])
+                return V_ref * np.column_stack([np.cos(c), np.sin(c)])
         pad_o, pad_d = pads
         plan = {  # (duration, s -> fraction of route, s -> air velocity (n, 2), s -> h, vz)
             "takeoff_hover": (fm.hover_min_s, lambda s: 0 * s, lambda s: pad_o + 0 * s[:, None],
@@ -505,13 +546,15 @@ class MissionNlp:
             "vertical_climb": (h_vc / 2.0, lambda s: 0 * s, lambda s: pad_o + 0 * s[:, None],
                                lambda s: h_o + h_vc * s, 2.0),
             "transition_climb": (min(max(t_acc, (h_cruise - h_o - h_vc) / vz_climb), fm.transition_max_s),
-                                 lambda s: d_acc * s ** 2 / route, lambda s: pad_o + (v_cruise - pad_o) * s[:, None],
+                                 lambda s: d_acc * s ** 2 / route,
+                                 lambda s: pad_o + (v_along([d_acc / route])[0] - pad_o) * s[:, None],
                                  lambda s: h_o + h_vc + (h_cruise - h_o - h_vc) * s, vz_climb),
-            "cruise": (d_cruise / vg, lambda s: (d_acc + d_cruise * s) / route, lambda s: v_cruise + 0 * s[:, None],
+            "cruise": (d_cruise / vg, lambda s: (d_acc + d_cruise * s) / route,
+                       lambda s: v_along((d_acc + d_cruise * s) / route),
                        lambda s: h_cruise + 0 * s, 0.0),
             "descent": (min(max(t_acc, (h_cruise - h_d - h_vc) / vz_desc), fm.descent_max_s),
                         lambda s: (d_acc + d_cruise + d_acc * (1 - (1 - s) ** 2)) / route,
-                        lambda s: v_cruise + (pad_d - v_cruise) * s[:, None],
+                        lambda s: v_along([1 - d_acc / route])[0] + (pad_d - v_along([1 - d_acc / route])[0]) * s[:, None],
                         lambda s: h_cruise - (h_cruise - h_d - h_vc) * s, -vz_desc),
             "vertical_descent": (h_vc / 1.0, lambda s: 1 + 0 * s, lambda s: pad_d + 0 * s[:, None],
                                  lambda s: h_d + h_vc * (1 - s), -1.0),
@@ -524,8 +567,7 @@ class MissionNlp:
             dur, frac, v_air, h, vz = plan[ph.name]
             s = ph.scheme.sample_s()
             f = np.clip(frac(s), 0, 1)
-            lat, lon = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon, mission.destination_lat,
-                                                  mission.destination_lon, f)
+            lat, lon = where(f)
             xi_n, xi_e = CruiseOcp.scale_position(mission, lat, lon)
             va = v_air(s)
             X = np.column_stack([xi_n, xi_e, va / V_ref, np.asarray(h(s), float) / H_REF_M,
@@ -574,7 +616,7 @@ class MissionNlp:
             lw = w[ph.offset:ph.offset + ph.nw]
             hk = head.copy()
             hk[P["t0"]], hk[P["t_ref"]] = t0, t_refs[k]
-            pk = np.concatenate([hk, p[self.wind_slices[k]]])
+            pk = np.concatenate([hk, p[self.wind_slices[k]], p[self.zone_slice]])
             X, U, z = lw[ph.tr.x_index], ph.tr.u_samples @ lw[ph.tr.u_index], float(lw[ph.tr.z_index])
             o = np.asarray(self.outputs[k](X.T, U.T, z, pk, ph.scheme.sample_s()[None, :]))
             d = {name: o[i] for i, name in enumerate(OUTPUT_NAMES)}
@@ -698,8 +740,15 @@ def _elevations(mission) -> tuple[float, float]:
 
 
 def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, warm_start=None,
-                      max_wall_time_s=None, altitude=None, battery_cfg=None) -> PlanResult:
-    """Plan the whole mission (see the module docstring); battery-checked. Called by Planner.plan."""
+                      max_wall_time_s=None, altitude=None, battery_cfg=None, airspace=None) -> PlanResult:
+    """Plan the whole mission (see the module docstring); battery-checked and, with ``airspace``, checked in
+    3-D against its zones (Planner._full_mission_airspace_verdict). Called by Planner.plan.
+
+    Keep-out zones: ``wind_optimal`` at ``altitude: fixed`` routes the transitions and the cruise around the
+    zones the cruise altitude meets (the cruise profile's slots, candidates and margin tightening; zone rows
+    at every collocation point of those phases); a zone the 3-D check finds entered that the rows do not hold
+    (below the cruise, met in the climb) stays AIRSPACE_VIOLATION. ``great_circle`` and ``altitude:
+    optimal`` plan without zones and are checked."""
     t_start = time.perf_counter()
     config = planner.config
     fm = config.planner.full_mission
@@ -710,8 +759,8 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     failure = planner.check(mission, wind, mode, speed)
     if failure is not None:
         return failure
-    fail = lambda status, msg: PlanResult.failure(status, msg, mode, speed, wind.describe(),  # noqa: E731
-                                                  mission.request_id)
+    fail = lambda status, msg, **d: PlanResult.failure(status, msg, mode, speed, wind.describe(),  # noqa: E731
+                                                       mission.request_id, **d)
     if mode == "baseline":
         return fail("INVALID_MISSION", "mode: 'baseline' has no full-mission profile; use wind_optimal or great_circle")
     altitude = altitude or fm.altitude
@@ -736,14 +785,17 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     # a gridded field: the NLP sees its route window (Planner._nlp_wind, the cruise's; one NLP for every
     # grid), the re-simulation flies the field itself - as in the cruise profile
     to_nlp = lambda f: f  # noqa: E731
+    yardstick = None
     if isinstance(wind, GridWind):
         yardstick = fly_great_circle(mission, wind, config, "fixed")
         to_nlp = lambda f: planner._nlp_wind(f, mission, yardstick)  # noqa: E731
     template = to_nlp(wind)
     cache = planner.__dict__.setdefault("_mission_nlps", {})
     V_ref = mission.airspeed_mps or config.aircraft.cruise_airspeed_mps
-    best = None
-    for band in candidates:
+
+    def solve(band, path=None, zones=None, warm_raw=None):
+        """One NLP solve for a cruise-altitude band; ``path``/``zones`` (slots, parameters) for a way around
+        keep-out zones, ``warm_raw`` a solution of the same NLP to start from (the margin tightening)."""
         h_c = band[0] if band[0] == band[1] else config.aircraft.cruise_altitude_m
         h_c = min(max(h_c, band[0]), band[1])
         # the climb and the descent fly the field through every level between their pad and the cruise
@@ -754,13 +806,18 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
                                HeightBlend(tuple(F[z] for z in desc_z), desc_z), F[h_d], F[h_d]]
         fields, winds = per_phase(at), per_phase(base)
         knots = (len(climb_z), len(desc_z))
-        key = ("full", mode, speed, template.structure_key(), config.planner, max_wall_time_s, knots)
+        slots, zone_p = zones if zones is not None else ((0, 0), None)
+        key = ("full", mode, speed, template.structure_key(), config.planner, max_wall_time_s, knots, slots)
         nlp = cache.get(key)
         if nlp is None:
-            nlp = cache[key] = MissionNlp(mode, speed, template, config, max_wall_time_s, knots)
-        w0, t_refs0 = nlp.guess(mission, h_o, h_d, h_c, V_ref, fields)
+            nlp = cache[key] = MissionNlp(mode, speed, template, config, max_wall_time_s, knots, slots)
+        w0, t_refs0 = nlp.guess(mission, h_o, h_d, h_c, V_ref, fields, path)
         warm, start = None, "cold"
-        if warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
+        if warm_raw is not None:
+            warm, start = warm_raw, "warm (tightened zone margins)"
+        elif zones is not None:
+            pass
+        elif warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
             warm, start = warm_start.details["raw"], "warm_start"
         elif fm.warm_from_last and len(candidates) == 1:
             # the last solution of this NLP, if its mission's end points are near this one's
@@ -771,12 +828,12 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
                     <= fm.warm_from_last_max_wind_change_mps):
                 warm, start = last, "warm_from_last"
         t_refs = t_refs0 if warm is None else warm["p"][len(P):len(P) + len(PHASES)]
-        p = nlp.parameters(mission, winds, t_refs, V_ref)
+        p = nlp.parameters(mission, winds, t_refs, V_ref, zone_p)
         lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs)
         if warm is not None:
             raw = nlp.solve(p, warm["w"], lbx, ubx, warm["lam_x"], warm["lam_g"], V_ref=V_ref)
             if raw["status"] != "OK":      # a start from another problem that failed: the cold start decides
-                p = nlp.parameters(mission, winds, t_refs0, V_ref)
+                p = nlp.parameters(mission, winds, t_refs0, V_ref, zone_p)
                 lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs0)
                 raw, start, t_refs = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref), start + ", failed; cold", t_refs0
         else:
@@ -787,23 +844,101 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         raw["winds"], raw["nlp_winds"] = fields, winds
         raw["nlp"], raw["key"] = nlp, key
         raw["energy_J"] = raw["objective"] * P_REF_W * float(np.sum(t_refs))   # incl. the DURATION_PULL term
-        if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
-            best = raw
-    nlp, key = best.pop("nlp"), best["key"]
-    result = _assemble(planner, nlp, best, mission, wind, mode, speed, key, h_o, h_d, battery_cfg, t_start)
-    if best["status"] == "OK" and result.status != "RESIM_MISS":
-        # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
-        planner.__dict__.setdefault("_mission_last", {})[key] = best
-    if template is not wind and result.trajectory is not None:
-        # the window is not widened and re-solved here (the cruise profile does that): the pressing is reported
-        why, _, _ = template.outgrown(result.trajectory.lat_rad, result.trajectory.lon_rad,
-                                      config.planner.wind_window.edge_fraction)
-        result.details["wind_window"] = {"size": [template.n_a, template.n_c, template.n_k], "widenings": 0}
-        if why:
-            note = f"the full mission's path presses on the wind window's edge ({why}); its re-simulation flew the grid"
-            result.details["wind_window"]["warning"] = note
-            result = result.with_warning(note)     # a failure keeps its status and names it too
-    return result
+        return raw
+
+    def finish(raw):
+        nlp = raw.pop("nlp")
+        result = _assemble(planner, nlp, raw, mission, wind, mode, speed, raw["key"], h_o, h_d, battery_cfg, t_start)
+        raw["nlp"] = nlp
+        if template is not wind and result.trajectory is not None:
+            # the window is not widened and re-solved here (the cruise profile does that): the pressing is reported
+            why, _, _ = template.outgrown(result.trajectory.lat_rad, result.trajectory.lon_rad,
+                                          config.planner.wind_window.edge_fraction)
+            result.details["wind_window"] = {"size": [template.n_a, template.n_c, template.n_k], "widenings": 0}
+            if why:
+                note = (f"the full mission's path presses on the wind window's edge ({why}); its re-simulation "
+                        f"flew the grid")
+                result.details["wind_window"]["warning"] = note
+                result = result.with_warning(note)     # a failure keeps its status and names it too
+        if airspace is not None and len(airspace) > 0:
+            result = planner._full_mission_airspace_verdict(result, mission, wind, airspace, routed=zones_routed)
+        return result
+
+    frame = None
+    zones_routed = False
+    if airspace is not None and len(airspace) > 0 and mode == "wind_optimal" and len(candidates) == 1:
+        acfg = config.planner.airspace
+        h = config.aircraft.cruise_altitude_m
+        yardstick = yardstick or fly_great_circle(mission, wind, config, "fixed")
+        # the plausible window (which zones are considered): the great circle's cruise and the longest
+        # hovers, transition and descent
+        duration = ((yardstick.summary.duration_s if yardstick.summary else mission.distance_m(h) / V_ref)
+                    + 2 * fm.hover_max_s + fm.transition_max_s + fm.descent_max_s)
+        t0 = mission.departure_time_s
+        v_max = config.planner.limits.max_airspeed_mps
+        frame = MissionAirspace(airspace, mission, h, (t0, t0 + acfg.plausible_duration_factor * duration),
+                                acfg.margin_m, acfg.smoothing_m, acfg.max_detour_factor,
+                                max_ground_speed_mps=v_max + wind.max_speed_mps())
+        if not frame.zones:
+            frame = None
+    if frame is None:
+        best = None
+        for band in candidates:
+            raw = solve(band)
+            if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
+                best = raw
+        result = finish(best)
+        if best["status"] == "OK" and result.status not in ("RESIM_MISS",):
+            # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
+            best.pop("nlp", None)
+            planner.__dict__.setdefault("_mission_last", {})[best["key"]] = best
+        return result
+    # around the zones: one NLP per slot count, one solve per candidate way around (as the cruise profile)
+    zones_routed = True
+    slots = frame.slots()
+    if max(slots) > acfg.max_slots:
+        return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} polygon-piece slots near the route "
+                                       f"exceed airspace.max_slots {acfg.max_slots}", zones_considered=len(frame.zones))
+    cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
+    if not cands:
+        return fail("AIRSPACE_CONFLICT", f"no way around the zones {[z.name for z in frame.zones]} "
+                                         f"(origin or destination enclosed)", zones_considered=len(frame.zones))
+    flights = [planner._fly_candidate(frame, c, wind, mission, V_ref) for c in cands]
+    fastest = min(f["duration_s"] for f in flights)
+    in_rows = {name for name, *_ in frame.parts()[0]} | {name for name, _ in frame.parts()[1]}
+    results, table = [], []
+    for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
+        row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
+        if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
+            table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
+            continue
+        path = (lambda f, c=cand: frame.sample_path(c, np.asarray(f, float)), cand.length_m)
+        extra, warm_raw = {}, None
+        for attempt in range(acfg.max_tightenings + 1):
+            # the path between samples cut into a zone: grow that zone's margin by twice the depth and the
+            # margin, re-solve warm from the solution (the 3-D check stays the judge)
+            raw = solve(candidates[0], path, (slots, frame.nlp_parameters(slots, extra or None)), warm_raw)
+            r = finish(raw)
+            held = [(n, d) for n, d in r.details.get("airspace_violations") or [] if n in in_rows]
+            if not held or attempt == acfg.max_tightenings or r.summary is None:
+                break
+            for name, depth in held:
+                extra[name] = extra.get(name, 0.0) + 2.0 * depth + acfg.margin_m
+            warm_raw = raw
+        if extra:
+            r = dataclasses.replace(r, details={**r.details, "airspace_tightened_m": extra})
+        results.append(r)
+        table.append({**row, "status": r.status, "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
+    if not results:
+        why = "; ".join(f"{c['label']}: no wind-triangle flight" for c in table)
+        return fail("WIND_INFEASIBLE", f"no way around the zones can be flown in this wind ({why})",
+                    airspace_candidates=table, zones_considered=len(frame.zones))
+    # the battery's verdict does not make a way around worse: the cheapest path that enters no zone wins
+    usable = [r for r in results if r.ok or (r.status == "INSUFFICIENT_ENERGY" and not r.details.get("airspace_violations"))]
+    best = min(usable, key=lambda r: r.summary.energy_MJ) if usable else next(
+        (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])
+    details = {**best.details, "airspace_candidates": table, "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
+    return dataclasses.replace(best, details=details)
 
 
 def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, battery_cfg, t_start):

@@ -85,7 +85,9 @@ class Planner:
              battery=None) -> PlanResult:
         """``airspace``: keep-out zones (:mod:`evtol_wind_planner.airspace`); None plans as if there were none.
         ``profile`` cruise (the paper's problem) or full (vertiport to vertiport, :mod:`phases`; keep-out
-        zones are checked in 3-D, not routed around: AIRSPACE_VIOLATION); ``altitude`` fixed | optimal (full only; None: the config's); ``battery`` a BatteryConfig
+        zones at the cruise altitude are routed around with wind_optimal and a fixed altitude, and every plan
+        is checked in 3-D: AIRSPACE_VIOLATION); ``altitude`` fixed | optimal (full only; None: the config's);
+        ``battery`` a BatteryConfig
         to check the plan against (full: the config's when None; cruise: no check when None).
 
         A multi-level forecast is taken at the cruise altitude; a cruise altitude outside its levels (the wind
@@ -605,17 +607,17 @@ class Planner:
                                       f"{list(PROFILES)}", mode, speed, wind.describe(), mission.request_id)
         from .phases import plan_full_mission
 
-        result = plan_full_mission(self, mission, wind, mode, speed, warm_start, max_wall_time_s, altitude,
-                                   battery_cfg)
-        if airspace is None or len(airspace) == 0 or result.trajectory is None:   # an empty set: no zone
-            return result
-        return self._full_mission_airspace_verdict(result, mission, wind, airspace)
+        return plan_full_mission(self, mission, wind, mode, speed, warm_start, max_wall_time_s, altitude,
+                                 battery_cfg, airspace)
 
     def _full_mission_airspace_verdict(self, result: PlanResult, mission: Mission, wind: WindField,
-                                       airspace: Airspace) -> PlanResult:
-        """profile: full does not route around zones yet: its plan (made without them) is checked in 3-D -
-        every zone at the samples inside its band and window, the climb and descent included - and one
-        that enters a zone becomes AIRSPACE_VIOLATION naming it (plan profile: cruise for a detour)."""
+                                       airspace: Airspace, routed: bool = False) -> PlanResult:
+        """A full mission's plan checked in 3-D - every zone at the samples inside its band and window, the
+        climb and descent included - and one that enters a zone becomes AIRSPACE_VIOLATION naming it.
+        ``routed``: the plan was routed around the zones the cruise altitude meets (phases.plan_full_mission);
+        otherwise it was made without zones."""
+        if result.trajectory is None:
+            return result
         acfg = self.config.planner.airspace
         tr = result.trajectory
         t0, t1 = float(tr.t_s[0]), float(tr.t_s[-1])
@@ -631,7 +633,9 @@ class Planner:
                  "closest_zone": chk.closest_zone, "airspace_violations": chk.violations}
         if chk.ok or not result.ok:
             return dataclasses.replace(result, details={**result.details, **extra})
-        return self._zone_violation(result, chk, extra, "the full mission's path",
-                                    "profile: full does not route around keep-out zones yet (profile: cruise "
-                                    "does); plan rejected")
+        tail = ("plan rejected (routed around the zones at the cruise altitude; one below it, met in the climb "
+                "or the descent, is only checked)" if routed else
+                "plan rejected (profile: full routes around zones with mode wind_optimal and altitude fixed; "
+                "profile: cruise with every mode)")
+        return self._zone_violation(result, chk, extra, "the full mission's path", tail)
 

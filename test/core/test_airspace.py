@@ -377,7 +377,7 @@ def test_convex_pieces_cover_the_polygon_exactly_and_are_convex():
     assert len(pieces) <= 2 * 4      # 4 convex parts suffice (a bar and three teeth); Hertel-Mehlhorn <= 4x
 
 
-# -- profile: full checks its 3-D track (it does not route around zones yet) -------------------------------------
+# -- profile: full routes around the zones at the cruise altitude and checks its 3-D track -----------------------
 def _ahead(distance_m):
     """(lat, lon) in degrees ``distance_m`` from the origin along the route (pyproj's geodesic)."""
     g = Geod(ellps="WGS84")
@@ -393,6 +393,35 @@ def test_full_mission_away_from_zones_is_planned_and_checked(planner):
     # 20 km behind the origin less the 2 km radius, seen from the pad (the track starts there)
     assert r.details["min_zone_clearance_m"] == pytest.approx(18000.0, abs=50.0)
     assert r.details["zones_considered"] == 1
+
+
+def test_full_mission_flies_around_a_circle_on_the_route(config, planner, geo, around_circle):
+    # the cruise profile's tangent-arc target, vertiport to vertiport: the zone-free full mission plus the
+    # detour's extra length at the level-flight power (hand, eqs. 7-16) per metre - two tangents and the arc
+    # around the circle grown by the 100 m NLP margin (plane geometry)
+    r_m, _ = around_circle
+    a = collection(circle("TFR", geo["mid"][0], geo["mid"][1], r_m))
+    free = planner.plan(mission(), CALM, profile="full")
+    res = planner.plan(mission(), CALM, profile="full", airspace=a)
+    assert res.ok and free.ok, res.message
+    half, rr = geo["length"] / 2, r_m + config.planner.airspace.margin_m
+    detour_m = 2 * math.sqrt(half * half - rr * rr) + rr * (math.pi - 2 * math.acos(rr / half))
+    V = config.aircraft.cruise_airspeed_mps
+    extra_MJ = level_power_W(config.aircraft, V) * (detour_m - geo["length"]) / V / 1e6
+    # measured +0.4 % (the turns' bank power); 1.08 MJ on a 201 MJ mission
+    assert res.summary.energy_MJ - free.summary.energy_MJ == pytest.approx(extra_MJ, rel=0.02)
+    cands = res.details["airspace_candidates"]
+    assert {c["label"] for c in cands} == {"TFR:left", "TFR:right"} and all(c["status"] == "OK" for c in cands)
+    assert res.summary.energy_MJ == pytest.approx(min(c["energy_MJ"] for c in cands))
+    # never inside: the samples and a cubic spline through them, against pyproj's distance to the centre
+    tr = res.trajectory
+    keep = np.concatenate([[True], np.diff(tr.t_s) > 0])      # phases share their junction samples
+    t = np.linspace(tr.t_s[0], tr.t_s[-1], 4000)
+    lat, lon = (np.degrees(CubicSpline(tr.t_s[keep], x[keep])(t)) for x in (tr.lat_rad, tr.lon_rad))
+    for la, lo in ((np.degrees(tr.lat_rad), np.degrees(tr.lon_rad)), (lat, lon)):
+        _, _, d = geo["geod"].inv(np.full(la.size, geo["mid"][1]), np.full(la.size, geo["mid"][0]), lo, la)
+        assert d.min() > r_m
+    assert res.summary.resim_miss_m < 1.0      # measured 0.28 m
 
 
 @pytest.mark.parametrize("ceiling_m, entered", [(150.0, True), (10.0, False)])
