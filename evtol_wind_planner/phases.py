@@ -44,8 +44,8 @@ by CVODES with the positions and the energy; the 3-D miss at the destination pad
 tolerances as the cruise.
 
 Gridded winds: the NLP sees the cruise's route window (:mod:`evtol_wind_planner.wind_window`) at each
-phase's height, the re-simulation flies the grid itself; a path pressing on the window's edge is a warning
-(the cruise profile widens the window and re-solves; the full profile does not yet).
+phase's height, the re-simulation flies the grid itself; a path pressing on the window's edge is re-solved
+in a wider window (as the cruise profile does), a warning after ``wind_window.max_widenings``.
 """
 
 from __future__ import annotations
@@ -793,15 +793,17 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     cache = planner.__dict__.setdefault("_mission_nlps", {})
     V_ref = mission.airspeed_mps or config.aircraft.cruise_airspeed_mps
 
-    def solve(band, path=None, zones=None, warm_raw=None):
+    def solve(band, path=None, zones=None, warm_raw=None, window=None):
         """One NLP solve for a cruise-altitude band; ``path``/``zones`` (slots, parameters) for a way around
-        keep-out zones, ``warm_raw`` a solution of the same NLP to start from (the margin tightening)."""
+        keep-out zones, ``warm_raw`` a solution of the same NLP to start from (the margin tightening, a wider
+        wind window), ``window`` a gridded field's (half width, along margin) (None: the default)."""
         h_c = band[0] if band[0] == band[1] else config.aircraft.cruise_altitude_m
         h_c = min(max(h_c, band[0]), band[1])
         # the climb and the descent fly the field through every level between their pad and the cruise
         climb_z, desc_z = (blend_heights(levelled.levels_m, h, h_c) for h in (h_o, h_d))
         at = {z: levelled.at_altitude(z) for z in {*climb_z, *desc_z}}
-        base = {z: to_nlp(f) for z, f in at.items()}                       # what the NLP sees
+        nlp_of = to_nlp if window is None else (lambda f: planner._nlp_wind(f, mission, yardstick, *window))
+        base = {z: nlp_of(f) for z, f in at.items()}                       # what the NLP sees
         per_phase = lambda F: [F[h_o], F[h_o], HeightBlend(tuple(F[z] for z in climb_z), climb_z), F[h_c],  # noqa: E731
                                HeightBlend(tuple(F[z] for z in desc_z), desc_z), F[h_d], F[h_d]]
         fields, winds = per_phase(at), per_phase(base)
@@ -814,7 +816,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         w0, t_refs0 = nlp.guess(mission, h_o, h_d, h_c, V_ref, fields, path)
         warm, start = None, "cold"
         if warm_raw is not None:
-            warm, start = warm_raw, "warm (tightened zone margins)"
+            warm, start = warm_raw, "warm (tightened zone margins or a wider wind window)"
         elif zones is not None:
             pass
         elif warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
@@ -842,7 +844,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         raw["ends"] = (mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon)
         raw["route_wind"] = _route_wind(mission, fields[CRUISE])
         raw["winds"], raw["nlp_winds"] = fields, winds
-        raw["nlp"], raw["key"] = nlp, key
+        raw["nlp"], raw["key"], raw["window"] = nlp, key, base[h_c]
         raw["energy_J"] = raw["objective"] * P_REF_W * float(np.sum(t_refs))   # incl. the DURATION_PULL term
         return raw
 
@@ -850,19 +852,52 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         nlp = raw.pop("nlp")
         result = _assemble(planner, nlp, raw, mission, wind, mode, speed, raw["key"], h_o, h_d, battery_cfg, t_start)
         raw["nlp"] = nlp
-        if template is not wind and result.trajectory is not None:
-            # the window is not widened and re-solved here (the cruise profile does that): the pressing is reported
-            why, _, _ = template.outgrown(result.trajectory.lat_rad, result.trajectory.lon_rad,
-                                          config.planner.wind_window.edge_fraction)
-            result.details["wind_window"] = {"size": [template.n_a, template.n_c, template.n_k], "widenings": 0}
-            if why:
-                note = (f"the full mission's path presses on the wind window's edge ({why}); its re-simulation "
-                        f"flew the grid")
-                result.details["wind_window"]["warning"] = note
-                result = result.with_warning(note)     # a failure keeps its status and names it too
         if airspace is not None and len(airspace) > 0:
             result = planner._full_mission_airspace_verdict(result, mission, wind, airspace, routed=zones_routed)
         return result
+
+    def solve_fit(band, path=None, zones=None, warm_raw=None):
+        """solve() and finish(); a gridded field's path that presses on the wind window's edge is re-solved
+        in a wider window (same NLP, new parameters; warm from a converged solution), as the cruise profile
+        does (Planner._fit_window), and ``details["wind_window"]`` says what was done."""
+        ww = config.planner.wind_window
+        window, widenings, spent = None, 0, (0, 0.0)
+        while True:
+            raw = solve(band, path, zones, warm_raw, window)
+            raw["iterations"] += spent[0]           # the report counts every solve of the plan
+            raw["solve_time_s"] += spent[1]
+            result = finish(raw)
+            if template is wind or result.trajectory is None:
+                return raw, result
+            win = raw["window"]
+            why, c_max, beyond = win.outgrown(result.trajectory.lat_rad, result.trajectory.lon_rad, ww.edge_fraction)
+            report = {"size": [win.n_a, win.n_c, win.n_k], "widenings": widenings, "reason": why,
+                      "half_width": win.geometry.half_width, "along_margin": win.geometry.along_margin}
+            note = None
+            # a failed solve whose path came near the edge (beyond half the edge fraction) is also re-solved
+            # wider: the wind held beyond a window the optimum wants to leave stalls IPOPT (MAX_ITERATIONS in a
+            # window of 0.1 route lengths on NY's field, where 0.25 converges in 57 iterations)
+            near = c_max > 0.5 * ww.edge_fraction * win.geometry.half_width
+            if not why and raw["status"] != "OK" and near:
+                why = f"failed ({raw['ipopt_status']}) with the path at {c_max:.3f} of half width " \
+                      f"{win.geometry.half_width:.3f} route lengths"
+                c_max = max(c_max, 1.0001 * ww.edge_fraction * win.geometry.half_width)
+            if why and widenings == ww.max_widenings:
+                note = (f"the full mission's path still presses on the wind window's edge after {widenings} "
+                        f"widenings ({why}); the wind beyond it is held in the NLP, its re-simulation flew the grid")
+            elif why:
+                wider = planner._widened(win.geometry, c_max, beyond)
+                if planner._nlp_wind(wind, mission, yardstick, *wider).structure_key() == win.structure_key():
+                    window, widenings = wider, widenings + 1
+                    warm_raw = raw if raw["status"] == "OK" else None
+                    spent = (raw["iterations"], raw["solve_time_s"])
+                    continue
+                note = f"the wind window cannot be widened in place ({why})"
+            result.details["wind_window"] = report
+            if note:
+                report["warning"] = note
+                result = result.with_warning(note)     # a failure keeps its status and names it too
+            return raw, result
 
     frame = None
     zones_routed = False
@@ -882,12 +917,11 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         if not frame.zones:
             frame = None
     if frame is None:
-        best = None
+        best = result = None
         for band in candidates:
-            raw = solve(band)
+            raw, r = solve_fit(band)
             if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
-                best = raw
-        result = finish(best)
+                best, result = raw, r
         if best["status"] == "OK" and result.status not in ("RESIM_MISS",):
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
             best.pop("nlp", None)
@@ -917,8 +951,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         for attempt in range(acfg.max_tightenings + 1):
             # the path between samples cut into a zone: grow that zone's margin by twice the depth and the
             # margin, re-solve warm from the solution (the 3-D check stays the judge)
-            raw = solve(candidates[0], path, (slots, frame.nlp_parameters(slots, extra or None)), warm_raw)
-            r = finish(raw)
+            raw, r = solve_fit(candidates[0], path, (slots, frame.nlp_parameters(slots, extra or None)), warm_raw)
             held = [(n, d) for n, d in r.details.get("airspace_violations") or [] if n in in_rows]
             if not held or attempt == acfg.max_tightenings or r.summary is None:
                 break

@@ -149,6 +149,28 @@ def test_a_path_that_presses_on_the_window_edge_is_resolved_in_a_wider_window():
     assert any("presses on the wind window's edge" in w for w in r.details["warnings"])
 
 
+@pytest.mark.slow
+def test_a_full_mission_that_presses_on_the_window_edge_is_resolved_in_a_wider_window():
+    # NY's field on a 57 x 57 grid; in a window of 0.14 route lengths the full mission's optimum presses on
+    # the edge (0.8 of the half width): re-solved once in a wider window, warm, it is the default window's
+    # plan (the window reproduces the linear field exactly: same optimum, measured 3e-10)
+    cfg = load_config()
+    m = Mission.from_degrees(ORIGIN, DEST)
+    g = square(paper_wind("ny"), 57)
+    wide = Planner(cfg).plan(m, g, "wind_optimal", "fixed", profile="full")
+    narrow = cfg.with_planner(wind_window=dataclasses.replace(cfg.planner.wind_window, half_width=0.14))
+    r = Planner(narrow).plan(m, g, "wind_optimal", "fixed", profile="full")
+    assert r.summary is not None and wide.summary is not None, r.message
+    report = r.details["wind_window"]
+    assert report["widenings"] == 1 and report["half_width"] > 0.14 and not report.get("warning")
+    assert wide.details["wind_window"]["widenings"] == 0
+    assert r.summary.energy_MJ == pytest.approx(wide.summary.energy_MJ, rel=1e-8)
+    stuck = cfg.with_planner(wind_window=dataclasses.replace(cfg.planner.wind_window, half_width=0.14,
+                                                             max_widenings=0))
+    r = Planner(stuck).plan(m, g, "wind_optimal", "fixed", profile="full")
+    assert any("presses on the wind window's edge" in w for w in r.details["warnings"])
+
+
 @pytest.mark.parametrize("radius_m", [3000.0, 12000.0])
 def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(planner, radius_m):
     """A circle centred on the route in the NY field sampled on a 57 x 57 grid: the same energy as around it
