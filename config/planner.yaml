@@ -89,7 +89,7 @@ full_mission:                       # profile: full (phases.py); the paper plans
   warm_from_last_max_wind_change_mps: 2.0     #   origin, midpoint and destination by at most this. Measured on
                                     #   the KEWR route: shifts of 2-20 km took 3-18 iterations (cold 38-62); a
                                     #   wind 10-20 m/s different 59-245 (cold 34-97), 1 m/s 12 (52); from another
-                                    #   of the paper's routes up to 500, with optima 2-10 % dearer
+                                    #   of the paper's routes up to 500, accepted optima 2-4 % dearer
   monotone_altitude: true           # the climbing transition never descends and the descent never climbs (a
                                     #   departure/arrival profile). Without it the optimum on the paper's
                                     #   tailwind routes and Table 7's climbs to ~150 m, dives ~100 m to gain

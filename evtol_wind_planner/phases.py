@@ -40,8 +40,8 @@ profile has; off by default, as the paper sets them to zero.
 Re-simulation (:class:`MissionResimulator`): the rotor force (north, east, up) rebuilt from the reported T,
 theta, phi and heading is interpolated per phase and Newton's law for the air-relative velocity in Cartesian
 north/east/up components, m dv/dt = F - D - m g e_up (- m dW/dt with the wind-rate terms), is integrated
-by CVODES with the positions and the energy; the 3-D miss at the destination pad and the energy difference are checked against the same
-tolerances as the cruise.
+by CVODES with the positions and the energy; the 3-D miss at the destination pad and the energy difference
+are checked against the same tolerances as the cruise.
 
 Gridded winds: the NLP sees the cruise's route window (:mod:`evtol_wind_planner.wind_window`) at each
 phase's height, the re-simulation flies the grid itself; a path pressing on the window's edge is re-solved
@@ -80,7 +80,7 @@ PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_ho
 CRUISE = PHASES.index("cruise")
 ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone rows (the others hover or climb
 #   vertically over a pad)
-BLEND_PHASES = ("transition_climb", "descent")   # their wind: linear in height between pad and cruise (HeightBlend)
+BLEND_PHASES = ("transition_climb", "descent")   # their wind: piecewise linear in height, pad to cruise (HeightBlend)
 H_REF_M = 1000.0      # altitude scale: x[4] = h / H_REF
 VZ_REF_MPS = 5.0      # vertical-speed scale
 # IPOPT relaxes every bound by 1e-8 by default; the pad phases' position hold then cannot be met to
@@ -837,7 +837,10 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
             if raw["status"] != "OK":      # a start from another problem that failed: the cold start decides
                 p = nlp.parameters(mission, winds, t_refs0, V_ref, zone_p)
                 lbx, ubx = nlp.bounds(mission, h_o, h_d, band, V_ref, t_refs0)
+                failed = raw
                 raw, start, t_refs = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref), start + ", failed; cold", t_refs0
+                raw["iterations"] += failed["iterations"]         # the report counts both solves
+                raw["solve_time_s"] += failed["solve_time_s"]
         else:
             raw = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref)
         raw["start"] = start
@@ -853,22 +856,32 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         result = _assemble(planner, nlp, raw, mission, wind, mode, speed, raw["key"], h_o, h_d, battery_cfg, t_start)
         raw["nlp"] = nlp
         if airspace is not None and len(airspace) > 0:
-            result = planner._full_mission_airspace_verdict(result, mission, wind, airspace, routed=zones_routed)
+            result = planner._full_mission_airspace_verdict(result, mission, wind, airspace, routed=routed_names)
         return result
 
-    def solve_fit(band, path=None, zones=None, warm_raw=None):
-        """solve() and finish(); a gridded field's path that presses on the wind window's edge is re-solved
-        in a wider window (same NLP, new parameters; warm from a converged solution), as the cruise profile
-        does (Planner._fit_window), and ``details["wind_window"]`` says what was done."""
+    def solve_fit(band, path=None, zones=None, warm_raw=None, window=None):
+        """solve() and finish() -> (raw, result, window); a gridded field's path that presses on the wind
+        window's edge is re-solved in a wider window (same NLP, new parameters; warm from a converged
+        solution), as the cruise profile does (Planner._fit_window): a re-solve that fails keeps the converged
+        plan, with a warning; ``details["wind_window"]`` says what was done. ``window``: (half width, along
+        margin) to start from (None: the default)."""
         ww = config.planner.wind_window
-        window, widenings, spent = None, 0, (0, 0.0)
+        widenings, spent, kept = 0, (0, 0.0), None
         while True:
             raw = solve(band, path, zones, warm_raw, window)
             raw["iterations"] += spent[0]           # the report counts every solve of the plan
             raw["solve_time_s"] += spent[1]
             result = finish(raw)
-            if template is wind or result.trajectory is None:
-                return raw, result
+            if template is wind:
+                return raw, result, window
+            if raw["status"] != "OK" and kept is not None:     # the wider window's re-solve failed
+                raw, result, win_kept, why_kept = kept
+                note = (f"the re-solve in a wider wind window failed ({why_kept}); the plan presses on the "
+                        f"window's edge and the wind beyond it is held in the NLP, its re-simulation flew the grid")
+                result.details["wind_window"] = {**result.details.get("wind_window", {}), "warning": note}
+                return raw, result.with_warning(note), win_kept
+            if result.trajectory is None:
+                return raw, result, window
             win = raw["window"]
             why, c_max, beyond = win.outgrown(result.trajectory.lat_rad, result.trajectory.lon_rad, ww.edge_fraction)
             report = {"size": [win.n_a, win.n_c, win.n_k], "widenings": widenings, "reason": why,
@@ -888,6 +901,9 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
             elif why:
                 wider = planner._widened(win.geometry, c_max, beyond)
                 if planner._nlp_wind(wind, mission, yardstick, *wider).structure_key() == win.structure_key():
+                    if raw["status"] == "OK":
+                        result.details["wind_window"] = report
+                        kept = (raw, result, window, why)
                     window, widenings = wider, widenings + 1
                     warm_raw = raw if raw["status"] == "OK" else None
                     spent = (raw["iterations"], raw["solve_time_s"])
@@ -897,11 +913,11 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
             if note:
                 report["warning"] = note
                 result = result.with_warning(note)     # a failure keeps its status and names it too
-            return raw, result
+            return raw, result, window
 
     frame = None
-    zones_routed = False
-    if airspace is not None and len(airspace) > 0 and mode == "wind_optimal" and len(candidates) == 1:
+    routed_names = frozenset()      # the zones the NLP's rows hold (the rest are checked only)
+    if airspace is not None and len(airspace) > 0 and mode == "wind_optimal" and altitude == "fixed":
         acfg = config.planner.airspace
         h = config.aircraft.cruise_altitude_m
         yardstick = yardstick or fly_great_circle(mission, wind, config, "fixed")
@@ -919,7 +935,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     if frame is None:
         best = result = None
         for band in candidates:
-            raw, r = solve_fit(band)
+            raw, r, _ = solve_fit(band)
             if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
                 best, result = raw, r
         if best["status"] == "OK" and result.status not in ("RESIM_MISS",):
@@ -928,7 +944,6 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
             planner.__dict__.setdefault("_mission_last", {})[best["key"]] = best
         return result
     # around the zones: one NLP per slot count, one solve per candidate way around (as the cruise profile)
-    zones_routed = True
     slots = frame.slots()
     if max(slots) > acfg.max_slots:
         return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} polygon-piece slots near the route "
@@ -940,6 +955,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     flights = [planner._fly_candidate(frame, c, wind, mission, V_ref) for c in cands]
     fastest = min(f["duration_s"] for f in flights)
     in_rows = {name for name, *_ in frame.parts()[0]} | {name for name, _ in frame.parts()[1]}
+    routed_names = frozenset(in_rows)
     results, table = [], []
     for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
         row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
@@ -947,11 +963,13 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
             table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
             continue
         path = (lambda f, c=cand: frame.sample_path(c, np.asarray(f, float)), cand.length_m)
-        extra, warm_raw = {}, None
+        extra, warm_raw, window = {}, None, None
         for attempt in range(acfg.max_tightenings + 1):
             # the path between samples cut into a zone: grow that zone's margin by twice the depth and the
-            # margin, re-solve warm from the solution (the 3-D check stays the judge)
-            raw, r = solve_fit(candidates[0], path, (slots, frame.nlp_parameters(slots, extra or None)), warm_raw)
+            # margin, re-solve warm from the solution (the 3-D check stays the judge), in the wind window the
+            # last attempt ended in
+            raw, r, window = solve_fit(candidates[0], path, (slots, frame.nlp_parameters(slots, extra or None)),
+                                       warm_raw, window)
             held = [(n, d) for n, d in r.details.get("airspace_violations") or [] if n in in_rows]
             if not held or attempt == acfg.max_tightenings or r.summary is None:
                 break

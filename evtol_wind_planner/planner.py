@@ -611,11 +611,11 @@ class Planner:
                                  battery_cfg, airspace)
 
     def _full_mission_airspace_verdict(self, result: PlanResult, mission: Mission, wind: WindField,
-                                       airspace: Airspace, routed: bool = False) -> PlanResult:
+                                       airspace: Airspace, routed=frozenset()) -> PlanResult:
         """A full mission's plan checked in 3-D - every zone at the samples inside its band and window, the
         climb and descent included - and one that enters a zone becomes AIRSPACE_VIOLATION naming it.
-        ``routed``: the plan was routed around the zones the cruise altitude meets (phases.plan_full_mission);
-        otherwise it was made without zones."""
+        ``routed``: names of the zones the plan was routed around (phases.plan_full_mission; the message
+        says which kind of zone was entered)."""
         if result.trajectory is None:
             return result
         acfg = self.config.planner.airspace
@@ -633,9 +633,20 @@ class Planner:
                  "closest_zone": chk.closest_zone, "airspace_violations": chk.violations}
         if chk.ok or not result.ok:
             return dataclasses.replace(result, details={**result.details, **extra})
-        tail = ("plan rejected (routed around the zones at the cruise altitude; one below it, met in the climb "
-                "or the descent, is only checked)" if routed else
-                "plan rejected (profile: full routes around zones with mode wind_optimal and altitude fixed; "
-                "profile: cruise with every mode)")
+        name = chk.violations[0][0]
+        if name in routed:
+            tail = "plan rejected (routed around it, the track still cuts it between samples after the margin tightening)"
+        elif zone_outside_cruise_band(airspace, name, self.config.aircraft.cruise_altitude_m):
+            tail = ("plan rejected (a zone below the cruise altitude, met in the climb or the descent: profile: full "
+                    "checks such zones, it does not route around them)")
+        else:
+            tail = ("plan rejected (profile: full routes around zones at the cruise altitude with mode wind_optimal "
+                    "and altitude fixed; profile: cruise with every mode)")
         return self._zone_violation(result, chk, extra, "the full mission's path", tail)
 
+
+def zone_outside_cruise_band(airspace: Airspace, name: str, cruise_altitude_m: float) -> bool:
+    """Whether the zone ``name`` lies outside the band the cruise altitude is in (the full profile checks such
+    a zone in the climb and the descent; it does not route around it)."""
+    z = next((z for z in airspace.zones if z.name == name), None)
+    return z is not None and not z.in_band(cruise_altitude_m)

@@ -424,6 +424,15 @@ def test_full_mission_flies_around_a_circle_on_the_route(config, planner, geo, a
     assert res.summary.resim_miss_m < 1.0      # measured 0.28 m
 
 
+def test_full_mission_at_optimal_altitude_is_checked_not_routed(planner, geo):
+    # altitude: optimal plans without zones (the frame and the rows are at one cruise altitude): the zone on
+    # the route is entered and named, and the message says which settings route around it
+    a = collection(circle("TFR", geo["mid"][0], geo["mid"][1], 3000.0))
+    res = planner.plan(mission(), CALM, profile="full", altitude="optimal", airspace=a)
+    assert res.status == "AIRSPACE_VIOLATION" and "'TFR'" in res.message, res.message
+    assert "altitude fixed" in res.message and "airspace_candidates" not in res.details
+
+
 @pytest.mark.parametrize("ceiling_m, entered", [(150.0, True), (10.0, False)])
 def test_full_mission_is_checked_in_3d_climb_included(planner, ceiling_m, entered):
     # a low zone 1 km ahead of the origin pad (radius 800 m, below the 487.7 m cruise): the climbing
@@ -436,6 +445,7 @@ def test_full_mission_is_checked_in_3d_climb_included(planner, ceiling_m, entere
     assert r.details["zones_considered"] == 1     # below the cruise, yet met by the climb
     if entered:
         assert r.status == "AIRSPACE_VIOLATION" and "'low'" in r.message, r.message
+        assert "below the cruise altitude" in r.message
     else:
         assert r.ok, r.message
         # only the pads' samples (at 0 m, 200 m outside the circle) are in the 10 m band

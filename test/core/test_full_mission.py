@@ -186,7 +186,7 @@ def test_warm_from_last_starts_the_next_route_from_the_previous_solution(planner
     assert b.summary.energy_MJ == pytest.approx(b_cold.summary.energy_MJ, rel=1e-8)
     assert (a.details["start"], b.details["start"]) == ("cold", "warm_from_last")
     # end points ~1 km from the last ones start warm; a route elsewhere (here 30 nm east of the last) starts
-    # cold - from another of the paper's routes a warm start took up to 500 iterations and found optima 2-10 %
+    # cold - from another of the paper's routes a warm start took up to 500 iterations and accepted optima 2-4 %
     # dearer (measured; full_mission.warm_from_last_max_shift_m)
     east = Mission.from_degrees((40.195, -73.5), (40.195, -72.85))
     c = warm.plan(east, calm(), "wind_optimal", "fixed", profile="full")

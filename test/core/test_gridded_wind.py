@@ -171,6 +171,36 @@ def test_a_full_mission_that_presses_on_the_window_edge_is_resolved_in_a_wider_w
     assert any("presses on the wind window's edge" in w for w in r.details["warnings"])
 
 
+@pytest.mark.slow
+def test_a_failed_re_solve_in_a_wider_window_keeps_the_converged_full_mission(monkeypatch):
+    # as the cruise profile: the plan that only pressed on the edge is kept, with a warning, when the re-solve
+    # in the wider window fails (forced here: every solve after the first reports MAX_ITERATIONS)
+    from evtol_wind_planner import phases
+
+    cfg = load_config()
+    narrow = cfg.with_planner(wind_window=dataclasses.replace(cfg.planner.wind_window, half_width=0.14,
+                                                              max_widenings=1))
+    m, g = Mission.from_degrees(ORIGIN, DEST), square(paper_wind("ny"), 57)
+    planner = Planner(narrow)
+    first = planner.plan(m, g, "wind_optimal", "fixed", profile="full")   # builds the NLPs; widens once
+    calls = []
+    real = phases.MissionNlp.solve
+
+    def failing_second(self, *a, **k):
+        raw = real(self, *a, **k)
+        calls.append(raw["status"])
+        if len(calls) >= 2:     # the wider window: its warm solve and the cold retry
+            raw = {**raw, "status": "MAX_ITERATIONS", "ipopt_status": "Maximum_Iterations_Exceeded"}
+        return raw
+
+    monkeypatch.setattr(phases.MissionNlp, "solve", failing_second)
+    r = planner.plan(m, g, "wind_optimal", "fixed", profile="full")
+    assert len(calls) >= 2 and r.summary is not None
+    assert r.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-6)  # the first window's plan
+    assert r.status == first.status     # INSUFFICIENT_ENERGY on this route, not the forced MAX_ITERATIONS
+    assert any("re-solve in a wider wind window failed" in w for w in r.details["warnings"])
+
+
 @pytest.mark.parametrize("radius_m", [3000.0, 12000.0])
 def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(planner, radius_m):
     """A circle centred on the route in the NY field sampled on a 57 x 57 grid: the same energy as around it
