@@ -409,6 +409,28 @@ def bench_airspace(planner, repeat, rng):
     return out, cands
 
 
+def bench_full_mission_zones(planner, repeat, rng):
+    """profile: full around :func:`airspace_zones` (1) on the jittered NY headwind routes in the NY field
+    (the NLP with zone slots built before the clock starts); the candidates solved, and the zone-free full
+    plan on the same routes."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny, zones = paper_wind("ny"), airspace_zones(1)
+    missions = jittered_missions(repeat, rng)
+    planner.plan(missions[0], ny, "wind_optimal", "fixed", profile="full", airspace=zones)   # build
+    tz, tf, n_c = [], [], 0
+    for m in missions:
+        t = time.perf_counter()
+        r = planner.plan(m, ny, "wind_optimal", "fixed", profile="full", airspace=zones)
+        tz.append(time.perf_counter() - t)
+        assert r.summary is not None, r.message         # OK or INSUFFICIENT_ENERGY (the default battery)
+        n_c = len(r.details.get("airspace_candidates", []))
+        t = time.perf_counter()
+        planner.plan(m, ny, "wind_optimal", "fixed", profile="full")
+        tf.append(time.perf_counter() - t)
+    return tz, tf, n_c
+
+
 def bench_node_latency(repeat):
     """(latencies ms, the planner's reported IPOPT times ms) through the three node processes."""
     from evtol_wind_planner.nodes.bench import node_latency  # imported here: only this part needs ROS
@@ -494,6 +516,9 @@ def main(argv=None) -> int:
     fg_t, fa_t, fg_it = bench_full_mission_grid(planner, max(3, args.repeat // 6), rng)
     log(f"[profile=full] 201x201 grid, cached plan: {fmt(stats(fg_t))}   iterations median {np.median(fg_it):.0f}   "
         f"grid/analytic (same routes) = {np.median(fg_t) / np.median(fa_t):.2f}")
+    fz_t, fzf_t, fz_c = bench_full_mission_zones(planner, max(3, args.repeat // 10), rng)
+    log(f"[profile=full] one zone on the route: {fmt(stats(fz_t))}   {fz_c} candidates solved   "
+        f"zones/no zones (same routes) = {np.median(fz_t) / np.median(fzf_t):.2f}")
     fw_t, fw_it, fw_diff = bench_full_mission_warm(config, max(5, args.repeat // 3), rng)
     log(f"[profile=full] warm from the last route: {fmt(stats(fw_t))}   iterations median {np.median(fw_it):.0f}   "
         f"full/cruise = {np.median(fw_t) / np.median(fixed[0]):.1f}   max |energy/cold - 1| = {fw_diff:.1e}")
@@ -582,6 +607,7 @@ def main(argv=None) -> int:
             "full_mission_plan_ms": stats(full_t)["median"],
             "full_mission_warm_ms": stats(fw_t)["median"],
             "full_mission_grid201_plan_ms": stats(fg_t)["median"],
+            "full_mission_zones_1_plan_ms": stats(fz_t)["median"],
             "warm_replan_ms": stats(fixed[1])["median"],
             "cached_plan_free_ms": stats(free[0])["median"],
             "warm_replan_free_ms": stats(free[1])["median"],

@@ -19,7 +19,12 @@ and of time (each phase starts when the previous ends), and the sum of the phase
 ONE NLP.
 
 With ``speed=free`` the cruise airspeed is free at the cruise ends (the transitions carry it), so the
-cruise-only artefact - V pinned to V_cruise at both ends - is gone.
+cruise-only artefact - V pinned to V_cruise at both ends - is gone. With ``speed=fixed`` the transitions
+accelerate to V_ref and decelerate from it, never faster (:meth:`MissionNlp.g_bounds`).
+
+Keep-out zones (:func:`plan_full_mission`): the zones the cruise altitude meets are rows of the climbing
+transition, the cruise and the descent (the cruise profile's :func:`evtol_wind_planner.ocp.zone_rows`), one
+solve per candidate way around; every plan's track is checked in 3-D.
 
 Vortex-ring state: every phase carries the path constraint
 :func:`evtol_wind_planner.power.vrs_descent_margin_mps` >= 0 (configured limits; see planner.yaml).
