@@ -953,18 +953,15 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     if max(slots) > acfg.max_slots:
         return fail("INVALID_MISSION", f"airspace: {slots[0]} circle / {slots[1]} polygon-piece slots near the route "
                                        f"exceed airspace.max_slots {acfg.max_slots}", zones_considered=len(frame.zones))
-    cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
-    if not cands:
+    ranked = planner._ranked_candidates(frame, wind, mission, V_ref)
+    if ranked is None:
         return fail("AIRSPACE_CONFLICT", f"no way around the zones {[z.name for z in frame.zones]} "
                                          f"(origin or destination enclosed)", zones_considered=len(frame.zones))
-    flights = [planner._fly_candidate(frame, c, wind, mission, V_ref) for c in cands]
-    fastest = min(f["duration_s"] for f in flights)
     in_rows = {name for name, *_ in frame.parts()[0]} | {name for name, _ in frame.parts()[1]}
     routed_names = frozenset(in_rows)
     results, table = [], []
-    for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
-        row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
-        if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
+    for cand, fl, row, skip in ranked:
+        if skip:
             table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
             continue
         path = (lambda f, c=cand: frame.sample_path(c, np.asarray(f, float)), cand.length_m)

@@ -455,16 +455,13 @@ class Planner:
                        zone_slots=slots)
         solver = self.solvers.get(spec, template, max_wall_time_s)
         zone_p = frame.nlp_parameters(slots)
-        cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
-        if not cands:
+        ranked = self._ranked_candidates(frame, wind, mission, V)
+        if ranked is None:
             return fail("AIRSPACE_CONFLICT", f"no way around the zones {[z.name for z in frame.zones]} "
                                              f"(origin or destination enclosed)")
-        flights = [self._fly_candidate(frame, c, wind, mission, V) for c in cands]
-        fastest = min(f["duration_s"] for f in flights)
         results, table = [], []
-        for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
-            row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
-            if not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window):
+        for cand, fl, row, skip in ranked:
+            if skip:
                 table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
                 continue
             guess0 = w0 = self._guess_along(solver, mission, frame, fl)
@@ -511,6 +508,24 @@ class Planner:
         details = {**best.details, "airspace_candidates": table,
                    "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
         return dataclasses.replace(best, details=details)
+
+    def _ranked_candidates(self, frame: MissionAirspace, wind: WindField, mission: Mission, V_mps: float):
+        """The ways around the zones (MissionAirspace.candidates), fastest first by their wind-triangle flight
+        (:meth:`_fly_candidate`): (candidate, flight, its row of ``airspace_candidates``, skip) - skip when it
+        cannot be flown or is slower than ``airspace.candidate_window`` beyond the fastest. None: there is no
+        way around (an end point enclosed). Used by the cruise and the full profile."""
+        acfg = self.config.planner.airspace
+        cands = frame.candidates(acfg.guess_clearance_m, acfg.max_candidates, acfg.max_sided_zones)
+        if not cands:
+            return None
+        flights = [self._fly_candidate(frame, c, wind, mission, V_mps) for c in cands]
+        fastest = min(f["duration_s"] for f in flights)
+        out = []
+        for cand, fl in sorted(zip(cands, flights), key=lambda cf: cf[1]["duration_s"]):
+            row = {"label": cand.label, "path_length_m": cand.length_m, "estimated_duration_s": fl["duration_s"]}
+            skip = not math.isfinite(fl["duration_s"]) or fl["duration_s"] > fastest * (1 + acfg.candidate_window)
+            out.append((cand, fl, row, skip))
+        return out
 
     def _fly_candidate(self, frame: MissionAirspace, cand: Candidate, wind: WindField, mission: Mission,
                        V_mps: float, n: int = 129) -> dict:
