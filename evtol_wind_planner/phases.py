@@ -545,6 +545,7 @@ class MissionNlp:
                 c = geodesy.initial_course_rad(a[0], a[1], b[0], b[1])
                 return V_ref * np.column_stack([np.cos(c), np.sin(c)])
         pad_o, pad_d = pads
+        v_top_of_descent = v_along([1 - d_acc / route])[0]
         plan = {  # (duration, s -> fraction of route, s -> air velocity (n, 2), s -> h, vz)
             "takeoff_hover": (fm.hover_min_s, lambda s: 0 * s, lambda s: pad_o + 0 * s[:, None],
                               lambda s: h_o + 0 * s, 0.0),
@@ -559,7 +560,7 @@ class MissionNlp:
                        lambda s: h_cruise + 0 * s, 0.0),
             "descent": (min(max(t_acc, (h_cruise - h_d - h_vc) / vz_desc), fm.descent_max_s),
                         lambda s: (d_acc + d_cruise + d_acc * (1 - (1 - s) ** 2)) / route,
-                        lambda s: v_along([1 - d_acc / route])[0] + (pad_d - v_along([1 - d_acc / route])[0]) * s[:, None],
+                        lambda s: v_top_of_descent + (pad_d - v_top_of_descent) * s[:, None],
                         lambda s: h_cruise - (h_cruise - h_d - h_vc) * s, -vz_desc),
             "vertical_descent": (h_vc / 1.0, lambda s: 1 + 0 * s, lambda s: pad_d + 0 * s[:, None],
                                  lambda s: h_d + h_vc * (1 - s), -1.0),
@@ -707,7 +708,8 @@ def _path_rows(ph: PhaseLayout, r: int) -> np.ndarray:
 
 def _heading_and_trim(d: dict) -> dict:
     """Horizontal airspeed V, heading psi and turn rate omega of a phase's samples (the trim about psi is
-    taken by MissionNlp.phase_outputs once every phase has a heading). The heading is the air velocity's direction; where the aircraft hovers in calm air (|v_h| below
+    taken by MissionNlp.phase_outputs once every phase has a heading). The heading is the air velocity's
+    direction; where the aircraft hovers in calm air (|v_h| below
     HOVER_HEADING_MPS) it has none, and the nearest sample's heading is held (a multirotor's yaw is free
     there: T, theta and phi about it give the same rotor force)."""
     V = np.hypot(d["van"], d["vae"])
@@ -824,7 +826,8 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
             warm, start = warm_raw, "warm (tightened zone margins or a wider wind window)"
         elif zones is not None:
             pass
-        elif warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key and len(candidates) == 1:
+        elif (warm_start is not None and warm_start.ok and warm_start.details.get("structure") == key
+              and len(candidates) == 1):
             warm, start = warm_start.details["raw"], "warm_start"
         elif fm.warm_from_last and len(candidates) == 1:
             # the last solution of this NLP, if its mission's end points are near this one's
@@ -941,7 +944,9 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         best = result = None
         for band in candidates:
             raw, r, _ = solve_fit(band)
-            if best is None or (raw["status"] == "OK" and (best["status"] != "OK" or raw["energy_J"] < best["energy_J"])):
+            better = raw["status"] == "OK" and (best is None or best["status"] != "OK"
+                                                or raw["energy_J"] < best["energy_J"])
+            if best is None or better:
                 best, result = raw, r
         if best["status"] == "OK" and result.status not in ("RESIM_MISS",):
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
@@ -960,7 +965,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
     in_rows = {name for name, *_ in frame.parts()[0]} | {name for name, _ in frame.parts()[1]}
     routed_names = frozenset(in_rows)
     results, table = [], []
-    for cand, fl, row, skip in ranked:
+    for cand, _, row, skip in ranked:
         if skip:
             table.append({**row, "status": "SKIPPED", "energy_MJ": float("nan")})
             continue
@@ -981,13 +986,15 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         if extra:
             r = dataclasses.replace(r, details={**r.details, "airspace_tightened_m": extra})
         results.append(r)
-        table.append({**row, "status": r.status, "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
+        table.append({**row, "status": r.status,
+                      "energy_MJ": float(r.summary.energy_MJ) if r.summary else float("nan")})
     if not results:
         why = "; ".join(f"{c['label']}: no wind-triangle flight" for c in table)
         return fail("WIND_INFEASIBLE", f"no way around the zones can be flown in this wind ({why})",
                     airspace_candidates=table, zones_considered=len(frame.zones))
     # the battery's verdict does not make a way around worse: the cheapest path that enters no zone wins
-    usable = [r for r in results if r.ok or (r.status == "INSUFFICIENT_ENERGY" and not r.details.get("airspace_violations"))]
+    usable = [r for r in results
+              if r.ok or (r.status == "INSUFFICIENT_ENERGY" and not r.details.get("airspace_violations"))]
     best = min(usable, key=lambda r: r.summary.energy_MJ) if usable else next(
         (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])
     details = {**best.details, "airspace_candidates": table, "plan_time_ms": (time.perf_counter() - t_start) * 1e3}

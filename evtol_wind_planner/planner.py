@@ -650,7 +650,8 @@ class Planner:
             return dataclasses.replace(result, details={**result.details, **extra})
         name = chk.violations[0][0]
         if name in routed:
-            tail = "plan rejected (routed around it, the track still cuts it between samples after the margin tightening)"
+            tail = ("plan rejected (routed around it, the track still cuts it between samples after the margin "
+                    "tightening)")
         elif zone_outside_cruise_band(airspace, name, self.config.aircraft.cruise_altitude_m):
             tail = ("plan rejected (a zone below the cruise altitude, met in the climb or the descent: profile: full "
                     "checks such zones, it does not route around them)")
