@@ -8,6 +8,10 @@
 * Heading psi and course chi are radians clockwise from true north (psi = 0 north, pi/2 east).
 * Wind components W_N, W_E are the direction the air moves *toward* (m/s).
 * Local ENU: x east, y north, z up, metres, on the tangent plane of the sphere at an origin point.
+* The route frame of the optimal control problems: positions as offsets from the origin in units of the
+  route's central angle L, xi_n = (lat - lat_o) / L, xi_e = (lon - lon_o) cos(lat_o) / L
+  (:func:`scale_position`), so the destination sits at distance ~1; along/cross-track coordinates
+  (:func:`along_cross`) measure in route lengths along the line origin -> destination of that frame.
 
 All functions accept numpy arrays (broadcasting) as well as floats.
 """
@@ -122,3 +126,18 @@ def geodetic_from_enu(east_m, north_m, up_m, lat0, lon0, alt0_m):
 def wrap_pi(angle):
     """Wrap angle(s) to (-pi, pi]."""
     return -((-np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi)
+
+
+def scale_position(lat, lon, lat_o, lon_o, L):
+    """(xi_n, xi_e): positions (rad) in the route frame of origin (lat_o, lon_o) and central angle L (rad)."""
+    return (np.asarray(lat) - lat_o) / L, wrap_pi(np.asarray(lon) - lon_o) * np.cos(lat_o) / L
+
+
+def along_cross(xi_n, xi_e, dest_xi):
+    """(along, cross) in route lengths of route-frame positions: along the line from the origin to the
+    destination ``dest_xi`` = (xi_n, xi_e) (0 at the origin, 1 at the destination) and across it (positive
+    to the left of the flight direction)."""
+    d = np.asarray(dest_xi, float)
+    D = float(np.hypot(*d))
+    ea = d / D
+    return (xi_n * ea[0] + xi_e * ea[1]) / D, (-xi_n * ea[1] + xi_e * ea[0]) / D

@@ -92,6 +92,10 @@ class Mission:
         """Great-circle distance at ``altitude_m`` (the sphere R_Earth + h)."""
         return (geodesy.EARTH_RADIUS_M + altitude_m) * self.central_angle_rad()
 
+    def scale_position(self, lat, lon):
+        """(xi_n, xi_e): positions (rad) in this mission's route frame (:func:`geodesy.scale_position`)."""
+        return geodesy.scale_position(lat, lon, self.origin_lat, self.origin_lon, self.central_angle_rad())
+
     def initial_course_rad(self) -> float:
         return float(geodesy.initial_course_rad(self.origin_lat, self.origin_lon,
                                                 self.destination_lat, self.destination_lon))

@@ -218,13 +218,6 @@ class CruiseOcp:
                 mission.departure_time_s, t_ref_s, V_ref_mps, *n]
         return np.concatenate([np.asarray(head, float), wind.parameter_vector()])
 
-    @staticmethod
-    def scale_position(mission, lat, lon):
-        """(xi_n, xi_e) of positions (rad)."""
-        L = mission.central_angle_rad()
-        return (np.asarray(lat) - mission.origin_lat) / L, \
-            geodesy.wrap_pi(np.asarray(lon) - mission.origin_lon) * np.cos(mission.origin_lat) / L
-
 
 def zone_rows(pos, pz, R: float, route_m, smoothing_m: float, n_circle_slots: int, n_piece_slots: int) -> list:
     """One row >= 0 per zone slot at Earth-centred unit position ``pos`` (module docstring of

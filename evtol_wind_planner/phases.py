@@ -421,7 +421,7 @@ class MissionNlp:
     def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs):
         lim, fm = self.config.planner.limits, self.config.planner.full_mission
         lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
-        xi_d = CruiseOcp.scale_position(mission, mission.destination_lat, mission.destination_lon)
+        xi_d = mission.scale_position(mission.destination_lat, mission.destination_lon)
         xi_d = (float(xi_d[0]), float(xi_d[1]))
         h_vc = fm.vertical_climb_height_m
         band_hi = h_cruise[1]
@@ -574,7 +574,7 @@ class MissionNlp:
             s = ph.scheme.sample_s()
             f = np.clip(frac(s), 0, 1)
             lat, lon = where(f)
-            xi_n, xi_e = CruiseOcp.scale_position(mission, lat, lon)
+            xi_n, xi_e = mission.scale_position(lat, lon)
             va = v_air(s)
             X = np.column_stack([xi_n, xi_e, va / V_ref, np.asarray(h(s), float) / H_REF_M,
                                  np.full(s.shape, vz) / VZ_REF_MPS])

@@ -29,6 +29,7 @@ from .ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
 from .result import PlanResult, Summary, Trajectory, track_length_m
 from .simulate import Resimulator
 from .solver import RawSolution, SolverCache
+from .times import iso_utc
 from .wind import GridWind, WindField
 from .wind_window import RouteWindow, grid_crop, route_window
 
@@ -260,8 +261,6 @@ class Planner:
         result.details["wind_epochs_used_s"] = used
         if epochs.size < 2 or (t0 >= epochs[0] - 1e-6 and t1 <= epochs[-1] + 1e-6):
             return result
-        from .weather.data import iso_utc
-
         why = (f"the flight ({iso_utc(t0)} .. {iso_utc(t1)}) lies partly outside the forecast's time span "
                f"({iso_utc(float(epochs[0]))} .. {iso_utc(float(epochs[-1]))})")
         if self.config.planner.checks.outside_forecast == "error" and result.ok:
@@ -283,12 +282,12 @@ class Planner:
         return raw.objective * P_REF_W * raw.p[P["t_ref"]]
 
     def _bounds(self, solver, mission: Mission, wind: WindField, p):
-        xi = solver.ocp.scale_position(mission, mission.destination_lat, mission.destination_lon)
+        xi = mission.scale_position(mission.destination_lat, mission.destination_lon)
         lbx, ubx = solver.bounds((float(xi[0]), float(xi[1])), float(p[P["V_ref"]]))
         b = wind.bounds_rad()
         if b is not None:  # keep the path inside the wind grid
-            lo = solver.ocp.scale_position(mission, np.array([b[0]]), np.array([b[2]]))
-            hi = solver.ocp.scale_position(mission, np.array([b[1]]), np.array([b[3]]))
+            lo = mission.scale_position(np.array([b[0]]), np.array([b[2]]))
+            hi = mission.scale_position(np.array([b[1]]), np.array([b[3]]))
             ix = solver.tr.x_index
             inner = np.ones(ix.shape[0], bool)
             inner[[0, -1]] = False
@@ -315,7 +314,7 @@ class Planner:
         el = tr.t_s - tr.t_s[0]
         tq = solver.sample_s * el[-1]
         lat, lon = np.interp(tq, el, tr.lat_rad), np.interp(tq, el, tr.lon_rad)
-        xi_n, xi_e = solver.ocp.scale_position(mission, lat, lon)
+        xi_n, xi_e = mission.scale_position(lat, lon)
         psi = np.interp(tq, el, np.unwrap(tr.heading_rad))
         omega = np.interp(tq, el, np.gradient(np.unwrap(tr.heading_rad), tr.t_s))
         U = [omega / OMEGA_REF_RADPS]
@@ -555,7 +554,7 @@ class Planner:
         psi = np.interp(tq, flight["t"], flight["heading"])
         lim = self.config.planner.limits
         omega = np.clip(np.gradient(psi, tq), -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
-        xi_n, xi_e = solver.ocp.scale_position(mission, lat, lon)
+        xi_n, xi_e = mission.scale_position(lat, lon)
         X, U = [xi_n, xi_e, psi], [omega / OMEGA_REF_RADPS]
         if solver.ocp.nx == 4:
             X.append(np.ones_like(tq))

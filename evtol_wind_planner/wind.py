@@ -33,6 +33,9 @@ from functools import cached_property
 
 import casadi as ca
 import numpy as np
+from scipy.interpolate import BSpline, make_interp_spline
+
+from .splines import bspline_basis, uniform_cubic_weights
 
 __all__ = ["WindField", "LinearWind", "GridWind", "LinearFit", "fit_linear", "uniform", "calm",
            "paper_wind", "PAPER_WINDS", "WIND_NAMES", "WindError"]
@@ -379,8 +382,6 @@ class GridWind(WindField):
     @cached_property
     def _knots(self):
         """Not-a-knot knot vectors on the index axes 0..n-1 (those of ``make_interp_spline``)."""
-        from scipy.interpolate import make_interp_spline
-
         (n_lat, n_lon), (k1, k2) = self.shape[1:], self._degrees()
         return (make_interp_spline(np.arange(n_lat, dtype=float), np.zeros(n_lat), k=k1).t,
                 make_interp_spline(np.arange(n_lon, dtype=float), np.zeros(n_lon), k=k2).t)
@@ -388,8 +389,6 @@ class GridWind(WindField):
     @cached_property
     def _coefs(self) -> np.ndarray:
         """B-spline coefficients (2 components, n_time, n_lat, n_lon) on the index grid, fitted once."""
-        from scipy.interpolate import make_interp_spline
-
         self._flat()
         (n_lat, n_lon), (k1, k2) = self.shape[1:], self._degrees()
         w = np.stack([self.wind_north_mps, self.wind_east_mps])              # (2, n_t, n_lat, n_lon)
@@ -463,12 +462,8 @@ class GridWind(WindField):
         3 samples per cell, exact to rounding) loses nothing, and any block of these coefficients
         evaluates to the original field wherever the block's basis is complete (see
         :func:`~evtol_wind_planner.wind_window.grid_crop`)."""
-        from scipy.interpolate import BSpline
-
         if min(self.shape[1:]) < 4:
             return None
-        from .wind_window import bspline_basis
-
         T = []
         for n, t in zip(self.shape[1:], self._knots):
             u = np.linspace(0.0, n - 1.0, 3 * (n - 1) + 1)
@@ -478,8 +473,6 @@ class GridWind(WindField):
 
     # -- the same spline in numpy (resampling, checks): no CasADi call, no parameter vector ----------
     def _design(self, lat_rad, lon_rad):
-        from scipy.interpolate import BSpline
-
         n_lat, n_lon = self.shape[1:]
         (k1, k2), (t1, t2) = self._degrees(), self._knots
         i = np.clip((lat_rad - math.radians(self.lat_deg[0])) / math.radians(self.lat_deg[1] - self.lat_deg[0]),
@@ -507,11 +500,8 @@ class GridWind(WindField):
                              (lon_rad, self.lon_deg[0], self.lon_deg[1] - self.lon_deg[0], self.shape[2])):
             u = np.clip((x - math.radians(x0)) / math.radians(dx), 0, n - 1)
             i = np.minimum(np.floor(u), n - 2).astype(int)
-            f = u - i
-            g = 1 - f
-            f3, g3 = f * f * f, g * g * g
             idx.append(i[:, None] + np.arange(4))
-            wts.append(np.stack([g3, 3 * f3 - 6 * f * f + 4, 3 * g3 - 6 * g * g + 4, f3], axis=1) * (1 / 6))
+            wts.append(np.stack(uniform_cubic_weights(u - i), axis=1))
         k = np.broadcast_to(np.asarray(epoch, int), lat_rad.shape)[:, None, None]
         rows, cols = idx[0][:, :, None], idx[1][:, None, :]
         w = wts[0][:, :, None] * wts[1][:, None, :]
@@ -530,11 +520,8 @@ class GridWind(WindField):
         for x, (x0, dx, n) in zip((lat, lon), self._scalar_axes):
             u = min(max((x - x0) / dx, 0.0), n - 1.0)
             i = min(int(math.floor(u)), n - 2)
-            f = u - i
-            g = 1.0 - f
             ij.append(i)
-            ws.append(((g * g * g) / 6, (3 * f * f * f - 6 * f * f + 4) / 6, (3 * g * g * g - 6 * g * g + 4) / 6,
-                       (f * f * f) / 6))
+            ws.append(uniform_cubic_weights(u - i))
         if self.n_time == 1:
             ks, kw = (0,), (1.0,)
         else:

@@ -28,61 +28,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
-
 import casadi as ca
 import numpy as np
 
 from . import geodesy
+from .splines import bspline_basis, fit_operator, to_truncated_power, truncated_power_basis
 from .wind import GridWind, WindField
 
-__all__ = ["RouteWindow", "WindowGeometry", "route_window", "grid_crop", "bspline_basis"]
-
-
-def _basis_1d(y):
-    """Uniform cubic B-spline B(x) with y = clamp(x + 2, 0, 4) (support [-2, 2]), numpy or CasADi."""
-    fmax = np.maximum if isinstance(y, np.ndarray) else ca.fmax
-    cube = lambda x: x * x * x  # noqa: E731 - products, not pow (cheaper in SX and in its derivatives)
-    return (cube(y) - 4 * cube(fmax(y - 1, 0)) + 6 * cube(fmax(y - 2, 0)) - 4 * cube(fmax(y - 3, 0))) / 6
-
-
-def bspline_basis(u, n: int):
-    """The n basis functions B(u - j), j = 0..n-1, at u (numpy array -> (u.size, n); CasADi -> list)."""
-    if isinstance(u, np.ndarray):
-        y = np.clip(u[:, None] - np.arange(n)[None, :] + 2, 0, 4)
-        return _basis_1d(y)
-    return [_basis_1d(ca.fmin(ca.fmax(u - j + 2, 0), 4)) for j in range(n)]
-
-
-def truncated_power_basis(u, n: int):
-    """n functions spanning the same cubic splines as :func:`bspline_basis` on u in [1, n-2]: 1, x, x^2, x^3
-    (x = u - (n-1)/2, centred for conditioning) and (u - j)_+^3 for the interior knots j = 2..n-3. About a
-    tenth of the operations of the B-spline form (4 per function), so the route window uses it."""
-    x = u - 0.5 * (n - 1)
-    if isinstance(u, np.ndarray):
-        x = x[:, None]
-        tp = np.maximum(u[:, None] - np.arange(2, n - 2)[None, :], 0)
-        return np.hstack([np.ones_like(x), x, x * x, x * x * x, tp * tp * tp])
-    x2 = x * x
-    out = [1, x, x2, x2 * x]
-    for j in range(2, n - 2):
-        y = ca.fmax(u - j, 0)
-        out.append(y * y * y)
-    return out
-
-
-@lru_cache(maxsize=16)
-def _to_truncated_power(n: int) -> np.ndarray:
-    """M with bspline_basis(u) = truncated_power_basis(u) @ M on [1, n-2] (exact: the same spline space)."""
-    u = np.linspace(1.0, n - 2.0, 3 * (n - 3) + 1)
-    return np.linalg.lstsq(truncated_power_basis(u, n), bspline_basis(u, n), rcond=None)[0]
-
-
-@lru_cache(maxsize=16)
-def _fit_operator(n: int, oversample: int) -> tuple[np.ndarray, np.ndarray]:
-    """(sample positions u in [1, n-2], least-squares operator (n x samples)) of one window axis."""
-    u = np.linspace(1.0, n - 2.0, (n - 3) * oversample + 1)
-    return u, np.linalg.pinv(bspline_basis(u, n))
+__all__ = ["RouteWindow", "WindowGeometry", "route_window", "grid_crop"]
 
 
 @dataclass(frozen=True)
@@ -116,10 +69,8 @@ class WindowGeometry:
 
     def along_cross(self, lat, lon):
         """(along, cross) in route lengths of positions (rad)."""
-        D, ea, ec = self._frame
-        xn = (np.asarray(lat) - self.lat_o) / self.L
-        xe = geodesy.wrap_pi(np.asarray(lon) - self.lon_o) * math.cos(self.lat_o) / self.L
-        return (xn * ea[0] + xe * ea[1]) / D, (xn * ec[0] + xe * ec[1]) / D
+        xn, xe = geodesy.scale_position(lat, lon, self.lat_o, self.lon_o, self.L)
+        return geodesy.along_cross(xn, xe, self.dest_xi)
 
     def affine(self, n_a: int, n_c: int) -> np.ndarray:
         """[M_aa, M_ao, b_a, M_ca, M_co, b_c]: u_a = M_aa lat + M_ao lon + b_a (index coordinates)."""
@@ -245,20 +196,18 @@ def select_epochs(source: GridWind, t0_s: float, span_s: float, n_min: int) -> t
 def route_window(source: GridWind, mission, span_s: float, along_points: int, cross_points: int,
                  min_epochs: int, along_margin: float, half_width: float, oversample: int) -> RouteWindow:
     """The window of ``source`` for ``mission``, resampled from the source's spline."""
-    from .ocp import CruiseOcp
-
-    xi = CruiseOcp.scale_position(mission, mission.destination_lat, mission.destination_lon)
+    xi = mission.scale_position(mission.destination_lat, mission.destination_lon)
     idx, eps = select_epochs(source, mission.departure_time_s, span_s, min_epochs if source.n_time > 1 else 1)
     g = WindowGeometry(mission.origin_lat, mission.origin_lon, mission.central_angle_rad(),
                        (float(xi[0]), float(xi[1])), along_margin, half_width, eps, idx)
     na, nc, nk = along_points, cross_points, len(idx)
-    ua, Pa = _fit_operator(na, oversample)
-    uc, Pc = _fit_operator(nc, oversample)
+    ua, Pa = fit_operator(na, oversample)
+    uc, Pc = fit_operator(nc, oversample)
     h_a = (1 + 2 * along_margin) / (na - 3)
     h_c = 2 * half_width / (nc - 3)
     A, Cc = np.meshgrid(-along_margin + (ua - 1) * h_a, -half_width + (uc - 1) * h_c, indexing="ij")
     lat, lon = g.to_latlon(A.ravel(), Cc.ravel())
-    Pa, Pc = _to_truncated_power(na) @ Pa, _to_truncated_power(nc) @ Pc
+    Pa, Pc = to_truncated_power(na) @ Pa, to_truncated_power(nc) @ Pc
     coefs = np.empty((2, nk, na, nc))
     for k, i in enumerate(idx):
         wn, we = source.slice_mps(i, lat, lon)

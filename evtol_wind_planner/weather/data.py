@@ -11,7 +11,6 @@ Units: m/s toward north/east, degrees at the edges (axes), seconds since the UNI
 
 from __future__ import annotations
 
-import datetime as _dt
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -20,6 +19,7 @@ from scipy.spatial import Delaunay
 
 from ..config import load_aircraft
 from ..geodesy import EARTH_RADIUS_M
+from ..times import iso_utc, parse_iso_s
 from ..wind import GridWind, WindError
 from .projection import GridProjection, grid_to_earth
 
@@ -28,21 +28,12 @@ CRUISE_ALTITUDE_M = load_aircraft().cruise_altitude_m
 KM_PER_DEG = EARTH_RADIUS_M * np.pi / 180 / 1000.0
 
 
-def iso_utc(epoch_s: float) -> str:
-    """ISO 8601 UTC ('2019-01-24T15:00:00Z') of a UNIX time."""
-    t = _dt.datetime.fromtimestamp(float(epoch_s), tz=_dt.timezone.utc)
-    return t.strftime("%Y-%m-%dT%H:%M:%SZ") if t.microsecond == 0 else t.isoformat().replace("+00:00", "Z")
-
-
 def parse_iso(text: str, what: str = "time") -> float:
-    """UNIX seconds of an ISO 8601 time; naive times are UTC."""
+    """UNIX seconds of an ISO 8601 time (:func:`~evtol_wind_planner.times.parse_iso_s`); a WindError."""
     try:
-        t = _dt.datetime.fromisoformat(text.strip().replace("Z", "+00:00"))
-    except ValueError:
-        raise WindError(f"{what}: {text!r} is not an ISO 8601 time (e.g. 2019-01-24T15:00Z)") from None
-    if t.tzinfo is None:
-        t = t.replace(tzinfo=_dt.timezone.utc)
-    return t.timestamp()
+        return parse_iso_s(text, what)
+    except ValueError as e:
+        raise WindError(str(e)) from None
 
 
 @dataclass
