@@ -40,9 +40,8 @@ setup(
         "dask[distributed]>=2024.1",
         "tqdm>=4.66,<5",
         "matplotlib>=3.8,<4",
-        # keep-out zones (issue 12): geometry and the local metric projection
+        # keep-out zones (issue 12): geometry and, with pyproj above, the local metric projection
         "shapely>=2.2,<2.3",
-        "pyproj>=3.7,<3.8",
     ],
     extras_require={
         "test": ["pytest>=8,<10", "hypothesis>=6.100,<7", "pytest-timeout>=2.3,<3", "ruff>=0.6"],
