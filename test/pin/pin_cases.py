@@ -8,8 +8,14 @@ tests in test/core, test/profiles, ... do that against independent answers).
 Regenerate ``pin.json`` (``python test/pin/record_pin.py``) only in a commit whose message says which change
 moved which number, and why.
 
-The cases run in the order listed, in ONE planner (its caches are part of what a user sees: the warm-start
-cases depend on the plan before them). Every case is a dict of plain values; :func:`run_case` plans it.
+The cases run in the order listed, in ONE planner (its caches are part of what a user sees), each case
+self-contained (a warm-start case plans what it starts from itself). Every case is a dict of plain values;
+:func:`run_case` plans it. They run with one BLAS thread (record_pin.py, test_pin.py say why).
+
+Two cases are marked ``ulp_sensitive``: the full mission across the NY crosswind route in the 201 x 201 grid
+took 89 or 132 IPOPT iterations (and the narrow-window twin 90 or 85) when one wind value of the guess changed
+in its last bit (the B-spline weights of a single point computed as x * (1/6) instead of x / 6), its energy
+equal to 1e-16. Their iteration count is compared within a band; everything else exactly.
 """
 
 from __future__ import annotations
@@ -91,6 +97,8 @@ def cases() -> list[dict]:
     out.append(dict(route="ny-headwind", profile="full", mode="wind_optimal", speed="fixed", wind="two_epochs"))
     for i, c in enumerate(out):
         c["id"] = f"{i:03d}-" + "-".join(str(v) for k, v in c.items() if k != "route") + f"-{c['route']}"
+        if c["profile"] == "full" and c.get("wind") == "grid201" and c["route"] == "ny-crosswind":
+            c["ulp_sensitive"] = True
     return out
 
 
