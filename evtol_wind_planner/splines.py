@@ -32,7 +32,8 @@ def uniform_cubic_weights(f):
     """(B(f + 1), B(f), B(f - 1), B(f - 2)): the weights of the four coefficients j = i-1 .. i+2 that are
     non-zero at u = i + f, f in [0, 1] (floats or numpy arrays; they sum to 1)."""
     g = 1 - f
-    return (g * g * g / 6, (3 * f * f * f - 6 * f * f + 4) / 6, (3 * g * g * g - 6 * g * g + 4) / 6, f * f * f / 6)
+    f3, g3 = f * f * f, g * g * g
+    return (g3 * (1 / 6), (3 * f3 - 6 * f * f + 4) * (1 / 6), (3 * g3 - 6 * g * g + 4) * (1 / 6), f3 * (1 / 6))
 
 
 def _cardinal(y):
