@@ -67,6 +67,7 @@ from . import geodesy
 from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression
 from .baseline import fly_great_circle
 from .battery import apply as apply_battery
+from .battery import assess
 from .config import Config
 from .airspace import CIRCLE_PARAMS, PIECE_PARAMS, MissionAirspace
 from .ocp import ACCEL_REF_MPS2, P, P_REF_W, CruiseOcp, earth_centred, great_circle_rows, zone_rows
@@ -861,7 +862,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
 
     def finish(raw):
         nlp = raw.pop("nlp")
-        result = _assemble(planner, nlp, raw, mission, wind, mode, speed, raw["key"], h_o, h_d, battery_cfg, t_start)
+        result = _assemble(planner, nlp, raw, mission, wind, mode, speed, raw["key"], h_o, h_d, t_start)
         raw["nlp"] = nlp
         if airspace is not None and len(airspace) > 0:
             result = planner._full_mission_airspace_verdict(result, mission, wind, airspace, routed=routed_names)
@@ -952,7 +953,7 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
             best.pop("nlp", None)
             planner.__dict__.setdefault("_mission_last", {})[best["key"]] = best
-        return result
+        return _battery(result, config, battery_cfg)
     # around the zones: one NLP per slot count, one solve per candidate way around (as the cruise profile)
     slots = frame.slots()
     if max(slots) > acfg.max_slots:
@@ -992,16 +993,16 @@ def plan_full_mission(planner, mission, wind: WindField, mode: str, speed: str, 
         why = "; ".join(f"{c['label']}: no wind-triangle flight" for c in table)
         return fail("WIND_INFEASIBLE", f"no way around the zones can be flown in this wind ({why})",
                     airspace_candidates=table, zones_considered=len(frame.zones))
-    # the battery's verdict does not make a way around worse: the cheapest path that enters no zone wins
-    usable = [r for r in results
-              if r.ok or (r.status == "INSUFFICIENT_ENERGY" and not r.details.get("airspace_violations"))]
+    # the cheapest path that enters no zone wins (the battery's verdict comes after: it does not make a way
+    # around worse)
+    usable = [r for r in results if r.ok]
     best = min(usable, key=lambda r: r.summary.energy_MJ) if usable else next(
         (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])
     details = {**best.details, "airspace_candidates": table, "plan_time_ms": (time.perf_counter() - t_start) * 1e3}
-    return dataclasses.replace(best, details=details)
+    return _battery(dataclasses.replace(best, details=details), config, battery_cfg)
 
 
-def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, battery_cfg, t_start):
+def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, t_start):
     config = planner.config
     outs = nlp.phase_outputs(raw["w"], raw["p"])
     cat = lambda k: np.concatenate([o[k] for o in outs])  # noqa: E731
@@ -1065,13 +1066,18 @@ def _assemble(planner, nlp, raw, mission, wind, mode, speed, key, h_o, h_d, batt
                "plan_time_ms": (time.perf_counter() - t_start) * 1e3, "ipopt_status": raw["ipopt_status"],
                "start": raw["start"],
                "build_time_s": nlp.build_time_s}
-    result = PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
-                        summary=summary, trajectory=traj, request_id=mission.request_id,
-                        ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h_cruise), details=details)
+    return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=wind.describe(),
+                      summary=summary, trajectory=traj, request_id=mission.request_id,
+                      ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h_cruise), details=details)
+
+
+def _battery(result: PlanResult, config, battery_cfg) -> PlanResult:
+    """The battery's verdict on a full mission's plan (after the airspace verdict: a plan that enters a zone
+    is AIRSPACE_VIOLATION whatever its energy), its assessment in ``mission_summary``."""
+    ms = result.details.get("mission_summary")
+    if ms is None or result.summary is None:
+        return result
+    energy, h_cruise = result.summary.energy_MJ * 1e6, ms["cruise_altitude_m"]
     result = apply_battery(result, energy, config, battery_cfg, h_cruise)
-    a = result.details.get("battery")
-    if a is None:
-        from .battery import assess
-        a = assess(energy, config, battery_cfg, h_cruise)
-    mission_summary.update(a.as_dict())
-    return dataclasses.replace(result, details={**result.details, "mission_summary": mission_summary})
+    a = result.details.get("battery") or assess(energy, config, battery_cfg, h_cruise)
+    return dataclasses.replace(result, details={**result.details, "mission_summary": {**ms, **a.as_dict()}})
