@@ -52,7 +52,7 @@ def main():
     for name in STAGES:
         ms = rows.get(name, 0.0) / a.n * 1e3
         print(f"  {name:<50} {ms:7.2f} ms  {100 * ms / (total / a.n * 1e3):5.1f} %")
-    s = p.solvers.get(r.details["spec"], w).nlpsol.stats()
+    s = p.profiles["cruise"].solvers.get(r.details["spec"], w).nlp.nlpsol.stats()
     evals = {k[7:]: v * 1e3 for k, v in s.items() if k.startswith("t_wall_nlp")}
     print("  of the last solve, NLP function evaluations (ms): "
           + ", ".join(f"{k} {v:.2f}" for k, v in evals.items() if v > 0)

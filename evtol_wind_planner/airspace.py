@@ -1,4 +1,5 @@
-"""Keep-out zones: GeoJSON in, smooth NLP constraints, candidate sides, the dense clearance check.
+"""Keep-out zones: GeoJSON in, smooth NLP constraints, the dense clearance check (the ways around them:
+:mod:`evtol_wind_planner.detours`).
 
 Zones
 -----
@@ -80,7 +81,6 @@ __all__ = ["AirspaceError", "Zone", "Airspace", "MissionAirspace", "Candidate", 
 CIRCLE_PARAMS = 5      # per circle slot: centre unit vector (3), chord threshold b (m^2), switch a (0 or 1)
 PIECE_EDGES = 6        # edges of a polygon-piece slot (a convex piece with fewer: the rest contribute nothing)
 PIECE_PARAMS = 4 * PIECE_EDGES   # per piece slot: outward edge normals (3 each), offsets (m, one each)
-_CIRCLE_QUAD_SEGS = 4  # polygon approximation of circles for the visibility graph (circumscribed)
 
 
 class AirspaceError(ValueError):
@@ -567,81 +567,6 @@ class MissionAirspace:
                 bad.append((z.name, -d))
         bad.sort(key=lambda v: -v[1])
         return TrackCheck(best if math.isfinite(best) else float("nan"), best_name, tuple(bad))
-
-    # -- candidates ------------------------------------------------------------------------------------
-    def obstacles(self, clearance_m: float):
-        """Each considered zone grown by ``clearance_m`` (circles circumscribed), merged where they touch."""
-        grown = []
-        for z in self.zones:
-            s = self.shapes[z.name]
-            if z.kind == "circle":
-                c = s.centroid
-                r = (z.radius_m + clearance_m) / math.cos(math.pi / (4 * _CIRCLE_QUAD_SEGS))
-                grown.append(c.buffer(r, quad_segs=_CIRCLE_QUAD_SEGS))
-            else:
-                grown.append(s.buffer(clearance_m, quad_segs=2, join_style="mitre", mitre_limit=3.0))
-        if not grown:
-            return []
-        return list(shapely.get_parts(shapely.union_all(grown)))
-
-    def candidates(self, clearance_m: float, max_candidates: int, max_sided: int) -> list[Candidate]:
-        """Shortest paths around the grown zones, one per side (left/right of the flight direction) of each
-        obstacle the great circle crosses (at most ``max_sided`` of them, the first along the route), the
-        shortest ``max_candidates`` distinct ones, shortest first. Each is a visibility-graph shortest path
-        (shapely visibility tests, scipy Dijkstra) in which passing on one side is forced by a wall: a
-        segment from the obstacle's centroid out across the other side, which no edge may cross."""
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import dijkstra
-
-        obs = self.obstacles(clearance_m)
-        o, d = self.o_xy, self.d_xy
-        route = LineString([o, d])
-        u = (d - o) / np.linalg.norm(d - o)
-        left = np.array([-u[1], u[0]])
-        union = shapely.union_all(obs) if obs else Polygon()
-        if obs and (shapely.contains_xy(union, *o) or shapely.contains_xy(union, *d)):
-            return []
-        nodes = [o, d] + [v for g in obs for v in np.asarray(g.exterior.coords)[:-1]]
-        nodes = np.asarray(nodes)
-        i, j = np.triu_indices(len(nodes), 1)
-        segs = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
-        inner = union.buffer(-0.25)
-        shapely.prepare(inner)
-        base = ~shapely.intersects(segs, inner)
-        weight = np.hypot(*(nodes[i] - nodes[j]).T)
-        crossing = sorted([g for g in obs if g.intersects(route)],
-                          key=lambda g: float((np.asarray(g.centroid.coords[0]) - o) @ u))[:max_sided]
-        names = [self._names_in(g) for g in crossing]
-        wall_len = 4.0 * float(np.linalg.norm(d - o))
-        out: dict = {}
-        for mask in range(1 << len(crossing)):
-            walls, label = [], []
-            for k, g in enumerate(crossing):
-                side = 1.0 if (mask >> k) & 1 else -1.0   # +1: pass on the left of the obstacle
-                c = np.asarray(g.centroid.coords[0])
-                walls.append(LineString([c, c - side * wall_len * left]))
-                label.append(f"{names[k]}:{'left' if side > 0 else 'right'}")
-            free = base.copy()
-            if walls:
-                wall = shapely.union_all(walls)
-                shapely.prepare(wall)
-                free[base] = ~shapely.intersects(segs[base], wall)
-            g = csr_matrix((weight[free], (i[free], j[free])), shape=(len(nodes),) * 2)
-            dist, pred = dijkstra(g, directed=False, indices=0, return_predecessors=True)
-            if not math.isfinite(dist[1]):
-                continue
-            k, seq = 1, [1]
-            while k != 0:
-                k = pred[k]
-                seq.append(k)
-            path = nodes[seq[::-1]]
-            key = tuple(seq)   # the same polyline from another side choice
-            if key not in out:
-                out[key] = Candidate(", ".join(label) or "direct", path[:, 0], path[:, 1], float(dist[1]))
-        return sorted(out.values(), key=lambda c: c.length_m)[:max_candidates]
-
-    def _names_in(self, g) -> str:
-        return "+".join(z.name for z in self.zones if self.shapes[z.name].intersects(g))
 
     def sample_path(self, cand: Candidate, fractions: np.ndarray):
         """(lat, lon) in radians at arc-length ``fractions`` of a candidate's polyline."""

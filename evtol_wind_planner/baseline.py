@@ -53,7 +53,7 @@ def geodesic_samples(mission: Mission, n: int):
     return f, lat, lon, course
 
 
-def _triangle(V, wn, we, course):
+def wind_triangle(V, wn, we, course):
     """Heading (rad) and ground speed (m/s) that keep the ground track on ``course``."""
     w_along = wn * np.cos(course) + we * np.sin(course)
     w_cross = -wn * np.sin(course) + we * np.cos(course)
@@ -134,7 +134,7 @@ def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: s
                 wn, we = wind.wind_mps(la, lo, t0 + y[0])
                 Vs = _best_airspeed(np.atleast_1d(wn), np.atleast_1d(we), np.atleast_1d(chi), rho, config,
                                     speed_tolerance_mps) if speed == "free" else V0
-                _, vg = _triangle(Vs, wn, we, chi)
+                _, vg = wind_triangle(Vs, wn, we, chi)
                 return [1.0 / float(np.ravel(vg)[0])]
 
             # the elapsed time, not the epoch: rtol on ~1.7e9 s would allow minutes of error per step
@@ -144,7 +144,7 @@ def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: s
             t = None
         wn, we = wind.wind_mps(lat, lon, t0 if t is None else t)
         V = airspeed_at(wn, we)
-        heading, vgs = _triangle(V, wn, we, course)
+        heading, vgs = wind_triangle(V, wn, we, course)
     except BaselineInfeasible as exc:
         return PlanResult.failure("WIND_INFEASIBLE", f"great circle not flyable: {exc}", "baseline", speed,
                                   wind.describe(), mission.request_id)

@@ -219,7 +219,7 @@ class ModelConfig:
 
 @dataclass(frozen=True)
 class FullMissionConfig:
-    """``profile: full`` - the vertiport-to-vertiport mission (phases.py). Values are assumptions unless a
+    """``profile: full`` - the vertiport-to-vertiport mission (mission_ocp.py, profiles/full.py). Values are assumptions unless a
     comment in planner.yaml cites a source; the paper plans the cruise only."""
 
     hover_min_s: float = _spec(_nonnegative, ">= 0", default=15.0)

@@ -47,6 +47,7 @@ from . import geodesy
 from .airspace import CIRCLE_PARAMS, PIECE_EDGES, PIECE_PARAMS
 from .atmosphere import density_kgpm3
 from .config import Config
+from .height_blend import wind_rate_mps2
 from .mission import OPTIMISATION_MODES, SPEEDS
 from .power import CASADI, cruise_power_W, wind_rate_along_across
 from .wind import WindField
@@ -140,9 +141,7 @@ class CruiseOcp:
         lon_dot = ve / (self.R * ca.cos(lat))      # eq. 4
         along = across = 0.0
         if self.spec.wind_rate_terms:  # total derivatives along the flight, for eqs. 1-2
-            rates = ca.vertcat(lat_dot, lon_dot, 1.0)
-            dwn, dwe = ca.dot(wind[2:5], rates), ca.dot(wind[5:8], rates)
-            along, across = wind_rate_along_across(dwn, dwe, psi, CASADI)
+            along, across = wind_rate_along_across(*wind_rate_mps2(wind, lat_dot, lon_dot), psi, CASADI)
         terms, trim = cruise_power_W(V, omega, self.rho, ac, CASADI, along, across, q["accel"])
         power_W = terms.total_W
         L, t_ref, V_ref = p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
@@ -211,12 +210,18 @@ class CruiseOcp:
 
     # ------------------------------------------------------------------------------------------------
     def parameters(self, mission, wind: WindField, t_ref_s: float, V_ref_mps: float) -> np.ndarray:
-        L = mission.central_angle_rad()
-        n = geodesy.great_circle_normal(mission.origin_lat, mission.origin_lon, mission.destination_lat,
-                                        mission.destination_lon)
-        head = [mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon, L,
-                mission.departure_time_s, t_ref_s, V_ref_mps, *n]
-        return np.concatenate([np.asarray(head, float), wind.parameter_vector()])
+        return np.concatenate([mission_parameters(mission, t_ref_s, V_ref_mps), wind.parameter_vector()])
+
+
+def mission_parameters(mission, t_ref_s: float, V_ref_mps: float) -> np.ndarray:
+    """The head of every OCP's parameter vector (:data:`P_FIELDS`): end points, central angle, departure,
+    the time and airspeed scales, the route's great-circle normal."""
+    L = mission.central_angle_rad()
+    n = geodesy.great_circle_normal(mission.origin_lat, mission.origin_lon, mission.destination_lat,
+                                    mission.destination_lon)
+    head = [mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon, L,
+            mission.departure_time_s, t_ref_s, V_ref_mps, *n]
+    return np.asarray(head, float)
 
 
 def zone_rows(pos, pz, R: float, route_m, smoothing_m: float, n_circle_slots: int, n_piece_slots: int) -> list:

@@ -198,10 +198,10 @@ def wind_rate_along_across(dwn_dt_mps2, dwe_dt_mps2, heading_rad, be=NUMPY):
             dwn_dt_mps2 * be.sin(heading_rad) - dwe_dt_mps2 * be.cos(heading_rad))
 
 
-# Steps of :func:`induced_velocity` in climbing and descending flight (phases.py): the climb/descent
+# Steps of :func:`induced_velocity` in climbing and descending flight (mission_ocp.py, profiles/full.py): the climb/descent
 # envelope (|V_z| <= 0.7 v_h, V 0-95 m/s) converges to < 1e-12 m/s in 6 (test_power).
 FLIGHT_NEWTON_STEPS = 6
-# Steps in the full mission's NLP (phases.py; the re-simulation keeps FLIGHT_NEWTON_STEPS): inside the envelope
+# Steps in the full mission's NLP (mission_ocp.py; the re-simulation keeps FLIGHT_NEWTON_STEPS): inside the envelope
 # the VRS rows allow (descent <= 0.25 v_h at low speed) 4 steps are within 2e-10 v_h of the root (3: 1e-5);
 # the paper's routes plan the same energies to 1e-11 with ~1/4 less plan time (fewer Hessian operations).
 NLP_FLIGHT_NEWTON_STEPS = 4

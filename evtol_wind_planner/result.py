@@ -38,6 +38,10 @@ STATUS_CODES = {
     "DEPARTURE_IN_PAST": "the request's departure time lies further in the past than max_departure_lag_s; not planned",
 }
 
+#: The phases of a full mission (``profile: full``), in flight order; ``Trajectory.phase_index`` indexes them
+PHASES = ("takeoff_hover", "vertical_climb", "transition_climb", "cruise", "descent", "vertical_descent",
+          "landing_hover")
+
 # where a request's latency went (ms, ``details`` keys), as far as the server can see it: waiting in the
 # queue, the core's plan (checks, baseline, solve, re-simulation, assembly), converting and publishing the paths
 TIMING_KEYS = ("plan_time_ms", "queue_wait_ms", "publish_ms")
@@ -67,7 +71,7 @@ class Trajectory:
     # profile: full only (None for the cruise, flown at the aircraft's cruise altitude)
     altitude_m: np.ndarray | None = None        # m MSL
     climb_rate_mps: np.ndarray | None = None    # vertical airspeed V_z, positive up
-    phase_index: np.ndarray | None = None       # index into evtol_wind_planner.phases.PHASES
+    phase_index: np.ndarray | None = None       # index into PHASES
 
     @property
     def power_W(self) -> np.ndarray:
@@ -124,7 +128,7 @@ class PlanResult:
         base = self.summary.as_dict() if self.summary else {k: None for k in SUMMARY_KEYS}
         base["solver_status"] = base["solver_status"] or self.status
         # profile: full adds mission_energy_MJ, cruise_altitude_m, phases, battery_used_kWh, reserve_kWh,
-        # soc_at_landing (phases.py)
+        # soc_at_landing (profiles/full.py, planner.py)
         return {**base, "mode": self.mode, "speed": self.speed, **self.details.get("mission_summary", {})}
 
     @property

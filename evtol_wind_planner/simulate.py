@@ -1,14 +1,21 @@
-"""Independent re-simulation of every plan.
+"""Independent re-simulation of every plan, and the one verdict on it (:func:`resim_verdict`).
 
-The optimised controls T(t), theta(t), phi(t) - reported at the collocation samples - are interpolated
-by the polynomial through each interval's samples (quadratic for Hermite-Simpson: node, midpoint, node)
-and the *full* equations of motion, eqs. 1-4 with the airspeed a state (not
-the quasi-steady elimination the NLP uses), are integrated by CVODES (BDF/Adams with adaptive steps,
-tight tolerances) together with the energy int P dt. Nothing of the collocation (its defects, its
-quadrature, its scaling) is reused; only the wind expression and the power model are shared, being the
-model itself. The check reports the miss distance at the destination and the relative energy difference.
+Cruise (:class:`Resimulator`): the optimised controls T(t), theta(t), phi(t) - reported at the collocation
+samples - are interpolated by the polynomial through each interval's samples (quadratic for Hermite-Simpson:
+node, midpoint, node) and the *full* equations of motion, eqs. 1-4 with the airspeed a state (not the
+quasi-steady elimination the NLP uses), are integrated by CVODES (BDF/Adams with adaptive steps, tight
+tolerances) together with the energy int P dt. Nothing of the collocation (its defects, its quadrature, its
+scaling) is reused; only the wind expression and the power model are shared, being the model itself.
 
-The integrator is built once per (sample grid, wind structure) and takes the controls, end time and wind
+Whole mission (:class:`MissionResimulator`): the rotor force (north, east, up) rebuilt from the reported T,
+theta, phi and heading is interpolated per phase and Newton's law for the air-relative velocity in Cartesian
+north/east/up components, m dv/dt = F - D - m g e_up (- m dW/dt with the wind-rate terms), is integrated by
+CVODES with the positions and the energy, phase after phase.
+
+The verdict: the miss at the destination (3-D at the destination pad for the whole mission) and the relative
+energy difference against ``checks.max_resim_miss_fraction`` and ``checks.max_resim_energy_rel``.
+
+The integrators are built once per (sample grid, wind structure) and take the controls, end time and wind
 as parameters; for analytic (linear/uniform) winds the right-hand side is a plain SX expression, so a
 check costs a few milliseconds. A gridded field is flown as the block of its own spline where the plan
 goes (:func:`~evtol_wind_planner.wind_window.grid_crop`: the same field, exactly, in pure SX), never as the
@@ -17,16 +24,19 @@ window the optimizer saw.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from . import geodesy
-from .atmosphere import density_kgpm3
-from .config import Config
-from .power import CASADI, drag_N, level_flight_sin_alpha, power_terms, wind_rate_along_across
-from .wind import WindField
+from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression, density_kgpm3
+from .config import ChecksConfig, Config
+from .height_blend import phase_wind, wind_block_size, wind_rate_mps2
+from .power import (CASADI, FLIGHT_NEWTON_STEPS, drag_N, level_flight_sin_alpha, power_terms, trim_force_N,
+                    wind_rate_along_across)
+from .wind import GridWind, WindField
 
 
 @dataclass(frozen=True)
@@ -41,6 +51,20 @@ class ResimResult:
     track_t_s: np.ndarray | None = None
     track_lat_rad: np.ndarray | None = None
     track_lon_rad: np.ndarray | None = None
+
+
+def resim_verdict(miss_m: float, energy_rel: float, route_m: float, checks: ChecksConfig,
+                  where: str = "the destination") -> str:
+    """Why a re-simulation rejects a plan ("" when it does not): a miss at ``where`` beyond
+    ``checks.max_resim_miss_fraction`` of the route, or an energy beyond ``checks.max_resim_energy_rel`` (or
+    either not finite). The one verdict of every profile."""
+    tol_m = checks.max_resim_miss_fraction * route_m
+    if not math.isfinite(miss_m) or miss_m > tol_m:
+        return f"re-simulation misses {where} by {miss_m:.1f} m (tolerance {tol_m:.1f} m); plan rejected"
+    if not math.isfinite(energy_rel) or abs(energy_rel) > checks.max_resim_energy_rel:
+        return (f"re-simulation energy differs from the plan's by {100 * energy_rel:+.3f} % "
+                f"(tolerance {100 * checks.max_resim_energy_rel:g} %); plan rejected")
+    return ""
 
 
 def piecewise_lagrange(s, values, sample_s, groups):
@@ -94,9 +118,7 @@ class Resimulator:
         lon_dot = (V * ca.sin(psi) + we) / (R * ca.cos(lat))    # eq. 4
         along = across = 0.0
         if config.planner.model.include_wind_rate_terms:
-            rates = ca.vertcat(lat_dot, lon_dot, 1.0)
-            dwn, dwe = ca.dot(wind[2:5], rates), ca.dot(wind[5:8], rates)
-            along, across = wind_rate_along_across(dwn, dwe, psi, CASADI)
+            along, across = wind_rate_along_across(*wind_rate_mps2(wind, lat_dot, lon_dot), psi, CASADI)
         m = ac.mass_kg
         V_dot = (T * ca.cos(phi) * ca.sin(theta) - drag_N(V, rho, ac)) / m - along    # eq. 1
         psi_dot = (T * ca.sin(phi) / m + across) / V                                # eq. 2
@@ -132,3 +154,55 @@ class Resimulator:
                            track_t_s=t0_s + duration_s * self.grid_s,
                            track_lat_rad=np.concatenate([[lat0], ys[0]]),
                            track_lon_rad=np.concatenate([[lon0], ys[1]]))
+
+
+class MissionResimulator:
+    """Independent 3-D re-simulation of a whole mission (the module docstring), one integrator per phase."""
+
+    def __init__(self, nlp, wind_template: WindField, config: Config):
+        """``nlp``: the :class:`~evtol_wind_planner.mission_ocp.MissionNlp` whose phases (meshes, blends) it flies."""
+        self.config = config
+        ac = config.aircraft
+        sym = ca.MX if isinstance(wind_template, GridWind) else ca.SX    # MX for CasADi's bspline node
+        self.integrators = []
+        for ph in nlp.phases:
+            ss = ph.scheme.sample_s()
+            groups = ph.scheme.sample_groups()
+            n = ss.size
+            y = sym.sym("y", 7)      # lat, lon, h, v_N, v_E, v_up (air-relative), E (MJ)
+            s = sym.sym("s")
+            # the rotor force (north, east, up), interpolated per interval like the cruise's controls; run()
+            # builds its samples from the reported thrust, pitch, roll and heading
+            knots = ph.ocp.knots
+            p = sym.sym("p", 3 * n + 2 + wind_block_size(wind_template, knots))
+            Fn, Fe, fz = (piecewise_lagrange(s, p[i * n:(i + 1) * n], ss, groups) for i in range(3))
+            t0, tf = p[3 * n], p[3 * n + 1]
+            lat, lon, h, vn, ve, vu = y[0], y[1], y[2], y[3], y[4], y[5]
+            wind, dw_dh = phase_wind(wind_template, knots, lat, lon, t0 + tf * s, h, p[3 * n + 2:])
+            R = geodesy.EARTH_RADIUS_M + h
+            lat_dot, lon_dot = (vn + wind[0]) / R, (ve + wind[1]) / (R * ca.cos(lat))
+            dwn = dwe = 0.0
+            if config.planner.model.include_wind_rate_terms:    # the air velocity changes by a - dW/dt
+                dwn, dwe = wind_rate_mps2(wind, lat_dot, lon_dot, dw_dh, vu)
+            rho = density_expression(h)
+            T = ca.sqrt(Fn ** 2 + Fe ** 2 + fz ** 2)
+            v = ca.sqrt(vn ** 2 + ve ** 2 + vu ** 2 + config.planner.full_mission.airspeed_floor_mps ** 2)
+            d_over_v = ac.drag_area_m2 * 0.5 * rho * v
+            m, g = ac.mass_kg, STANDARD_GRAVITY_MPS2
+            Pw = power_terms(v, T, (Fn * vn + Fe * ve + fz * vu) / (T * v), rho, ac, CASADI,
+                             FLIGHT_NEWTON_STEPS).total_W
+            ode = tf * ca.vertcat(lat_dot, lon_dot, vu, (Fn - d_over_v * vn) / m - dwn, (Fe - d_over_v * ve) / m - dwe,
+                                  (fz - d_over_v * vu) / m - g, Pw / 1e6)
+            edges = [float(ss[gr[-1]]) for gr in groups]
+            chk = config.planner.checks
+            self.integrators.append(ca.integrator(
+                "resim_" + ph.name, "cvodes", {"x": y, "t": s, "p": p, "ode": ode}, 0.0, edges,
+                {"reltol": chk.resim_rtol, "abstol": chk.resim_atol, "max_num_steps": 100000}))
+
+    def run(self, outs, winds, y0):
+        y = np.asarray(y0, float)
+        for k, o in enumerate(outs):
+            F = trim_force_N(o["thrust"], o["pitch"], o["roll"], o["psi"])
+            pp = np.concatenate([*F, [o["t0"], o["duration_s"]], winds[k].parameter_vector()])
+            y = np.asarray(self.integrators[k](x0=y, p=pp)["xf"])[:, -1]
+        return y

@@ -1,5 +1,9 @@
 """Build the NLP once per structure, solve it many times.
 
+:class:`NlpSolver` is the one IPOPT wrapper of the package: a CasADi ``nlpsol`` pair (cold and warm
+options, :func:`ipopt_options`) for any NLP - the cruise's :class:`CollocationSolver` and the whole
+mission's :class:`~evtol_wind_planner.mission_ocp.MissionNlp` both solve through it.
+
 A :class:`CollocationSolver` owns one IPOPT instance (CasADi ``nlpsol`` on an expanded SX graph, exact
 sparse first and second derivatives) for one :class:`~evtol_wind_planner.ocp.OcpSpec` and one mesh. Per
 solve only numbers change: the parameter vector (end points, scales, wind coefficients or grid values),
@@ -46,6 +50,63 @@ class RawSolution:
     p: np.ndarray
 
 
+def ipopt_options(config: Config, max_wall_time_s: float | None = None, *, mu_strategy: str | None = None,
+                  max_iter: int | None = None, extra: dict | None = None) -> tuple[dict, dict]:
+    """(cold, warm) ``nlpsol`` options from ``config.planner.ipopt``: ``mu_strategy`` and ``max_iter`` replace
+    the configured ones for a cold start, ``extra`` adds IPOPT options to both. A warm start (primal and
+    dual, from a solution of the same NLP) starts the barrier at 1e-6 and uses the configured
+    ``ipopt.mu_strategy``; ``max_wall_time_s`` (a request's limit) reaches both."""
+    ip = config.planner.ipopt
+    cold = {
+        "expand": True,
+        "print_time": False,
+        "error_on_fail": False,
+        "calc_lam_p": False,  # parameter multipliers: never used, one more derivative evaluation a solve
+        "ipopt": {
+            "tol": ip.tol,
+            "acceptable_tol": ip.acceptable_tol,
+            "acceptable_constr_viol_tol": ip.acceptable_constr_viol_tol,
+            "max_iter": ip.max_iter if max_iter is None else int(max_iter),
+            "mu_strategy": ip.mu_strategy if mu_strategy is None else mu_strategy,
+            "print_level": ip.print_level,
+            "linear_solver": ip.linear_solver,
+            "sb": "yes",
+            **(extra or {}),
+        },
+    }
+    if max_wall_time_s is not None:      # the request's solve-time limit (a timeout is reported, not hidden)
+        cold["ipopt"]["max_wall_time"] = float(max_wall_time_s)
+    warm = {**cold, "ipopt": {**cold["ipopt"], "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+                              "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6, "mu_strategy": ip.mu_strategy}}
+    return cold, warm
+
+
+class NlpSolver:
+    """IPOPT on one NLP (``{"x", "p", "f", "g"}`` SX expressions), built once, cold and warm."""
+
+    def __init__(self, name: str, nlp: dict, options: tuple[dict, dict]):
+        cold, warm = options
+        self.nlpsol = ca.nlpsol(name, "ipopt", nlp, cold)
+        self.nlpsol_warm = ca.nlpsol(name + "_warm", "ipopt", nlp, warm)
+
+    def solve(self, p, w0, lbx, ubx, lbg, ubg, lam_x0=None, lam_g0=None) -> "RawSolution":
+        """One solve: warm (primal and dual) when both multipliers are given, else cold from ``w0``."""
+        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        solver = self.nlpsol
+        if lam_x0 is not None and lam_g0 is not None:
+            args.update(lam_x0=lam_x0, lam_g0=lam_g0)
+            solver = self.nlpsol_warm
+        t = time.perf_counter()
+        sol = solver(**args)
+        dt = time.perf_counter() - t
+        st = solver.stats()
+        ipopt_status = st.get("return_status", "unknown")
+        return RawSolution(w=np.asarray(sol["x"]).ravel(), lam_x=np.asarray(sol["lam_x"]).ravel(),
+                           lam_g=np.asarray(sol["lam_g"]).ravel(), objective=float(sol["f"]),
+                           status=IPOPT_STATUS.get(ipopt_status, "SOLVER_ERROR"), ipopt_status=ipopt_status,
+                           iterations=int(st.get("iter_count", -1)), solve_time_s=dt, p=np.asarray(p, float))
+
+
 class CollocationSolver:
     """One NLP (problem x scheme x mesh), built once."""
 
@@ -58,31 +119,8 @@ class CollocationSolver:
                                   tc.end_clustering if spec.speed == "free" else 0.0)
         t_build = time.perf_counter()
         self.tr: Transcribed = self.scheme.transcribe(self.ocp)
-        ip = config.planner.ipopt
-        opts = {
-            "expand": True,
-            "print_time": False,
-            "error_on_fail": False,
-            "calc_lam_p": False,  # parameter multipliers: never used, one more derivative evaluation a solve
-            "ipopt": {
-                "tol": ip.tol,
-                "acceptable_tol": ip.acceptable_tol,
-                "acceptable_constr_viol_tol": ip.acceptable_constr_viol_tol,
-                "max_iter": ip.max_iter,
-                "mu_strategy": ip.mu_strategy,
-                "print_level": ip.print_level,
-                "linear_solver": ip.linear_solver,
-                "sb": "yes",
-            },
-        }
-        if max_wall_time_s is not None:
-            opts["ipopt"]["max_wall_time"] = float(max_wall_time_s)
         nlp = {"x": self.tr.w, "p": self.tr.p, "f": self.tr.f, "g": self.tr.g}
-        self.nlpsol = ca.nlpsol("evtol_cruise", "ipopt", nlp, opts)
-        warm = {**opts, "ipopt": {**opts["ipopt"], "warm_start_init_point": "yes",
-                                  "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
-                                  "mu_init": 1e-6}}
-        self.nlpsol_warm = ca.nlpsol("evtol_cruise_warm", "ipopt", nlp, warm)
+        self.nlp = NlpSolver("evtol_cruise", nlp, ipopt_options(config, max_wall_time_s))
         # physical quantities at every sample in one call (result assembly)
         self.outputs = self.ocp.outputs.map(self.tr.sample_s.size)
         self.build_time_s = time.perf_counter() - t_build
@@ -125,21 +163,7 @@ class CollocationSolver:
         return w[self.tr.x_index], self.tr.u_samples @ w[self.tr.u_index], float(w[self.tr.z_index])
 
     def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None) -> RawSolution:
-        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=self.tr.lbg, ubg=self.tr.ubg)
-        solver = self.nlpsol
-        if lam_x0 is not None and lam_g0 is not None:
-            args.update(lam_x0=lam_x0, lam_g0=lam_g0)
-            solver = self.nlpsol_warm
-        t = time.perf_counter()
-        sol = solver(**args)
-        dt = time.perf_counter() - t
-        st = solver.stats()
-        ipopt_status = st.get("return_status", "unknown")
-        status = IPOPT_STATUS.get(ipopt_status, "SOLVER_ERROR")
-        return RawSolution(w=np.asarray(sol["x"]).ravel(), lam_x=np.asarray(sol["lam_x"]).ravel(),
-                           lam_g=np.asarray(sol["lam_g"]).ravel(), objective=float(sol["f"]),
-                           status=status, ipopt_status=ipopt_status, iterations=int(st.get("iter_count", -1)),
-                           solve_time_s=dt, p=np.asarray(p, float))
+        return self.nlp.solve(p, w0, lbx, ubx, self.tr.lbg, self.tr.ubg, lam_x0, lam_g0)
 
 
 class SolverCache:

@@ -38,7 +38,7 @@ from .stamps import s_to_time
 AIRSPACE_KEYS = ("zones_considered", "min_zone_clearance_m", "closest_zone", "airspace_candidates")
 # why the last `airspace` message was rejected when the worker took the request (service.py; empty otherwise)
 AIRSPACE_REJECTED_KEY = "airspace_rejected"
-# profile: full only (empty for the cruise; phases.py / battery.py): the whole mission's energy, the cruise
+# profile: full only (empty for the cruise; profiles/full.py / battery.py): the whole mission's energy, the cruise
 # altitude flown (m MSL), the battery energy used and the reserve (kWh), the state of charge at landing
 MISSION_KEYS = ("mission_energy_MJ", "cruise_altitude_m", "battery_used_kWh", "reserve_kWh", "soc_at_landing")
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",

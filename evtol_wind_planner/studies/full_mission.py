@@ -17,7 +17,7 @@ import numpy as np
 from ..config import load_config
 from ..mission import Mission
 from ..paper import ROUTES
-from ..phases import PHASES
+from ..result import PHASES
 from ..planner import Planner
 from ..wind import paper_wind
 

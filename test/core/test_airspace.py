@@ -139,10 +139,10 @@ def _identical(res, no_zone):
 
 def test_zone_away_from_the_route_leaves_the_plan_identical(planner, geo, no_zone):
     far_lon, far_lat, _ = geo["geod"].fwd(geo["mid"][1], geo["mid"][0], 90.0, 50_000.0)   # 50 km east
-    n_solvers = len(planner.solvers)
+    n_solvers = planner.nlp_count()
     res = planner.plan(mission(), CALM, airspace=collection(circle("far", far_lat, far_lon, 3000.0)))
     _identical(res, no_zone)
-    assert len(planner.solvers) == n_solvers       # no NLP of another size was built for it
+    assert planner.nlp_count() == n_solvers       # no NLP of another size was built for it
     assert res.details["min_zone_clearance_m"] > 40_000
 
 
@@ -242,10 +242,10 @@ def test_slot_counts_round_up_to_powers_of_two():
 
 
 def test_one_nlp_serves_every_zone_set_of_its_size(planner, geo, around_circle):
-    n = len(planner.solvers)
+    n = planner.nlp_count()
     lon2, lat2, _ = geo["geod"].fwd(geo["mid"][1], geo["mid"][0], 180.0, 8000.0)
     res = planner.plan(mission(), CALM, airspace=collection(circle("moved", lat2, lon2, 2500.0)))
-    assert res.ok and len(planner.solvers) == n     # another single circle: the same built NLP
+    assert res.ok and planner.nlp_count() == n     # another single circle: the same built NLP
 
 
 # -- the reader ----------------------------------------------------------------------------------------------

@@ -90,7 +90,7 @@ def test_the_climb_and_descent_fly_the_wind_between_the_pads_and_the_cruise_leve
     grid = GridWind(lat, lon, wn, np.zeros_like(wn), levels_m=[LOW, HIGH], name="two-level grid")
     r = planner.plan(Mission.from_degrees(KEWR, SOUTH), grid, "wind_optimal", "fixed", profile="full")
     assert r.summary is not None and r.trajectory is not None, r.message
-    from evtol_wind_planner.phases import PHASES
+    from evtol_wind_planner.result import PHASES
 
     tr = r.trajectory
     w_cruise = -15.0 * (487.68 - LOW) / (HIGH - LOW)
@@ -113,7 +113,7 @@ def test_a_low_level_jet_between_the_pad_and_the_cruise_is_flown_through(planner
     grid = GridWind(lat, lon, np.zeros_like(we), we, levels_m=levels, name="low-level jet")
     r = planner.plan(Mission.from_degrees(KEWR, SOUTH), grid, "wind_optimal", "fixed", profile="full")
     assert r.ok, r.message
-    from evtol_wind_planner.phases import PHASES
+    from evtol_wind_planner.result import PHASES
 
     tr = r.trajectory
     for name in ("transition_climb", "descent"):

@@ -1,4 +1,4 @@
-"""profile: full - vertiport to vertiport as one NLP (phases.py), checked against first principles."""
+"""profile: full - vertiport to vertiport as one NLP (profiles/full.py, mission_ocp.py), checked against first principles."""
 
 import dataclasses
 import math
@@ -8,7 +8,7 @@ import pytest
 
 from evtol_wind_planner.config import load_config
 from evtol_wind_planner.mission import Mission
-from evtol_wind_planner.phases import PHASES
+from evtol_wind_planner.result import PHASES
 from evtol_wind_planner.planner import Planner
 from evtol_wind_planner.wind import calm
 

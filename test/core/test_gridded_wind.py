@@ -48,13 +48,13 @@ def test_a_sampled_linear_field_plans_like_the_analytic_one(planner, speed):
 def test_one_nlp_serves_every_grid_size_and_position(planner):
     m = Mission.from_degrees(ORIGIN, DEST)
     planner.plan(m, square(paper_wind("ny"), 13), "wind_optimal", "fixed")
-    n_built = len(planner.solvers)
+    n_built = planner.nlp_count()
     keys = set()
     for n, centre in ((57, (40.45, -74.176071)), (201, (40.5, -74.1)), (9, (40.40, -74.2))):
         r = planner.plan(m, square(paper_wind("ny"), n, centre=centre), "wind_optimal", "fixed")
         assert r.ok, r.message
         keys.add(r.details["structure"])
-    assert len(planner.solvers) == n_built and len(keys) == 1
+    assert planner.nlp_count() == n_built and len(keys) == 1
 
 
 def test_the_resimulated_crop_is_the_original_spline():
@@ -172,33 +172,40 @@ def test_a_full_mission_that_presses_on_the_window_edge_is_resolved_in_a_wider_w
 
 
 @pytest.mark.slow
-def test_a_failed_re_solve_in_a_wider_window_keeps_the_converged_full_mission(monkeypatch):
-    # as the cruise profile: the plan that only pressed on the edge is kept, with a warning, when the re-solve
-    # in the wider window fails (forced here: every solve after the first reports MAX_ITERATIONS)
-    from evtol_wind_planner import phases
+def test_a_failed_re_solve_in_a_wider_window_keeps_the_converged_full_mission():
+    # the one window loop (profiles/windowing.py) with the full profile's plan: the plan that only pressed on
+    # the edge is kept, with a warning, when the re-solve in the wider window fails (forced here: the re-solve
+    # callable reports MAX_ITERATIONS); the planner's own plan of the same mission widens once
+    import copy
+
+    from evtol_wind_planner.profiles import Request
 
     cfg = load_config()
     narrow = cfg.with_planner(wind_window=dataclasses.replace(cfg.planner.wind_window, half_width=0.14,
                                                               max_widenings=1))
     m, g = Mission.from_degrees(ORIGIN, DEST), square(paper_wind("ny"), 57)
     planner = Planner(narrow)
-    first = planner.plan(m, g, "wind_optimal", "fixed", profile="full")   # builds the NLPs; widens once
+    widened = planner.plan(m, g, "wind_optimal", "fixed", profile="full")
+    assert widened.details["wind_window"]["widenings"] == 1, widened.details["wind_window"]
+    profile = planner.profiles["full"]
+    plan = profile.prepare(Request(m, g, "wind_optimal", "fixed"))
+    first = plan.solve()
     calls = []
-    real = phases.MissionNlp.solve
 
-    def failing_second(self, *a, **k):
-        raw = real(self, *a, **k)
-        calls.append(raw["status"])
-        if len(calls) >= 2:     # the wider window: its warm solve and the cold retry
-            raw = {**raw, "status": "MAX_ITERATIONS", "ipopt_status": "Maximum_Iterations_Exceeded"}
-        return raw
+    def failing(window, warm):
+        a = copy.copy(plan.solve(window, warm))
+        a.raw = dataclasses.replace(a.raw, status="MAX_ITERATIONS", ipopt_status="Maximum_Iterations_Exceeded")
+        calls.append(window)
+        return a
 
-    monkeypatch.setattr(phases.MissionNlp, "solve", failing_second)
-    r = planner.plan(m, g, "wind_optimal", "fixed", profile="full")
-    assert len(calls) >= 2 and r.summary is not None
-    assert r.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-6)  # the first window's plan
-    assert r.status == first.status     # INSUFFICIENT_ENERGY on this route, not the forced MAX_ITERATIONS
-    assert any("re-solve in a wider wind window failed" in w for w in r.details["warnings"])
+    kept, report = profile.windows.fit(first, failing)
+    assert len(calls) == 1 and calls[0][0] > 0.14       # one re-solve, in a wider window
+    assert kept is first and "re-solve in a wider wind window failed" in report["warning"]
+    r = profile.windows.apply_report(plan.assemble(kept), report)
+    assert r.summary.energy_MJ == pytest.approx(plan.assemble(first).summary.energy_MJ, rel=1e-12)
+    assert r.status == "OK" and any("re-solve in a wider wind window failed" in w for w in r.warnings)
+    # the narrow window's plan is the widened one's to 1e-6 (the wind beyond the edge matters little here)
+    assert r.summary.energy_MJ == pytest.approx(widened.summary.energy_MJ, rel=1e-6)
 
 
 @pytest.mark.parametrize("radius_m", [3000.0, 12000.0])

@@ -12,6 +12,7 @@ from evtol_wind_planner.baseline import fly_great_circle
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import KEWR, routes
 from evtol_wind_planner.planner import Planner
+from evtol_wind_planner.profiles import Request, usable_warm_start
 from evtol_wind_planner.wind import paper_wind
 
 NY_HEAD = {r.scenario: r for r in routes("ny")}["headwind"]
@@ -112,10 +113,11 @@ def test_warm_start_only_from_a_valid_plan_of_the_same_structure(config):
     good = p.plan(m, w)
     failed = Planner(config.with_planner(ipopt=dataclasses.replace(config.planner.ipopt, max_iter=1))).plan(m, w)
     assert failed.status == "MAX_ITERATIONS"
-    assert p._usable_warm_start(failed, p.solvers.structure(good.details["spec"])) is None
+    structure = p.profiles["cruise"].solvers.structure(good.details["spec"])
+    assert usable_warm_start(failed, structure) is None
     other_mesh = with_mesh(config, segments=config.planner.transcription.segments + 1)
-    assert other_mesh._usable_warm_start(good, other_mesh.solvers.structure(good.details["spec"])) is None
-    assert p._usable_warm_start(good, p.solvers.structure(good.details["spec"])) is good.details["raw"]
+    assert usable_warm_start(good, other_mesh.profiles["cruise"].solvers.structure(good.details["spec"])) is None
+    assert usable_warm_start(good, structure) is good.details["raw"]
 
 
 def test_cached_and_warm_plans_equal_cold_plans(config):
@@ -123,7 +125,7 @@ def test_cached_and_warm_plans_equal_cold_plans(config):
     m, w = mission_of(NY_HEAD), paper_wind("ny")
     first = cold.plan(m, w)
     again = cold.plan(m, w)  # the NLP is built once and reused
-    assert len(cold.solvers) == 1
+    assert cold.nlp_count() == 1
     assert again.summary.energy_MJ == pytest.approx(first.summary.energy_MJ, rel=1e-12)   # measured: identical
     shifted = paper_wind("ny")
     shifted = dataclasses.replace(shifted, a_N=shifted.a_N + 2.0)
@@ -134,27 +136,24 @@ def test_cached_and_warm_plans_equal_cold_plans(config):
     assert warm.summary.energy_MJ != pytest.approx(first.summary.energy_MJ, rel=1e-3)
 
 
-def test_local_optimum_guard_recovers_from_a_bad_guess(config, monkeypatch):
+def test_local_optimum_guard_recovers_from_a_bad_guess(config):
     """A heading guess that winds once around (what a naive 2 pi unwrap of the guess produces) converges
     to a local optimum that flies a loop: 231.2 MJ on Table 7's route against 224.8 MJ for the great circle
-    (measured). The guard must notice and return a plan no worse than the baseline."""
+    (measured). The guard must notice and return a plan no worse than the baseline. The looping guess goes
+    in through the profile's plan (``solve(guess=...)``), the guard and the assembly are the planner's own."""
     p = Planner(config)
     m, w = mission_of(T7), paper_wind("dfw-simulated")
     good = p.plan(m, w)
-    original = Planner._guess
-
-    def detour(self, solver, mission, base, V_ref):  # the wind-optimal solve starts from a looping guess
-        w0 = original(self, solver, mission, base, V_ref)
-        if solver.spec.mode != "wind_optimal":
-            return w0
-        X = w0[solver.tr.x_index]
-        X[:, 2] += 2 * np.pi * solver.sample_s  # heading winds once around
-        w0[solver.tr.x_index] = X
-        return w0
-
-    monkeypatch.setattr(Planner, "_guess", detour)
-    bad = p.plan(m, w)
+    plan = p.profiles["cruise"].prepare(Request(m, w, "wind_optimal", "fixed"))
+    w0 = plan.initial_guess()
+    X = w0[plan.solver.tr.x_index]
+    X[:, 2] += 2 * np.pi * plan.solver.sample_s  # heading winds once around
+    w0[plan.solver.tr.x_index] = X
+    looping = plan.solve(guess=w0)
     base = fly_great_circle(m, w, config)
+    # the looping start lands on the loop: worse than the great circle (the case the guard exists for)
+    assert looping.ok and plan.assemble(looping).summary.energy_MJ > base.summary.energy_MJ * 1.01
+    bad = plan.assemble(plan.guarded(looping))
     assert bad.status == "OK_RETRIED", bad.message
     assert bad.summary.energy_MJ <= base.summary.energy_MJ * (1 + 1e-6)
     # re-solved from the great-circle solution it lands on the same optimum: measured identical
@@ -206,10 +205,10 @@ def test_gridded_wind_reproduces_the_analytic_field(planner):
     a, b = planner.plan(m, ny), planner.plan(m, grid)
     assert b.ok, b.message
     assert b.summary.energy_MJ == pytest.approx(a.summary.energy_MJ, rel=3e-11)   # measured 2.8e-12
-    n = len(planner.solvers)
+    n = planner.nlp_count()
     other = GridWind.sample(dataclasses.replace(ny, a_N=ny.a_N + 3.0), lat, lon)
     c = planner.plan(m, other)
-    assert len(planner.solvers) == n and c.ok
+    assert planner.nlp_count() == n and c.ok
     assert c.summary.energy_MJ != pytest.approx(b.summary.energy_MJ, rel=1e-3)
     # an end point off the grid is refused with its coordinates
     r = planner.plan(Mission.from_degrees((38.0, -74.0), (38.4, -74.0)), grid)

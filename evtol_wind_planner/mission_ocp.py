@@ -1,0 +1,564 @@
+"""The whole mission's optimal control problem: seven phases, one multiphase NLP (``profile: full``).
+
+Phases (:data:`PHASES`): takeoff hover at the origin pad, vertical climb to the configured height above
+it, climbing transition to the cruise altitude, cruise (the paper's problem: fixed or free speed,
+wind-optimal or great-circle), descent to the configured height above the destination pad, vertical
+descent and landing hover. Every phase has the same point-mass model - states position (scaled as in
+:mod:`evtol_wind_planner.ocp`), the horizontal air velocity (v_N, v_E), altitude h, vertical airspeed V_z;
+controls the air-relative accelerations a_N, a_E and dV_z/dt - and the same power model
+(:func:`evtol_wind_planner.power.force_power_W`: climb, descent and hover from eq. 10 with alpha including the
+flight-path angle). Cartesian, not heading and airspeed: over a pad the air velocity is minus the wind, which
+points backwards along a tailwind route, and a heading state had to turn 180 deg through zero airspeed in
+the transition (the paper's tailwind routes failed the re-simulation). The phases differ only in their bounds
+and rows: the hover and vertical phases hold the position over the pad, the cruise holds V_z = 0 and
+|v_h| = V_ref (speed=fixed) or the cruise-only problem's airspeed, acceleration and turn-rate limits; outside
+the cruise the thrust's tilt from the vertical is limited instead of the bank (near hover there is no air
+velocity to bank about). Each phase is transcribed by the configured scheme with its own mesh and its own
+free duration (within configured bounds); the phases are linked by continuity of all six states and of time
+(each phase starts when the previous ends), and the sum of the phases' energies is minimised as ONE NLP,
+solved through the package's one IPOPT wrapper (:class:`evtol_wind_planner.solver.NlpSolver`).
+
+With ``speed=free`` the cruise airspeed is free at the cruise ends (the transitions carry it), so the
+cruise-only artefact - V pinned to V_cruise at both ends - is gone. With ``speed=fixed`` the transitions
+accelerate to V_ref and decelerate from it, never faster (:meth:`MissionNlp.g_bounds`).
+
+Keep-out zones: the zones the cruise altitude meets are rows of the climbing transition, the cruise and the
+descent (the cruise profile's :func:`evtol_wind_planner.ocp.zone_rows`), in slots keyed like the cruise's.
+
+Vortex-ring state: every phase carries the path constraint
+:func:`evtol_wind_planner.power.vrs_descent_margin_mps` >= 0 (configured limits; see planner.yaml).
+
+Wind per phase: the pad phases see the field at the pad's elevation, the cruise at the cruise altitude, the
+climbing transition and the descent a :class:`~evtol_wind_planner.height_blend.HeightBlend` through every
+level in between. With ``model.include_wind_rate_terms`` the rotors accelerate the ground velocity v + W:
+F = m (a + dW/dt) + D v / |v| + m g e_up (:func:`~evtol_wind_planner.height_blend.wind_rate_mps2`) - the
+eqs. 1-2 terms the cruise profile has; off by default, as the paper sets them to zero.
+
+Cruise altitude ``optimal`` for a field without levels: the cruise altitude is a free variable of the same
+NLP (only the density depends on it) - the bounds of :meth:`MissionNlp.bounds` take the band.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import geodesy
+from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression
+from .config import Config
+from .airspace import CIRCLE_PARAMS, PIECE_PARAMS
+from .height_blend import phase_wind, wind_block_size, wind_rate_mps2
+from .ocp import ACCEL_REF_MPS2, P, P_REF_W, earth_centred, great_circle_rows, mission_parameters, zone_rows
+from .power import (CASADI, NLP_FLIGHT_NEWTON_STEPS, force_power_W, heading_frame_trim,
+                    hover_induced_velocity_mps, vrs_descent_margin_mps)
+from .result import PHASES
+from .solver import Z_BOUNDS, NlpSolver, RawSolution, ipopt_options
+from .transcription import HermiteSimpson
+from .wind import WindField
+
+PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_hover")
+CRUISE = PHASES.index("cruise")
+ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone rows (the others hover or climb
+#   vertically over a pad)
+BLEND_PHASES = ("transition_climb", "descent")   # their wind: piecewise linear in height, pad to cruise (HeightBlend)
+H_REF_M = 1000.0      # altitude scale: x[4] = h / H_REF
+VZ_REF_MPS = 5.0      # vertical-speed scale
+# IPOPT relaxes every bound by 1e-8 by default; the pad phases' position hold then cannot be met to
+# better than 1e-8 (V_h may dip below 0) and IPOPT stalls at "acceptable". Exact bounds converge.
+EXTRA_IPOPT = {"bound_relax_factor": 0.0}
+NX, NU = 6, 3
+SPEED_ROW = 3      # the path row of |v_h|^2 (PhaseOcp: P/Pmax, tilt, VRS, speed, acceleration, ...)
+DURATION_PULL = 1e-7    # objective units per t_ref of a transition phase (see MissionNlp)
+HOVER_HEADING_MPS = 0.1   # below this horizontal airspeed the reported heading is held (see _heading_and_trim)
+OUTPUT_NAMES = ("lat", "lon", "van", "vae", "h", "vz", "an", "ae", "az", "wn", "we", "Fn", "Fe", "Fu",
+                "p_induced", "p_parasite", "p_profile", "t")
+
+
+class PhaseOcp:
+    """One phase's scaled dynamics, running cost and path constraints (the interface a scheme needs)."""
+
+    nx, nu = NX, NU
+
+    def __init__(self, name: str, mode: str, speed: str, wind: WindField, config: Config, knots: int = 0,
+                 zone_slots: tuple[int, int] = (0, 0)):
+        self.name, self.speed = name, speed
+        self.config = config
+        self.wind_template = wind
+        self.knots = knots if name in BLEND_PHASES else 0      # a HeightBlend's knots (climb and descent)
+        self.n_wind = wind_block_size(wind, self.knots)
+        # keep-out zone slots (airspace.MissionAirspace.nlp_parameters) after the wind block, in the phases that
+        # fly over the ground; every phase's p carries the block (one layout), the pad phases have no rows
+        self.zone_slots = tuple(zone_slots)
+        self.n_zone = zone_slots[0] * CIRCLE_PARAMS + zone_slots[1] * PIECE_PARAMS
+        self.zone_rows = self.n_zone > 0 and name in ZONE_PHASES
+        self.np = len(P) + self.n_wind + self.n_zone
+        self.great_circle = mode == "great_circle" and name not in PAD_PHASES
+        self.along_track = mode == "great_circle" and name == "cruise"
+        lim = config.planner.limits
+        x, u, z, s = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("z"), ca.SX.sym("s")
+        p = ca.SX.sym("p", self.np)
+        dx, dJ, g, out = self._point(x, u, z, p, s)
+        self.ng = g.shape[0]
+        self.point = ca.Function("point", [x, u, z, p, s], [dx, dJ, g])
+        self.outputs = ca.Function("outputs", [x, u, z, p, s], [out])
+        # 0 <= P / P_max <= 1 (eq. 19; no regeneration: the rotors do not charge the battery in a descent),
+        # |tan phi| / tan phi_max <= 1, VRS margin >= 0, then the horizontal airspeed and acceleration rows
+        lbg, ubg = [0.0, -1.0 if name == "cruise" else -np.inf, 0.0], [1.0, 1.0, np.inf]
+        if name == "cruise":
+            if speed == "fixed":       # |v_h| = V_ref (the cruise-only problem's held airspeed)
+                lbg.append(1.0)
+                ubg.append(1.0)
+            else:                      # min <= |v_h| <= max (as (|v_h| / max)^2)
+                lbg.append((lim.min_airspeed_mps / lim.max_airspeed_mps) ** 2)
+                ubg.append(1.0)
+            lbg += [-1.0, -1.0]        # along-track acceleration and turn rate within their limits
+            ubg += [1.0, 1.0]
+        else:
+            # |v_h| <= max_airspeed (with speed=fixed the transitions' samples are capped at V_ref instead by
+            # MissionNlp.g_bounds), and |a_h| <= a_max (a multirotor at low speed turns by tilting its thrust:
+            # no turn-rate row)
+            lbg += [-np.inf, -np.inf]
+            ubg += [1.0, 1.0]
+        node = [False] * len(lbg)
+        if name == "cruise" and speed == "fixed":
+            node[3] = True     # |v_h| = V_ref at the nodes: with the midpoints' too the NLP is over-determined
+        if self.great_circle:
+            lbg.append(0.0)
+            ubg.append(0.0)
+            node.append(True)
+        if self.along_track:
+            lbg.append(0.0)
+            ubg.append(np.inf)
+            node.append(False)
+        if self.zone_rows:             # outside every zone slot: each row >= 0
+            n = sum(self.zone_slots)
+            lbg += [0.0] * n
+            ubg += [np.inf] * n
+            node += [False] * n
+        self.path_lbg, self.path_ubg = np.array(lbg), np.array(ubg)
+        self.path_node_only = np.array(node)
+
+    def _point(self, x, u, z, p, s):
+        ac, lim, fm = self.config.aircraft, self.config.planner.limits, self.config.planner.full_mission
+        lat_o, lon_o, L, t_ref, V_ref = p[P["lat_o"]], p[P["lon_o"]], p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
+        lat = lat_o + L * x[0]
+        lon = lon_o + L * x[1] / ca.cos(lat_o)
+        van, vae, h, vz = V_ref * x[2], V_ref * x[3], H_REF_M * x[4], VZ_REF_MPS * x[5]
+        an, ae, az = ACCEL_REF_MPS2 * u[0], ACCEL_REF_MPS2 * u[1], ACCEL_REF_MPS2 * u[2]
+        tf = t_ref * z
+        t = p[P["t0"]] + tf * s
+        wind, dw_dh = phase_wind(self.wind_template, self.knots, lat, lon, t, h, p[len(P):len(P) + self.n_wind])
+        wn, we = wind[0], wind[1]
+        vn, ve = van + wn, vae + we
+        R = geodesy.EARTH_RADIUS_M + h
+        lat_dot, lon_dot = vn / R, ve / (R * ca.cos(lat))                       # eqs. 3-4 at altitude h
+        rho = density_expression(h)
+        floor = fm.airspeed_floor_mps
+        # the ground velocity is v + W: the rotors accelerate it by a + dW/dt (model.include_wind_rate_terms,
+        # as eqs. 1-2 in the cruise profile; the paper sets the terms to zero)
+        dwn = dwe = 0.0
+        if self.config.planner.model.include_wind_rate_terms:
+            dwn, dwe = wind_rate_mps2(wind, lat_dot, lon_dot, dw_dh, vz)
+        terms, (Fn, Fe, Fu) = force_power_W(van, vae, vz, an + dwn, ae + dwe, az, rho, ac, CASADI,
+                                             airspeed_floor_mps=floor, steps=NLP_FLIGHT_NEWTON_STEPS)
+        power_W = terms.total_W
+        dx = ca.vertcat(tf * lat_dot / L, tf * lon_dot * ca.cos(lat_o) / L, tf * an / V_ref, tf * ae / V_ref,
+                        tf * vz / H_REF_M, tf * az / VZ_REF_MPS)
+        dJ = tf * power_W / (P_REF_W * t_ref)
+        vh = hover_induced_velocity_mps(ac.mass_kg * STANDARD_GRAVITY_MPS2, rho, ac, CASADI)
+        v2 = van ** 2 + vae ** 2
+        Vh = ca.sqrt(v2 + floor ** 2)            # the horizontal airspeed, smooth in hover
+        vrs = vrs_descent_margin_mps(Vh, vz, vh, fm.vrs_max_descent_rate_vh, fm.vrs_clear_forward_speed_vh,
+                                     fm.vrs_descent_rate_slope, fm.vrs_smoothing_mps, CASADI)
+        tan_max = math.tan(lim.max_bank_rad)
+        if self.name == "cruise":
+            # the bank phi about the air velocity (|v_h| >= min_airspeed here): F_y to its right, F_x along it
+            fx = (Fn * van + Fe * vae) / Vh
+            fy = (Fe * van - Fn * vae) / Vh
+            tilt = fy / ca.sqrt(fx ** 2 + Fu ** 2) / tan_max
+        else:
+            # near hover the air velocity has no direction to bank about (a row dividing by |v_h| has
+            # derivatives ~ m a / floor at the transition's start): the thrust's tilt from the vertical is
+            # held within the same angle instead - tan^2(tilt) = (F_n^2 + F_e^2) / F_up^2 <= tan^2(max_bank)
+            tilt = (Fn ** 2 + Fe ** 2) / Fu ** 2 / tan_max ** 2
+        g = [power_W / ac.max_power_W, tilt, vrs / VZ_REF_MPS]
+        if self.name == "cruise":
+            g.append(v2 / V_ref ** 2 if self.speed == "fixed" else v2 / lim.max_airspeed_mps ** 2)
+            g.append((an * van + ae * vae) / Vh / lim.max_acceleration_mps2)
+            g.append((van * ae - vae * an) / (v2 + floor ** 2) / lim.max_turn_rate_radps)
+        else:
+            g.append(v2 / lim.max_airspeed_mps ** 2)
+            g.append((an ** 2 + ae ** 2) / lim.max_acceleration_mps2 ** 2)
+        if self.great_circle:   # eq. 23 in the tangent form of ocp.py
+            cross_track, along_track = great_circle_rows(lat, lon, vn, ve, p, V_ref, lim.min_along_track_speed_mps)
+            g.append(cross_track)
+            if self.along_track:
+                g.append(along_track)
+        if self.zone_rows:
+            # the zones' sphere is the frame's (Earth + the cruise altitude), as in the cruise profile
+            R_zone = geodesy.EARTH_RADIUS_M + self.config.aircraft.cruise_altitude_m
+            g += zone_rows(earth_centred(lat, lon), p[len(P) + self.n_wind:], R_zone, R_zone * L,
+                           self.config.planner.airspace.smoothing_m, *self.zone_slots)
+        out = ca.vertcat(lat, lon, van, vae, h, vz, an, ae, az, wn, we, Fn, Fe, Fu,
+                         terms.induced_W, terms.parasite_W, terms.profile_W, t)
+        return dx, dJ, ca.vertcat(*g), out
+
+
+@dataclass
+class PhaseLayout:
+    name: str
+    ocp: PhaseOcp
+    scheme: HermiteSimpson
+    offset: int          # first index of the phase's variables in the global w
+    nw: int
+    tr: object           # Transcribed (indices local to the phase)
+
+    def idx(self, local):
+        return self.offset + np.asarray(local)
+
+
+class MissionNlp:
+    """The multiphase NLP for one (mode, speed, wind structure), built once."""
+
+    def __init__(self, mode: str, speed: str, wind: WindField, config: Config, max_wall_time_s: float | None = None,
+                 knots: tuple[int, int] = (2, 2), zone_slots: tuple[int, int] = (0, 0)):
+        """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`; ``zone_slots``:
+        keep-out zone slots (circles, polygon pieces) in the transitions and the cruise."""
+        self.mode, self.speed, self.config = mode, speed, config
+        fm = config.planner.full_mission
+        segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
+                "vertical_climb": fm.vertical_segments, "vertical_descent": fm.vertical_segments,
+                "transition_climb": fm.transition_segments, "descent": fm.transition_segments,
+                "cruise": config.planner.transcription.segments}
+        t_build = time.perf_counter()
+        self.phases: list[PhaseLayout] = []
+        off = 0
+        for name in PHASES:
+            ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1],
+                           zone_slots)
+            # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
+            clus = config.planner.transcription.end_clustering if name == "cruise" and speed == "free" else 0.0
+            scheme = HermiteSimpson(segs[name], clus)
+            tr = scheme.transcribe(ocp)
+            nw = tr.w.shape[0]
+            self.phases.append(PhaseLayout(name, ocp, scheme, off, nw, tr))
+            off += nw
+        self.nw = off
+        K = len(PHASES)
+        # global parameters: the mission head (ocp.P), each phase's t_ref, each phase's wind block (a climbing
+        # or descending phase's holds two fields and their heights: HeightBlend)
+        sizes = [ph.ocp.n_wind for ph in self.phases]
+        starts = len(P) + K + np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        self.wind_slices = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
+        n_zone = self.phases[0].ocp.n_zone
+        self.zone_slice = slice(int(starts[-1]), int(starts[-1]) + n_zone)     # shared by every phase
+        self.np = int(starts[-1]) + n_zone
+        w = ca.SX.sym("w", self.nw)
+        p = ca.SX.sym("p", self.np)
+        head = p[:len(P)]
+        t_refs = p[len(P):len(P) + K]
+        J, G, lbg, ubg = 0, [], [], []
+        t_start = head[P["t0"]]
+        row = 0
+        self.speed_cap_rows = []     # rows of g that cap the transitions' |v_h| at V_ref with speed=fixed
+        for k, ph in enumerate(self.phases):
+            if speed == "fixed" and ph.name in ("transition_climb", "descent"):
+                rows = row + _path_rows(ph, SPEED_ROW)
+                # not at the sample shared with the cruise: its |v_h| = V_ref row holds there, and a cap on the
+                # same sample made a degenerate pair of active rows IPOPT stalled on
+                self.speed_cap_rows.append(rows[:-1] if ph.name == "transition_climb" else rows[1:])
+            row += ph.tr.g.shape[0] + (NX if k > 0 else 0)
+            wk = w[ph.offset:ph.offset + ph.nw]
+            pk = ca.vertcat(*[t_start if i == P["t0"] else t_refs[k] if i == P["t_ref"] else head[i]
+                              for i in range(len(P))],
+                            p[self.wind_slices[k]], p[self.zone_slice])
+            F = ca.Function("phase", [ph.tr.w, ph.tr.p], [ph.tr.f, ph.tr.g])
+            f, g = F(wk, pk)
+            J = J + f * t_refs[k]
+            if ph.name in ("transition_climb", "descent"):
+                # a transition that reaches the cruise altitude early ends in level flight at the cruise's
+                # state, which either phase can fly for the same energy: a flat direction of the NLP. A tiny
+                # pull on the phase's duration picks the shortest (the energy changes by < 1e-9 relative)
+                J = J + DURATION_PULL * wk[ph.tr.z_index]
+            G.append(g)
+            lbg.append(ph.tr.lbg)
+            ubg.append(ph.tr.ubg)
+            t_start = t_start + t_refs[k] * wk[ph.tr.z_index]
+            if k > 0:   # continuity of the six states with the previous phase
+                prev = self.phases[k - 1]
+                G.append(w[list(prev.idx(prev.tr.last_x))] - w[list(ph.idx(ph.tr.first_x))])
+                lbg.append(np.zeros(NX))
+                ubg.append(np.zeros(NX))
+        J = J / ca.sum1(t_refs)
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        assert row == self.lbg.size
+        self.speed_cap_rows = np.concatenate(self.speed_cap_rows) if self.speed_cap_rows else np.zeros(0, int)
+        ip = config.planner.ipopt
+        nlp = {"x": w, "p": p, "f": J, "g": ca.vertcat(*G)}
+        # cold starts take full_mission.mu_strategy (monotone: 37-63 iterations on the paper's routes where
+        # adaptive took 86-500); a warm start (primal and dual, mu from 1e-6) the cruise's ipopt.mu_strategy
+        # (adaptive: 5-6 iterations from the last route's solution where monotone needs ~20)
+        self.solver = NlpSolver("evtol_mission", nlp, ipopt_options(
+            config, max_wall_time_s, mu_strategy=fm.mu_strategy, max_iter=max(ip.max_iter, 500), extra=EXTRA_IPOPT))
+        self.outputs = [ph.ocp.outputs.map(ph.scheme.sample_s().size) for ph in self.phases]
+        self.energy = [ca.Function("f", [ph.tr.w, ph.tr.p], [ph.tr.f]) for ph in self.phases]
+        self.build_time_s = time.perf_counter() - t_build
+
+    # -- parameters, bounds, guess --------------------------------------------------------------------
+    def parameters(self, mission, winds: list[WindField], t_refs, V_ref, zone_p=None) -> np.ndarray:
+        """``zone_p``: MissionAirspace.nlp_parameters for this NLP's zone slots (None: no slots)."""
+        head = mission_parameters(mission, 1.0, V_ref)
+        zp = np.zeros(0) if zone_p is None else np.asarray(zone_p, float)
+        if zp.size != self.zone_slice.stop - self.zone_slice.start:
+            raise ValueError(f"zone parameters: {zp.size} values for {self.zone_slice.stop - self.zone_slice.start}")
+        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds] + [zp])
+
+    def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs):
+        lim, fm = self.config.planner.limits, self.config.planner.full_mission
+        lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
+        xi_d = mission.scale_position(mission.destination_lat, mission.destination_lon)
+        xi_d = (float(xi_d[0]), float(xi_d[1]))
+        h_vc = fm.vertical_climb_height_m
+        band_hi = h_cruise[1]
+        # a loose box on the horizontal acceleration components (the path rows hold the real limits: |a_h|
+        # outside the cruise, along-track acceleration and turn rate in it)
+        a_box = (lim.max_acceleration_mps2 + lim.max_turn_rate_radps * lim.max_airspeed_mps) / ACCEL_REF_MPS2
+        for k, ph in enumerate(self.phases):
+            X = ph.idx(ph.tr.x_index)     # (n_samples, 6)
+            U = ph.idx(ph.tr.u_index)     # (n_u, 3)
+            first, last = ph.idx(ph.tr.first_x), ph.idx(ph.tr.last_x)
+
+            def box(cols, lo, hi, which=X):
+                lbx[which[:, cols]] = lo
+                ubx[which[:, cols]] = hi
+
+            def pin(ix, lo, hi=None):
+                lbx[ix] = lo
+                ubx[ix] = lo if hi is None else hi
+
+            box([2, 3], -lim.max_airspeed_mps / V_ref, lim.max_airspeed_mps / V_ref)
+            box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, fm.max_climb_rate_mps / VZ_REF_MPS)
+            box([0, 1], -a_box, a_box, U)
+            box(2, -fm.max_vertical_acceleration_mps2 / ACCEL_REF_MPS2,
+                fm.max_vertical_acceleration_mps2 / ACCEL_REF_MPS2, U)
+            # Equalities are imposed once: on a phase's last state (or the mission's first), never on both
+            # sides of a continuity link, and a state held constant by a zero control is not pinned at
+            # every sample - a row whose variables are all fixed is a zero row of the constraint Jacobian,
+            # which IPOPT has to regularise at every iteration.
+            name = ph.name
+            inner = slice(0 if k == 0 else 1, None)      # samples not shared with the previous phase
+            if name in PAD_PHASES:
+                # over the pad the ground velocity is zero at the samples (measured <= 1e-6 m/s: Hermite-Simpson
+                # would allow a ringing mode, +c at the nodes and -c/2 at the midpoints, not seen), so the air
+                # velocity is minus the wind
+                at = (0.0, 0.0) if name in ("takeoff_hover", "vertical_climb") else xi_d
+                for col in (0, 1):
+                    lbx[X[inner, col]] = ubx[X[inner, col]] = at[col]
+            if name in ("takeoff_hover", "landing_hover", "cruise"):
+                box(2, 0.0, 0.0, U)        # dV_z/dt = 0: V_z stays 0, h constant
+            if name == "takeoff_hover":
+                pin(first[4], h_o / H_REF_M)
+                pin(first[5], 0.0)
+            elif name == "vertical_climb":
+                box(4, h_o / H_REF_M, (h_o + h_vc) / H_REF_M)
+                box(5, 0.0, fm.max_climb_rate_mps / VZ_REF_MPS)
+                pin(last[4], (h_o + h_vc) / H_REF_M)
+            if fm.monotone_altitude and name == "transition_climb":
+                box(5, 0.0, fm.max_climb_rate_mps / VZ_REF_MPS)
+            elif fm.monotone_altitude and name == "descent":
+                box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, 0.0)
+            if name == "transition_climb":
+                box(4, (h_o + h_vc) / H_REF_M, band_hi / H_REF_M)
+                pin(last[4], h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
+                pin(last[5], 0.0)
+            elif name == "cruise":
+                if h_cruise[0] < h_cruise[1]:
+                    box(4, h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
+            elif name == "descent":
+                box(4, (h_d + h_vc) / H_REF_M, band_hi / H_REF_M)
+                pin(last[0], xi_d[0])
+                pin(last[1], xi_d[1])
+                pin(last[4], (h_d + h_vc) / H_REF_M)
+            elif name == "vertical_descent":
+                box(4, h_d / H_REF_M, (h_d + h_vc) / H_REF_M)
+                box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, 0.0)
+                pin(last[4], h_d / H_REF_M)
+                pin(last[5], 0.0)
+            # durations
+            zi = ph.offset + ph.tr.z_index
+            if name in ("takeoff_hover", "landing_hover"):
+                lbx[zi], ubx[zi] = fm.hover_min_s / t_refs[k], fm.hover_max_s / t_refs[k]
+            elif name == "cruise":
+                lbx[zi], ubx[zi] = Z_BOUNDS
+            else:
+                top = {"transition_climb": fm.transition_max_s, "descent": fm.descent_max_s}.get(name, fm.phase_max_s)
+                lbx[zi], ubx[zi] = fm.phase_min_s / t_refs[k], top / t_refs[k]
+        return lbx, ubx
+
+    def guess(self, mission, h_o, h_d, h_cruise, V_ref, winds: list[WindField], path=None):
+        """A time-consistent kinematic guess (not feasible; IPOPT repairs it), and each phase's t_ref.
+
+        Over the pads the air velocity is minus the wind (the position held); the transitions blend it
+        linearly into the cruise's air velocity (V_ref along the crabbed course) - a straight line in the
+        air-velocity plane, never the 180 deg turn through zero airspeed a heading state would need.
+        ``path``: (fractions -> (lat, lon) rad, length m) of a way around keep-out zones (the great circle:
+        None); the cruise's air velocity then follows the path's local course."""
+        fm, lim = self.config.planner.full_mission, self.config.planner.limits
+        h_vc = fm.vertical_climb_height_m
+        # the transitions accelerate over ~0.9 of their longest duration: the optimum usually sits at that bound
+        # (240 s / 300 s on the calm KEWR route); on the paper's routes the slowest of 16 plans then took 84
+        # iterations instead of 162 (at half the acceleration limit), the median unchanged (~46)
+        a = min(0.5 * lim.max_acceleration_mps2, V_ref / (0.9 * fm.transition_max_s))
+        route = mission.distance_m(h_cruise) if path is None else path[1]
+        t_acc = V_ref / a
+        d_acc = 0.5 * a * t_acc ** 2
+        wn, we = winds[CRUISE].wind_mps(mission.origin_lat, mission.origin_lon, mission.departure_time_s)
+        course = mission.initial_course_rad()
+        w_along = float(wn) * math.cos(course) + float(we) * math.sin(course)
+        vg = max(V_ref + w_along, 0.3 * V_ref)
+        d_cruise = max(route - 2 * d_acc, 0.2 * route)
+        vz_climb = min(fm.max_climb_rate_mps, (h_cruise - h_o - h_vc) / t_acc + 0.5)
+        vz_desc = min(0.8 * fm.max_descent_rate_mps, max((h_cruise - h_d - h_vc) / t_acc, 0.5))
+        t_dep = mission.departure_time_s
+        pads = []
+        for la, lo, wf in ((mission.origin_lat, mission.origin_lon, winds[0]),
+                           (mission.destination_lat, mission.destination_lon, winds[-1])):
+            pn, pe = (float(np.ravel(c)[0]) for c in wf.wind_mps(la, lo, t_dep))
+            pads.append(np.array([-pn, -pe]))
+        crab = -math.asin(max(-0.9, min(0.9, (-float(wn) * math.sin(course) + float(we) * math.cos(course)) / V_ref)))
+        v_cruise = V_ref * np.array([math.cos(course + crab), math.sin(course + crab)])
+        if path is None:
+            where = lambda f: geodesy.intermediate_point(mission.origin_lat, mission.origin_lon,  # noqa: E731
+                                                         mission.destination_lat, mission.destination_lon, f)
+            v_along = lambda f: v_cruise + 0 * np.asarray(f)[:, None]  # noqa: E731
+        else:
+            where = path[0]
+
+            def v_along(f):     # V_ref along the path's local course (a centred difference of its samples)
+                f = np.asarray(f, float)
+                a, b = where(np.clip(f - 1e-3, 0, 1)), where(np.clip(f + 1e-3, 0, 1))
+                c = geodesy.initial_course_rad(a[0], a[1], b[0], b[1])
+                return V_ref * np.column_stack([np.cos(c), np.sin(c)])
+        pad_o, pad_d = pads
+        v_top_of_descent = v_along([1 - d_acc / route])[0]
+        plan = {  # (duration, s -> fraction of route, s -> air velocity (n, 2), s -> h, vz)
+            "takeoff_hover": (fm.hover_min_s, lambda s: 0 * s, lambda s: pad_o + 0 * s[:, None],
+                              lambda s: h_o + 0 * s, 0.0),
+            "vertical_climb": (h_vc / 2.0, lambda s: 0 * s, lambda s: pad_o + 0 * s[:, None],
+                               lambda s: h_o + h_vc * s, 2.0),
+            "transition_climb": (min(max(t_acc, (h_cruise - h_o - h_vc) / vz_climb), fm.transition_max_s),
+                                 lambda s: d_acc * s ** 2 / route,
+                                 lambda s: pad_o + (v_along([d_acc / route])[0] - pad_o) * s[:, None],
+                                 lambda s: h_o + h_vc + (h_cruise - h_o - h_vc) * s, vz_climb),
+            "cruise": (d_cruise / vg, lambda s: (d_acc + d_cruise * s) / route,
+                       lambda s: v_along((d_acc + d_cruise * s) / route),
+                       lambda s: h_cruise + 0 * s, 0.0),
+            "descent": (min(max(t_acc, (h_cruise - h_d - h_vc) / vz_desc), fm.descent_max_s),
+                        lambda s: (d_acc + d_cruise + d_acc * (1 - (1 - s) ** 2)) / route,
+                        lambda s: v_top_of_descent + (pad_d - v_top_of_descent) * s[:, None],
+                        lambda s: h_cruise - (h_cruise - h_d - h_vc) * s, -vz_desc),
+            "vertical_descent": (h_vc / 1.0, lambda s: 1 + 0 * s, lambda s: pad_d + 0 * s[:, None],
+                                 lambda s: h_d + h_vc * (1 - s), -1.0),
+            "landing_hover": (fm.hover_min_s, lambda s: 1 + 0 * s, lambda s: pad_d + 0 * s[:, None],
+                              lambda s: h_d + 0 * s, 0.0),
+        }
+        w0 = np.zeros(self.nw)
+        t_refs = []
+        for ph in self.phases:
+            dur, frac, v_air, h, vz = plan[ph.name]
+            s = ph.scheme.sample_s()
+            f = np.clip(frac(s), 0, 1)
+            lat, lon = where(f)
+            xi_n, xi_e = mission.scale_position(lat, lon)
+            va = v_air(s)
+            X = np.column_stack([xi_n, xi_e, va / V_ref, np.asarray(h(s), float) / H_REF_M,
+                                 np.full(s.shape, vz) / VZ_REF_MPS])
+            U = np.zeros((s.size, NU))
+            if ph.name in ("transition_climb", "descent"):
+                U[:, :2] = np.gradient(va, s * dur, axis=0) / ACCEL_REF_MPS2
+            lw = np.zeros(ph.nw)
+            lw[ph.tr.x_index] = X
+            lw[ph.tr.u_index] = np.linalg.lstsq(ph.tr.u_samples, U, rcond=None)[0]
+            lw[ph.tr.z_index] = 1.0
+            w0[ph.offset:ph.offset + ph.nw] = lw
+            t_refs.append(dur)
+        return w0, np.asarray(t_refs)
+
+    def g_bounds(self, V_ref: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) for a mission flown at V_ref: with speed=fixed the transitions accelerate to V_ref and
+        decelerate from it, never faster (their rows are (|v_h| / max_airspeed)^2)."""
+        ubg = self.ubg.copy()
+        ubg[self.speed_cap_rows] = (V_ref / self.config.planner.limits.max_airspeed_mps) ** 2
+        return self.lbg, ubg
+
+    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None, V_ref=None) -> RawSolution:
+        """One solve (warm when both multipliers are given) with the row bounds of :meth:`g_bounds`."""
+        lbg, ubg = self.g_bounds(V_ref) if V_ref is not None else (self.lbg, self.ubg)
+        return self.solver.solve(p, w0, lbx, ubx, lbg, ubg, lam_x0, lam_g0)
+
+    def phase_outputs(self, w, p):
+        """Per phase: dict of output arrays at its samples, and the phase's energy (J) by its quadrature."""
+        K = len(PHASES)
+        head, t_refs = p[:len(P)].copy(), p[len(P):len(P) + K]
+        out, t0 = [], head[P["t0"]]
+        for k, ph in enumerate(self.phases):
+            lw = w[ph.offset:ph.offset + ph.nw]
+            hk = head.copy()
+            hk[P["t0"]], hk[P["t_ref"]] = t0, t_refs[k]
+            pk = np.concatenate([hk, p[self.wind_slices[k]], p[self.zone_slice]])
+            X, U, z = lw[ph.tr.x_index], ph.tr.u_samples @ lw[ph.tr.u_index], float(lw[ph.tr.z_index])
+            o = np.asarray(self.outputs[k](X.T, U.T, z, pk, ph.scheme.sample_s()[None, :]))
+            d = {name: o[i] for i, name in enumerate(OUTPUT_NAMES)}
+            d.update(_heading_and_trim(d))
+            f = float(self.energy[k](lw, pk))
+            d["energy_J"] = f * P_REF_W * t_refs[k]
+            d["duration_s"] = t_refs[k] * z
+            d["t0"], d["pk"] = t0, pk
+            out.append(d)
+            t0 = t0 + t_refs[k] * z
+        # a phase hovering in calm air has no heading of its own: hold the neighbouring phase's
+        for k, d in enumerate(out):
+            if np.isnan(d["psi"]).any():
+                after = next((o["psi"][0] for o in out[k + 1:] if not np.isnan(o["psi"][0])), None)
+                before = next((o["psi"][-1] for o in out[:k][::-1] if not np.isnan(o["psi"][-1])), None)
+                d["psi"] = np.full(d["psi"].shape, after if before is None else before)
+        for d in out:
+            trim = heading_frame_trim(d["Fn"], d["Fe"], d["Fu"], d["psi"])
+            d["thrust"], d["pitch"], d["roll"] = trim.thrust_N, trim.pitch_rad, trim.roll_rad
+        return out
+
+
+def _path_rows(ph: PhaseLayout, r: int) -> np.ndarray:
+    """Rows (local to the phase's g) of path row r at each sample, in time order (Hermite-Simpson's layout:
+    per interval the defects, the path rows at its start node and at its midpoint; the last node's at the end)."""
+    nx, ng, N = ph.ocp.nx, ph.ocp.ng, ph.scheme.N
+    block = 2 * nx + 2 * ng
+    per_interval = np.arange(N)[:, None] * block + 2 * nx + np.array([0, ng])[None, :] + r
+    return np.concatenate([per_interval.ravel(), [N * block + r]])
+
+
+def _heading_and_trim(d: dict) -> dict:
+    """Horizontal airspeed V, heading psi and turn rate omega of a phase's samples (the trim about psi is
+    taken by MissionNlp.phase_outputs once every phase has a heading). The heading is the air velocity's
+    direction; where the aircraft hovers in calm air (|v_h| below
+    HOVER_HEADING_MPS) it has none, and the nearest sample's heading is held (a multirotor's yaw is free
+    there: T, theta and phi about it give the same rotor force)."""
+    V = np.hypot(d["van"], d["vae"])
+    psi = np.arctan2(d["vae"], d["van"])
+    ok = V >= HOVER_HEADING_MPS
+    if ok.any():
+        idx = np.where(ok, np.arange(V.size), -1)
+        idx = np.maximum.accumulate(idx)                   # hold the last defined heading ...
+        first = int(np.argmax(ok))
+        idx[idx < 0] = first                               # ... and the first one before it
+        psi = np.unwrap(psi[idx])
+    else:
+        psi = np.full(V.shape, np.nan)                     # filled from the neighbouring phases by the caller
+    omega = np.where(V >= HOVER_HEADING_MPS, (d["van"] * d["ae"] - d["vae"] * d["an"]) / np.maximum(V, 1e-9) ** 2, 0.0)
+    return {"V": V, "psi": psi, "omega": omega}
+
+

@@ -1,0 +1,167 @@
+"""Planning profiles: one shape for every problem the planner solves.
+
+A profile states ONE problem - the paper's cruise (:mod:`.cruise`), vertiport to vertiport (:mod:`.full`) -
+and owns what is particular to it: its NLP and caches, its guess, its bounds, its assembly into a
+:class:`~evtol_wind_planner.result.PlanResult`, the track its airspace verdict looks at. Everything around a
+solve is shared and written once:
+
+* the gridded-wind window and its widening loop (:class:`.windowing.WindowPolicy`);
+* the ways around keep-out zones, the candidate loop with margin tightening and the airspace verdict, 2-D
+  or 3-D by the track the profile gives (:class:`.routing.Router`);
+* the warm-start gate (:func:`usable_warm_start`) and the IPOPT wrapper
+  (:class:`~evtol_wind_planner.solver.NlpSolver`);
+* the checks, the forecast's span and the battery verdict (:class:`~evtol_wind_planner.planner.Planner`,
+  :mod:`~evtol_wind_planner.checks`).
+
+The interface (:class:`Profile`): ``prepare(request, route)`` gives a :class:`Plan` - the problem of one
+request (at one cruise altitude; along one way around the zones) - whose ``solve(window, warm, zone_p)``
+makes an :class:`Attempt` (one NLP solve) and ``assemble(attempt)`` the result; ``plan(request)`` is the
+zone-free plan (solve, window fit, assembly); ``airspace_track(result, frame)`` the track the verdict checks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..mission import Mission
+from ..result import PlanResult
+from ..solver import RawSolution
+from ..wind import WindField
+
+__all__ = ["Request", "Route", "Attempt", "Plan", "Profile", "Legacy", "usable_warm_start"]
+
+
+@dataclass(frozen=True)
+class Request:
+    """What is asked of a profile: one mission in one field, mode, speed policy and options."""
+
+    mission: Mission
+    field: WindField                 # as given: a multi-level field keeps its levels (each phase takes its own)
+    mode: str                        # wind_optimal | great_circle | baseline
+    speed: str                       # fixed | free
+    warm_start: PlanResult | None = None
+    max_wall_time_s: float | None = None
+    altitude: str = "fixed"          # fixed | optimal (profile: full)
+    started_s: float = 0.0           # time.perf_counter() when the plan began (plan_time_ms)
+
+
+@dataclass(frozen=True)
+class Route:
+    """A way around keep-out zones (:class:`.routing.Router`): the candidate, its wind-triangle flight (the
+    guess) and the NLP's zone slots."""
+
+    candidate: object                # airspace.Candidate
+    flight: dict                     # detours.fly_candidate
+    frame: object                    # airspace.MissionAirspace
+    slots: tuple[int, int]
+
+
+@dataclass
+class Attempt:
+    """One NLP solve of a :class:`Plan`: the raw solution (iterations and time cumulative over the solves
+    the attempt took), the wind the NLP saw (a gridded field's route window: the window loop checks the path
+    against it), the solved path at the samples (rad) and what the plan needs to assemble it."""
+
+    raw: RawSolution
+    window: WindField | None         # the route window at the cruise altitude (None: not a gridded field)
+    path: Callable[[], tuple[np.ndarray, np.ndarray]]   # () -> (lat, lon) of the samples, rad
+    start: str = "cold"              # how the solve was started (cold | warm_start | warm_from_last | ...)
+    context: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.raw.status == "OK"
+
+
+@dataclass(frozen=True)
+class Legacy:
+    """Where the two profiles still differ in a shared loop (kept by the refactor of issue 18 so that it moved
+    no number; each goes in a commit of its own, with its reason)."""
+
+    conflict_checks: bool            # end points and the great circle checked for zones before any solve
+    window_for_path: bool            # a candidate's first solve in a window that holds its detour
+    retry_failed_near_edge: bool     # a failed solve near the window's edge is re-solved wider
+    tighten_on_held: bool            # tighten when a zone held by the rows is entered (else: on AIRSPACE_VIOLATION)
+    warm_fallback_cold: bool         # a failed warm solve is re-solved cold
+    forecast_span: bool              # the epochs and levels used reported, a flight outside the forecast warned
+    empty_airspace_note: bool        # an empty zone set reported as zones_considered 0
+    levels_warning: bool             # a cruise altitude outside the forecast's levels warned
+
+
+class Plan:
+    """The problem of one request at one cruise altitude (and along one :class:`Route`): solved one or more
+    times (window widening, margin tightening), assembled once."""
+
+    def solve(self, window: tuple[float, float] | None = None, warm: Attempt | None = None,
+              zone_p: np.ndarray | None = None, guess: np.ndarray | None = None) -> Attempt:
+        """One solve: ``window`` a gridded field's (half width, along margin) in route lengths (None: the
+        configured window), ``warm`` an attempt of this plan to start from (None: the request's own start -
+        a usable warm start, else the cold guess), ``zone_p`` the zone parameters of the route's slots,
+        ``guess`` a decision vector to start from cold instead (:meth:`initial_guess`'s layout)."""
+        raise NotImplementedError
+
+    def initial_guess(self) -> np.ndarray:
+        """The decision vector a cold solve starts from."""
+        raise NotImplementedError
+
+    def assemble(self, attempt: Attempt) -> PlanResult:
+        raise NotImplementedError
+
+
+class Profile:
+    """One planning problem (module docstring). Subclasses set ``name`` and ``battery_by_default``."""
+
+    name = "abstract"
+    battery_by_default = False       # the battery verdict without an explicit battery (profile: full)
+
+    def check(self, request: Request) -> PlanResult | None:
+        """A failure result for a request this profile cannot plan (beyond the common checks), else None."""
+        return None
+
+    def plan(self, request: Request) -> PlanResult:
+        """The plan without keep-out zones."""
+        raise NotImplementedError
+
+    def prepare(self, request: Request, route: Route | None = None) -> Plan:
+        raise NotImplementedError
+
+    def routes_around_zones(self, request: Request) -> bool:
+        """Whether this request is planned around keep-out zones (else planned without them and checked)."""
+        return request.mode == "wind_optimal"
+
+    def plausible_duration_s(self, request: Request, yardstick: PlanResult) -> float:
+        """The flight time the airspace frame's window is sized from (s)."""
+        raise NotImplementedError
+
+    def max_ground_speed_mps(self, request: Request) -> float:
+        """An upper bound of the airspeed (m/s; plus the wind: the fastest ground speed, for zone reachability)."""
+        raise NotImplementedError
+
+    def airspace_track(self, result: PlanResult, frame) -> tuple:
+        """(lat, lon, t, altitude_m or None, zones considered) the airspace verdict checks."""
+        raise NotImplementedError
+
+    def violation_tail(self, result: PlanResult, zone_name: str, routed: frozenset, airspace) -> str:
+        """The end of an AIRSPACE_VIOLATION message: what the plan did about the zone."""
+        raise NotImplementedError
+
+    def best_candidate(self, results: list[PlanResult]) -> PlanResult:
+        """The cheapest OK way around the zones; else the first that entered a zone; else the first."""
+        ok = [r for r in results if r.ok]
+        return min(ok, key=lambda r: r.summary.energy_MJ) if ok else next(
+            (r for r in results if r.status == "AIRSPACE_VIOLATION"), results[0])
+
+    def nlp_count(self) -> int:
+        """NLPs built so far (each built once per structure)."""
+        return 0
+
+
+def usable_warm_start(warm_start: PlanResult | None, structure: tuple) -> RawSolution | None:
+    """The warm-start gate: a previous plan's solution, if it was a valid plan of an NLP of the same
+    structure (problem, mesh, scheme); a failed solve's last iterate and multipliers are no starting point."""
+    if warm_start is None or not warm_start.ok or warm_start.details.get("structure") != structure:
+        return None
+    return warm_start.details.get("raw")

@@ -1,0 +1,383 @@
+"""``profile: full`` - vertiport to vertiport: the seven phases of :mod:`evtol_wind_planner.mission_ocp` as one NLP.
+
+The plan: a kinematic guess (:meth:`~evtol_wind_planner.mission_ocp.MissionNlp.guess`), one solve of the
+multiphase NLP per cruise-altitude candidate, the independent 3-D re-simulation
+(:class:`~evtol_wind_planner.simulate.MissionResimulator`) and the assembly; the battery's verdict follows in
+the planner (every full plan is checked against ``battery``).
+
+Cruise altitude: ``fixed`` (the aircraft's cruise_altitude_m) or ``optimal`` in the configured band: for a
+field without levels the cruise altitude is a free variable of the same NLP (only the density depends on
+it); for a field with levels (``WindField.levels_m``) each level inside the band (and the band's ends) is
+solved with the wind of :meth:`WindField.at_altitude` and the cheapest mission wins. The climb and the
+descent fly the field through every level between their pad and the cruise
+(:class:`~evtol_wind_planner.height_blend.HeightBlend`).
+
+Warm starts: a request's ``warm_start`` (a plan of the same NLP) or, with ``full_mission.warm_from_last``, the
+last re-simulated solution of the same NLP if its mission's end points and route wind are near this one's;
+a warm solve that fails is re-solved cold.
+
+Gridded winds: the NLP sees the cruise's route window at each phase's height, the re-simulation flies the grid
+itself (a pure-SX crop of its spline where the mission goes).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import geodesy
+from ..baseline import fly_great_circle
+from ..config import Config
+from ..height_blend import HeightBlend, blend_heights
+from ..mission_ocp import CRUISE, PHASES, MissionNlp
+from ..ocp import P, P_REF_W
+from ..result import PlanResult, Summary, Trajectory, track_length_m
+from ..simulate import MissionResimulator, resim_verdict
+from ..wind import GridWind, WindField
+from ..wind_window import RouteWindow, grid_crop
+from . import Attempt, Legacy, Plan, Profile, Request, Route, usable_warm_start
+from .windowing import WindowPolicy
+
+__all__ = ["FullMissionProfile"]
+
+ALTITUDES = ("fixed", "optimal")
+
+
+class FullMissionProfile(Profile):
+    """Vertiport to vertiport (module docstring); caches its NLPs, re-simulators and last solutions."""
+
+    name = "full"
+    battery_by_default = True
+    violation_path = "the full mission's path"
+    legacy = Legacy(conflict_checks=False, window_for_path=False, retry_failed_near_edge=True, tighten_on_held=True,
+                    warm_fallback_cold=True, forecast_span=False, empty_airspace_note=False, levels_warning=False)
+
+    def __init__(self, config: Config, windows: WindowPolicy):
+        self.config = config
+        self.windows = windows
+        self._nlps: dict = {}
+        self._resims: dict = {}
+        self._last: dict = {}        # NLP key -> (raw, end points, route wind) of its last re-simulated solution
+
+    def nlp_count(self) -> int:
+        return len(self._nlps)
+
+    def nlp(self, key: tuple, build) -> MissionNlp:
+        nlp = self._nlps.get(key)
+        if nlp is None:
+            nlp = self._nlps[key] = build()
+        return nlp
+
+    # -- checks ------------------------------------------------------------------------------------------
+    def check(self, request: Request) -> PlanResult | None:
+        fail = lambda status, msg: PlanResult.failure(status, msg, request.mode, request.speed,  # noqa: E731
+                                                      self.field(request).describe(), request.mission.request_id)
+        if request.mode == "baseline":
+            return fail("INVALID_MISSION", "mode: 'baseline' has no full-mission profile; use wind_optimal or "
+                                           "great_circle")
+        altitude = self.altitude(request)
+        if altitude not in ALTITUDES:
+            return fail("INVALID_MISSION", f"altitude: {altitude!r} unknown; choose one of {list(ALTITUDES)}")
+        top = max(_elevations(request.mission)) + self.config.planner.full_mission.vertical_climb_height_m
+        if self.config.aircraft.cruise_altitude_m <= top and altitude == "fixed":
+            return fail("INVALID_MISSION", f"cruise altitude {self.config.aircraft.cruise_altitude_m:.1f} m is not "
+                                           f"above the vertiports' vertical-climb height {top:.1f} m MSL")
+        return None
+
+    def altitude(self, request: Request) -> str:
+        return request.altitude or self.config.planner.full_mission.altitude
+
+    def field(self, request: Request) -> WindField:
+        """The field at the configured cruise altitude: the checks, the NLP's structure and the report's."""
+        return request.field.at_altitude(self.config.aircraft.cruise_altitude_m)
+
+    def bands(self, request: Request) -> list[tuple[float, float]]:
+        """The cruise-altitude candidates: (lo, hi) m MSL each - one fixed altitude, the band (a field
+        without levels: the altitude a variable of the NLP), or every level inside it."""
+        fm = self.config.planner.full_mission
+        if self.altitude(request) == "fixed":
+            bands = [(self.config.aircraft.cruise_altitude_m,) * 2]
+        else:
+            lo, hi = fm.min_cruise_altitude_m, fm.max_cruise_altitude_m
+            levels = request.field.levels_m
+            bands = [(lo, hi)] if levels is None else [
+                (h, h) for h in sorted({lo, hi, *(float(x) for x in levels if lo <= x <= hi)})]
+        top = max(_elevations(request.mission)) + fm.vertical_climb_height_m
+        return [(max(a, top + 1.0), max(b, top + 1.0)) for a, b in bands]
+
+    # -- the zone-free plan ------------------------------------------------------------------------------
+    def plan(self, request: Request) -> PlanResult:
+        """Every cruise-altitude candidate solved (window fitted) and assembled; the one whose solve converged
+        cheapest wins, and seeds ``warm_from_last`` if it re-simulated."""
+        bands = self.bands(request)
+        yardstick = self._yardstick(request)
+        best = result = None
+        for band in bands:
+            plan = _FullPlan(self, request, band, yardstick, single_band=len(bands) == 1)
+            attempt, report = self.windows.fit(plan.solve(), plan.solve, self.legacy.retry_failed_near_edge)
+            r = self.windows.apply_report(plan.assemble(attempt), report)
+            if best is None or (attempt.ok and (not best.ok or attempt.context["energy_J"] < best.context["energy_J"])):
+                best, result = attempt, r
+        if best.ok and result.status != "RESIM_MISS":
+            # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
+            m = request.mission
+            self._last[best.context["key"]] = (best.raw, _ends(m), _route_wind(m, best.context["fields"][CRUISE]))
+        return result
+
+    def prepare(self, request: Request, route: Route | None = None) -> "_FullPlan":
+        return _FullPlan(self, request, self.bands(request)[0], self._yardstick(request), route=route,
+                         single_band=len(self.bands(request)) == 1)
+
+    def _yardstick(self, request: Request) -> PlanResult | None:
+        """The great circle at the held airspeed (the route window's span), for gridded fields only."""
+        field = self.field(request)
+        return fly_great_circle(request.mission, field, self.config, "fixed") if isinstance(field, GridWind) else None
+
+    def last_near(self, key: tuple, request: Request, cruise_field: WindField):
+        """The last re-simulated solution of NLP ``key`` if its mission is near this one (``warm_from_last``:
+        both end points within ``warm_from_last_max_shift_m``, the route wind within
+        ``warm_from_last_max_wind_change_mps``), else None."""
+        fm = self.config.planner.full_mission
+        last = self._last.get(key)
+        if last is None:
+            return None
+        raw, ends, route_wind = last
+        m = request.mission
+        if _shift_m(ends, m) <= fm.warm_from_last_max_shift_m and np.max(
+                np.abs(route_wind - _route_wind(m, cruise_field))) <= fm.warm_from_last_max_wind_change_mps:
+            return raw
+        return None
+
+    def resimulator(self, key: tuple, nlp: MissionNlp, template: WindField) -> MissionResimulator:
+        rk = (key, template.structure_key())
+        if rk not in self._resims:
+            self._resims[rk] = MissionResimulator(nlp, template, self.config)
+        return self._resims[rk]
+
+    # -- airspace ----------------------------------------------------------------------------------------
+    def routes_around_zones(self, request: Request) -> bool:
+        return request.mode == "wind_optimal" and self.altitude(request) == "fixed"
+
+    def plausible_duration_s(self, request: Request, yardstick: PlanResult) -> float:
+        """The great circle's cruise and the longest hovers, transition and descent."""
+        fm, m = self.config.planner.full_mission, request.mission
+        V_ref = m.airspeed_mps or self.config.aircraft.cruise_airspeed_mps
+        cruise = yardstick.summary.duration_s if yardstick.summary else m.distance_m(
+            self.config.aircraft.cruise_altitude_m) / V_ref
+        return cruise + 2 * fm.hover_max_s + fm.transition_max_s + fm.descent_max_s
+
+    def max_ground_speed_mps(self, request: Request) -> float:
+        return self.config.planner.limits.max_airspeed_mps
+
+    def airspace_track(self, request: Request, result: PlanResult, frame) -> tuple:
+        """The plan's samples in 3-D (a straight polyline between samples ~1.5 km apart in the cruise, up to
+        ~350 m (5 s) in the transitions; a segment that climbs or descends through a zone's floor or ceiling is
+        cut there): every zone active during the flight whose band the flight's heights meet."""
+        tr = result.trajectory
+        t0, t1 = float(tr.t_s[0]), float(tr.t_s[-1])
+        h_lo, h_hi = float(np.min(tr.altitude_m)), float(np.max(tr.altitude_m))
+        tested = [z for z in frame.airspace.zones
+                  if z.active_during(t0, t1) and z.floor_m <= h_hi and z.ceiling_m >= h_lo]
+        return tr.lat_rad, tr.lon_rad, tr.t_s, tr.altitude_m, len(tested)
+
+    def violation_tail(self, result: PlanResult, zone_name: str, routed: frozenset, airspace) -> str:
+        if zone_name in routed:
+            return ("plan rejected (routed around it, the track still cuts it between samples after the margin "
+                    "tightening)")
+        z = next((z for z in airspace.zones if z.name == zone_name), None)
+        if z is not None and not z.in_band(self.config.aircraft.cruise_altitude_m):
+            return ("plan rejected (a zone below the cruise altitude, met in the climb or the descent: profile: full "
+                    "checks such zones, it does not route around them)")
+        return ("plan rejected (profile: full routes around zones at the cruise altitude with mode wind_optimal "
+                "and altitude fixed; profile: cruise with every mode)")
+
+
+class _FullPlan(Plan):
+    """One request's mission at one cruise-altitude band (and along one way around the zones)."""
+
+    def __init__(self, profile: FullMissionProfile, request: Request, band: tuple[float, float],
+                 yardstick: PlanResult | None, route: Route | None = None, single_band: bool = True):
+        self.profile, self.request, self.band, self.route = profile, request, band, route
+        self.yardstick, self.single_band = yardstick, single_band
+        config = profile.config
+        self.config = config
+        m = request.mission
+        self.h_o, self.h_d = _elevations(m)
+        self.V_ref = m.airspeed_mps or config.aircraft.cruise_airspeed_mps
+        field = profile.field(request)
+        self.field = field
+        h_c = band[0] if band[0] == band[1] else config.aircraft.cruise_altitude_m
+        self.h_c = min(max(h_c, band[0]), band[1])
+        # the climb and the descent fly the field through every level between their pad and the cruise
+        levelled = request.field
+        self.climb_z, self.desc_z = (blend_heights(levelled.levels_m, h, self.h_c) for h in (self.h_o, self.h_d))
+        self.at = {z: levelled.at_altitude(z) for z in {*self.climb_z, *self.desc_z}}
+        self.fields = self.per_phase(self.at)
+        template = profile.windows.nlp_wind(field, m, yardstick) if yardstick is not None else field
+        knots = (len(self.climb_z), len(self.desc_z))
+        slots = route.slots if route is not None else (0, 0)
+        mode, speed = request.mode, request.speed
+        self.key = ("full", mode, speed, template.structure_key(), config.planner, request.max_wall_time_s, knots, slots)
+        self.nlp = profile.nlp(self.key, lambda: MissionNlp(mode, speed, template, config, request.max_wall_time_s,
+                                                            knots, slots))
+        self.path = None if route is None else (lambda f, c=route.candidate, fr=route.frame:
+                                                fr.sample_path(c, np.asarray(f, float)), route.candidate.length_m)
+
+    def per_phase(self, F: dict) -> list:
+        """Each phase's wind from the fields at the heights ``F``: the pads', the blends', the cruise's."""
+        h_o, h_d, h_c = self.h_o, self.h_d, self.h_c
+        return [F[h_o], F[h_o], HeightBlend(tuple(F[z] for z in self.climb_z), self.climb_z), F[h_c],
+                HeightBlend(tuple(F[z] for z in self.desc_z), self.desc_z), F[h_d], F[h_d]]
+
+    def nlp_winds(self, window) -> tuple[list, WindField]:
+        """What the NLP sees per phase (a gridded field's route window at each height), and at the cruise."""
+        if self.yardstick is None:
+            return self.fields, self.fields[CRUISE]
+        base = {z: self.profile.windows.nlp_wind(f, self.request.mission, self.yardstick, window)
+                for z, f in self.at.items()}
+        return self.per_phase(base), base[self.h_c]
+
+    # -- solves ------------------------------------------------------------------------------------------
+    def initial_guess(self) -> np.ndarray:
+        return self.nlp.guess(self.request.mission, self.h_o, self.h_d, self.h_c, self.V_ref, self.fields, self.path)[0]
+
+    def solve(self, window=None, warm: Attempt | None = None, zone_p=None, guess=None) -> Attempt:
+        nlp, m, V_ref, band = self.nlp, self.request.mission, self.V_ref, self.band
+        winds, cruise_window = self.nlp_winds(window)
+        w0, t_refs0 = nlp.guess(m, self.h_o, self.h_d, self.h_c, V_ref, self.fields, self.path)
+        start_raw, start = self._start(warm)
+        if guess is not None:          # cold from the caller's decision vector (the guess's time scales)
+            w0, start_raw, start = np.asarray(guess, float), None, "cold (given guess)"
+        t_refs = t_refs0 if start_raw is None else start_raw.p[len(P):len(P) + len(PHASES)]
+        p = nlp.parameters(m, winds, t_refs, V_ref, zone_p)
+        lbx, ubx = nlp.bounds(m, self.h_o, self.h_d, band, V_ref, t_refs)
+        if start_raw is not None:
+            raw = nlp.solve(p, start_raw.w, lbx, ubx, start_raw.lam_x, start_raw.lam_g, V_ref=V_ref)
+            if raw.status != "OK" and self.profile.legacy.warm_fallback_cold:
+                # a start from another problem that failed: the cold start decides (the report counts both)
+                p = nlp.parameters(m, winds, t_refs0, V_ref, zone_p)
+                lbx, ubx = nlp.bounds(m, self.h_o, self.h_d, band, V_ref, t_refs0)
+                failed = raw
+                raw, start, t_refs = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref), start + ", failed; cold", t_refs0
+                raw.iterations += failed.iterations
+                raw.solve_time_s += failed.solve_time_s
+        else:
+            raw = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref)
+        outs = {}
+
+        def outputs():
+            if "o" not in outs:
+                outs["o"] = nlp.phase_outputs(raw.w, raw.p)
+            return outs["o"]
+
+        def path():
+            o = outputs()
+            return np.concatenate([d["lat"] for d in o]), np.concatenate([d["lon"] for d in o])
+        context = {"key": self.key, "fields": self.fields, "outputs": outputs,
+                   "energy_J": raw.objective * P_REF_W * float(np.sum(t_refs))}   # incl. the DURATION_PULL term
+        return Attempt(raw, cruise_window if isinstance(cruise_window, RouteWindow) else None, path, start, context)
+
+    def _start(self, warm: Attempt | None):
+        """(raw solution to start from or None, its name): the attempt given (tightened zone margins, a wider
+        window), else the request's warm start or the last near solution (one cruise altitude, no zones)."""
+        if warm is not None:
+            return warm.raw, "warm (tightened zone margins or a wider wind window)"
+        if self.route is not None or not self.single_band:
+            return None, "cold"
+        raw = usable_warm_start(self.request.warm_start, self.key)
+        if raw is not None:
+            return raw, "warm_start"
+        if self.config.planner.full_mission.warm_from_last:
+            raw = self.profile.last_near(self.key, self.request, self.fields[CRUISE])
+            if raw is not None:
+                return raw, "warm_from_last"
+        return None, "cold"
+
+    # -- the result --------------------------------------------------------------------------------------
+    def assemble(self, attempt: Attempt) -> PlanResult:
+        """The mission's time series (all phases), re-simulated in 3-D, its summary, per-phase energies."""
+        config, raw, m, mode, speed = self.config, attempt.raw, self.request.mission, self.request.mode, self.request.speed
+        outs = attempt.context["outputs"]()
+        cat = lambda k: np.concatenate([o[k] for o in outs])  # noqa: E731
+        V, psi, wn, we = cat("V"), cat("psi"), cat("wn"), cat("we")
+        vn, ve = cat("van") + wn, cat("vae") + we          # ground velocity from the air velocity itself
+        traj = Trajectory(t_s=cat("t"), lat_rad=cat("lat"), lon_rad=cat("lon"), airspeed_mps=V, heading_rad=psi,
+                          course_rad=np.arctan2(ve, vn), ground_speed_mps=np.hypot(vn, ve), wind_north_mps=wn,
+                          wind_east_mps=we, thrust_N=cat("thrust"), pitch_rad=cat("pitch"), roll_rad=cat("roll"),
+                          power_induced_W=cat("p_induced"), power_parasite_W=cat("p_parasite"),
+                          power_profile_W=cat("p_profile"), altitude_m=cat("h"), climb_rate_mps=cat("vz"),
+                          phase_index=np.concatenate([np.full(o["t"].size, k) for k, o in enumerate(outs)]))
+        energy = float(sum(o["energy_J"] for o in outs))
+        duration = float(sum(o["duration_s"] for o in outs))
+        h_cruise = float(outs[CRUISE]["h"][0])
+        route = m.distance_m(h_cruise)
+        status, message = raw.status, f"IPOPT: {raw.ipopt_status}"
+        miss = e_rel = float("nan")
+        if status == "OK":
+            miss, e_rel = self._resimulate(outs, traj, energy)
+            rejected = resim_verdict(miss, e_rel, route, config.planner.checks, "the destination pad in 3-D")
+            if rejected:
+                status, message = "RESIM_MISS", rejected
+            else:
+                message = (f"full mission {mode}/{speed}: {energy / 1e6:.2f} MJ in {duration:.1f} s, cruise at "
+                           f"{h_cruise:.1f} m; re-simulation miss {miss:.2f} m")
+        phases = [{"name": n, "energy_MJ": float(o["energy_J"]) / 1e6, "duration_s": float(o["duration_s"])}
+                  for n, o in zip(PHASES, outs)]
+        summary = Summary(energy_MJ=energy / 1e6, duration_s=duration, distance_nm=route / geodesy.METERS_PER_NM,
+                          max_power_kW=float(np.max(traj.power_W)) / 1e3, solver_status=status,
+                          iterations=raw.iterations, solve_time_ms=raw.solve_time_s * 1e3, resim_miss_m=miss,
+                          resim_energy_rel=e_rel)
+        mission_summary = {"profile": "full", "mission_energy_MJ": energy / 1e6, "cruise_altitude_m": h_cruise,
+                           "cruise_energy_MJ": float(outs[CRUISE]["energy_J"]) / 1e6, "phases": phases}
+        details = {"raw": raw, "structure": self.key, "mission_summary": mission_summary, "phase_outputs": outs,
+                   "plan_time_ms": (time.perf_counter() - self.request.started_s) * 1e3,
+                   "ipopt_status": raw.ipopt_status, "start": attempt.start, "build_time_s": self.nlp.build_time_s}
+        return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=self.field.describe(),
+                          summary=summary, trajectory=traj, request_id=m.request_id,
+                          ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h_cruise), details=details)
+
+    def _resimulate(self, outs, traj: Trajectory, energy_J: float) -> tuple[float, float]:
+        """(3-D miss at the destination pad m, relative energy difference) of the independent re-simulation:
+        a gridded field flown as the pure-SX crop of its own spline where the mission goes (a 201 x 201 grid
+        through CasADi's MX bspline made the re-simulation 14.6 s), as the cruise profile does."""
+        m = self.request.mission
+        flown, template = self.fields, self.field
+        if isinstance(self.field, GridWind):
+            t_s = traj.t_s
+            leaves = [g for f in flown for g in (f.fields if isinstance(f, HeightBlend) else (f,))]
+            crops = {id(f): grid_crop(f, traj.lat_rad, traj.lon_rad, float(t_s[0]), float(t_s[-1])) for f in leaves}
+            if all(c is not None for c in crops.values()):
+                flown = [f.replace_fields(lambda g: crops[id(g)]) if isinstance(f, HeightBlend) else crops[id(f)]
+                         for f in flown]
+                template = flown[CRUISE]
+        o0 = outs[0]
+        v0 = [o0["van"][0], o0["vae"][0], o0["vz"][0]]
+        yf = self.profile.resimulator(self.key, self.nlp, template).run(
+            outs, flown, [m.origin_lat, m.origin_lon, self.h_o, *v0, 0.0])
+        horiz = float(geodesy.distance_m(yf[0], yf[1], m.destination_lat, m.destination_lon, self.h_d))
+        return math.hypot(horiz, yf[2] - self.h_d), (yf[6] * 1e6 - energy_J) / energy_J
+
+
+def _elevations(mission) -> tuple[float, float]:
+    return (float(getattr(mission, "origin_elevation_m", None) or 0.0),
+            float(getattr(mission, "destination_elevation_m", None) or 0.0))
+
+
+def _ends(mission) -> tuple:
+    return (mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon)
+
+
+def _shift_m(ends, mission) -> float:
+    """The larger distance (m) between the end points ``ends`` (rad: lat_o, lon_o, lat_d, lon_d) and a mission's."""
+    return max(float(geodesy.distance_m(ends[0], ends[1], mission.origin_lat, mission.origin_lon)),
+               float(geodesy.distance_m(ends[2], ends[3], mission.destination_lat, mission.destination_lon)))
+
+
+def _route_wind(mission, field: WindField) -> np.ndarray:
+    """(W_N, W_E) in m/s at the origin, the midpoint and the destination at departure: what
+    full_mission.warm_from_last compares with the last solution's."""
+    lat, lon = geodesy.intermediate_point(mission.origin_lat, mission.origin_lon, mission.destination_lat,
+                                          mission.destination_lon, np.array([0.0, 0.5, 1.0]))
+    return np.asarray(field.wind_mps(lat, lon, mission.departure_time_s), float)
