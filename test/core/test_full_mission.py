@@ -17,11 +17,6 @@ KEWR = (40.703869, -74.176071)
 SOUTH = (40.203523, -74.176071)      # 30 nm due south
 
 
-def _haversine_m(lat1, lon1, lat2, lon2, R=6371008.8):
-    a = math.sin((lat2 - lat1) / 2) ** 2 + math.cos(lat1) * math.cos(lat2) * math.sin((lon2 - lon1) / 2) ** 2
-    return 2 * R * math.asin(math.sqrt(a))
-
-
 def _isa_rho(h):
     T = 288.15 - 0.0065 * h
     return 101325.0 * (T / 288.15) ** (G / (287.05287 * 0.0065)) / (287.05287 * T)
@@ -54,11 +49,30 @@ def test_phases_sum_to_the_mission_and_bound_it_below(planner, mission, full_fix
     s = full_fixed.summary_dict()
     ph = s["phases"]
     assert [p["name"] for p in ph] == list(PHASES)
-    assert sum(p["energy_MJ"] for p in ph) == pytest.approx(s["mission_energy_MJ"], rel=1e-12)
-    assert sum(p["duration_s"] for p in ph) == pytest.approx(full_fixed.summary.duration_s, rel=1e-12)
     tr = full_fixed.trajectory
-    # an independent quadrature of the reported power over the reported time (samples of all phases)
-    assert np.trapezoid(tr.power_W, tr.t_s) / 1e6 == pytest.approx(s["mission_energy_MJ"], rel=5e-3)
+    # Each phase's reported energy and duration against the trajectory's own samples (not against the sums,
+    # which hold by construction). A phase is sampled at its mesh nodes and interval midpoints (2 N + 1
+    # samples); Simpson's rule on each (node, midpoint, node) triple of the reported power over the reported
+    # time stamps is the energy of the collocation's quadrature: measured within 7e-14 (relative) of the
+    # reported phase energies, so 1e-12. A trapezoid on the same samples is 1e-4 .. 4e-3 off (measured): it
+    # could not tell a missing term from its own error.
+    ends, energies = [], []
+    for k, name in enumerate(PHASES):
+        i = np.flatnonzero(tr.phase_index == k)
+        assert i.size % 2 == 1 and np.all(np.diff(i) == 1), name          # contiguous, 2 N + 1 samples
+        t, P = tr.t_s[i], tr.power_W[i]
+        simpson = sum((t[j + 2] - t[j]) / 6 * (P[j] + 4 * P[j + 1] + P[j + 2]) for j in range(0, i.size - 1, 2))
+        assert simpson / 1e6 == pytest.approx(ph[k]["energy_MJ"], rel=1e-12), name
+        # the phase lasts from its first sample to its last: measured 2e-13 s
+        assert t[-1] - t[0] == pytest.approx(ph[k]["duration_s"], abs=2e-12), name
+        ends.append((t[0], t[-1]))
+        energies.append(simpson)
+    assert sum(energies) / 1e6 == pytest.approx(s["mission_energy_MJ"], rel=1e-12)
+    assert sum(energies) / 1e6 == pytest.approx(full_fixed.summary.energy_MJ, rel=1e-12)
+    # each phase starts where the previous ends (measured: the same time stamp), the mission's duration is
+    # first to last sample
+    assert all(b[0] == pytest.approx(a[1], abs=1e-9) for a, b in zip(ends[:-1], ends[1:]))
+    assert tr.t_s[-1] - tr.t_s[0] == pytest.approx(full_fixed.summary.duration_s, abs=2e-12)
     cruise = planner.plan(mission, calm(), "wind_optimal", "fixed")
     h_c = 487.68
     bound = cruise.summary.energy_MJ + 2940.0 * G * (h_c - 5.0) / 1e6    # potential energy from the origin pad
@@ -81,11 +95,13 @@ def test_hover_power_is_momentum_theory(full_fixed):
     assert full_fixed.summary_dict()["phases"][0]["duration_s"] == pytest.approx(15.0, rel=1e-6)  # hover_min_s
 
 
-def test_resimulation_miss_and_energy(mission, full_fixed):
-    route = _haversine_m(mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon,
-                         6371008.8 + 487.68)
-    assert full_fixed.summary.resim_miss_m < 1e-3 * route
-    assert abs(full_fixed.summary.resim_energy_rel) < 1e-3
+def test_resimulation_miss_and_energy(full_fixed):
+    # r.ok already means the miss is within 0.1 % of the route (55 m) and the energy within 1e-3: assert what
+    # the re-simulation (CVODES on the reported controls) measures instead - 0.14 m and +1.4e-5 on this
+    # route - with ~7x margins, so a re-simulated flight that drifts by metres (a drag or force model the NLP
+    # and the re-simulation no longer share) fails here while the plan is still accepted
+    assert 0.0 <= full_fixed.summary.resim_miss_m < 1.0
+    assert abs(full_fixed.summary.resim_energy_rel) < 1e-4
 
 
 def test_descent_stays_out_of_the_vortex_ring_state(full_fixed):
@@ -133,14 +149,47 @@ def test_free_speed_is_not_pinned_at_the_cruise_ends(planner, mission):
     assert cruise_only.trajectory.power_W.max() > 1.1 * np.median(cruise_only.trajectory.power_W)
 
 
+def _reserve_kWh(cfg, altitude_m):
+    """The configured reserve policy written out (planner.yaml: 20 minutes at the best-endurance power, the
+    minimum over the airspeed limits of level-flight momentum theory; independent_flight, eq. 10 by
+    bisection), minimised here by scipy's bounded Brent."""
+    from scipy.optimize import minimize_scalar
+
+    from independent_flight import level_power_W
+
+    b, lim = cfg.planner.battery, cfg.planner.limits
+    assert b.reserve_policy == "best_endurance_minutes"
+    best = minimize_scalar(lambda V: float(level_power_W(cfg.aircraft, _isa_rho(altitude_m), V)),
+                           bounds=(lim.min_airspeed_mps, lim.max_airspeed_mps), method="bounded",
+                           options={"xatol": 1e-8})
+    assert lim.min_airspeed_mps + 1 < best.x < lim.max_airspeed_mps - 1      # an interior minimum (~33 m/s)
+    return best.fun * 60.0 * b.reserve_minutes / 3.6e6
+
+
 def test_battery_of_a_full_mission(full_fixed):
     s = full_fixed.summary_dict()
-    b = load_config().planner.battery
-    used = s["mission_energy_MJ"] / 3.6
+    cfg = load_config()
+    b = cfg.planner.battery
+    tr = full_fixed.trajectory
+    # the energy drawn: the reported power over the reported time, Simpson per (node, midpoint, node) of each
+    # phase (see above; measured 7e-14 of the phases' quadrature)
+    used_J = 0.0
+    for k in range(len(PHASES)):
+        i = np.flatnonzero(tr.phase_index == k)
+        t, P = tr.t_s[i], tr.power_W[i]
+        used_J += sum((t[j + 2] - t[j]) / 6 * (P[j] + 4 * P[j + 1] + P[j + 2]) for j in range(0, i.size - 1, 2))
+    used = used_J / 3.6e6
     assert s["battery_used_kWh"] == pytest.approx(used, rel=1e-12)
-    assert s["soc_at_landing"] == pytest.approx((b.initial_soc * b.usable_capacity_kWh - used) / b.usable_capacity_kWh,
-                                                rel=1e-12)
-    assert s["reserve_kWh"] > 0
+    # the reserve computed here: 41.47 kWh, measured equal to the reported one to 2e-16 (relative). Not 10x
+    # that: two minimisers stop within their xatol of a flat minimum, where the power error is second order
+    # in the airspeed error (< 1e-12 relative at xatol 1e-6); 1e-11 allows another minimiser, not another model
+    reserve = _reserve_kWh(cfg, 487.68)
+    assert s["reserve_kWh"] == pytest.approx(reserve, rel=1e-11)
+    available = b.initial_soc * b.usable_capacity_kWh
+    assert s["soc_at_landing"] == pytest.approx((available - used) / b.usable_capacity_kWh, rel=1e-12)
+    # 150 kWh hold the mission (56.7 kWh) and the reserve with ~52 kWh to spare: OK, negative shortfall
+    assert s["battery_shortfall_kWh"] == pytest.approx(used + reserve - available, rel=1e-11)
+    assert full_fixed.status == "OK" and s["battery_shortfall_kWh"] < -50.0
 
 
 @pytest.mark.slow
@@ -315,8 +364,11 @@ def test_wind_rate_terms_in_the_full_mission(planner, rate_terms):
     drag_n = 1.1984 * 0.5 * rho * speed * o["van"]
     residual = o["Fn"] - 2940.0 * o["an"] - drag_n
     lat_dot = (o["van"] + o["wn"]) / (6371008.8 + o["h"])
-    expected = 2940.0 * b_N * lat_dot if rate_terms else 0.0 * lat_dot
-    assert np.all(np.abs(expected) > 20.0) if rate_terms else True      # ~26 N: 1.5 % of the drag
+    rate_term = 2940.0 * b_N * lat_dot            # m dW_N/dt along the flight
+    # ~26 N at every cruise sample (1.5 % of the drag), 500x the residual's tolerance below: with the terms
+    # off the residual must be zero, not this; with them on it must be this, not zero
+    assert np.all(np.abs(rate_term) > 20.0)
+    expected = rate_term if rate_terms else 0.0 * lat_dot
     # the ISA density here vs the model's: ~1e-6 relative of a 1800 N drag
     assert np.allclose(residual, expected, atol=0.05), np.max(np.abs(residual - expected))
     if rate_terms:
