@@ -264,5 +264,11 @@ def test_a_full_mission_in_a_sampled_linear_field_flies_like_the_analytic_one(pl
         r = planner.plan(m, square(paper_wind("ny"), n), "wind_optimal", "fixed", profile="full")
         assert r.summary is not None and r.status == ref.status, r.message
         assert r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-6)
-        assert r.summary.resim_miss_m < 1e-3 * m.distance_m(487.68)
+        # the re-simulation in the grid's own spline lands where the analytic field's does: measured misses
+        # 1.073 / 1.071 m against 1.097 m, energy -8.5e-6 / -8.1e-6 against -8.3e-6 (the acceptance check
+        # allows 55 m and 1e-3); bounds ~5-10x those
+        assert r.summary.resim_miss_m < 5.0
+        assert r.summary.resim_miss_m == pytest.approx(ref.summary.resim_miss_m, abs=0.25)
+        assert abs(r.summary.resim_energy_rel) < 5e-5
+        assert r.summary.resim_energy_rel == pytest.approx(ref.summary.resim_energy_rel, abs=2e-6)
         assert r.details["wind_window"]["size"] == [12, 7, 1]
