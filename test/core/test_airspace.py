@@ -93,17 +93,25 @@ def around_circle(planner, geo):
     return r_m, planner.plan(mission(), CALM, airspace=a)
 
 
-def test_circle_on_the_route_plan_flies_the_tangent_arc_path(config, geo, around_circle):
+def test_circle_on_the_route_plan_flies_the_tangent_arc_path(config, geo, around_circle, no_zone):
     r_m, res = around_circle
     assert res.ok, res.message
     a = geo["length"] / 2
-    # two tangents from the end points and the arc between the tangent points (plane geometry)
-    detour_m = 2 * math.sqrt(a * a - r_m * r_m) + r_m * (math.pi - 2 * math.acos(r_m / a))
+    # The detour's EXTRA energy (the total's 0.5 % could not tell a +0.6 % detour from none): two tangents
+    # from the end points and the arc between the tangent points around the circle grown by the NLP's 100 m
+    # margin (plane geometry), less the route, flown at V_cruise in calm air at the level-flight power by hand
+    rr = r_m + config.planner.airspace.margin_m
+    detour_m = 2 * math.sqrt(a * a - rr * rr) + rr * (math.pi - 2 * math.acos(rr / a))
     V = config.aircraft.cruise_airspeed_mps
-    expected_MJ = level_power_W(config.aircraft, V) * detour_m / V / 1e6
-    # measured +0.05 %: the 100 m NLP margin and the bank power of the turns; 0.5 % is the target
-    assert res.summary.energy_MJ == pytest.approx(expected_MJ, rel=5e-3)
-    assert res.summary.energy_MJ > expected_MJ   # never shorter than the shortest way around
+    P = level_power_W(config.aircraft, V)
+    # the zone-free plan is the great circle at that power: measured equal to 4e-15
+    assert no_zone.summary.energy_MJ == pytest.approx(P * geo["length"] / V / 1e6, rel=1e-9)
+    extra_MJ = res.summary.energy_MJ - no_zone.summary.energy_MJ
+    hand_MJ = P * (detour_m - geo["length"]) / V / 1e6
+    # measured 1.100 MJ against 1.079 MJ by hand: +1.9 % (the bank power of the turns, the smoothed corners);
+    # 5 %. Without the margin the hand detour is 1.011 MJ (-8 %), and no detour is 0
+    assert extra_MJ == pytest.approx(hand_MJ, rel=0.05)
+    assert extra_MJ > hand_MJ    # never shorter than the shortest way around
     assert res.details["zones_considered"] == 1
     cands = res.details["airspace_candidates"]
     assert len(cands) == 2 and {c["label"] for c in cands} == {"TFR:left", "TFR:right"}
@@ -167,7 +175,7 @@ def test_zone_whose_band_is_above_the_cruise_is_ignored(config, planner, geo, no
 
 
 # -- a non-convex polygon -----------------------------------------------------------------------------------
-def test_nonconvex_polygon_detour_matches_the_hand_corners(config, planner, geo):
+def test_nonconvex_polygon_detour_matches_the_hand_corners(config, planner, geo, no_zone):
     # a U opening toward the origin (north), across the route: 2 km west and 4 km east of it, 3 km deep
     outer_w, outer_e, half_depth = 2000.0, 4000.0, 1500.0
     ring_xy = [(-outer_w, half_depth), (-outer_w, -half_depth), (outer_e, -half_depth), (outer_e, half_depth),
@@ -180,11 +188,19 @@ def test_nonconvex_polygon_detour_matches_the_hand_corners(config, planner, geo)
     assert res.ok, res.message
     a = geo["length"] / 2
     # shortest way: around the near (west) corners of the U's hull: O -> (-2000, 1500) -> (-2000, -1500) -> D
-    west = 2 * math.hypot(outer_w, a - half_depth) + 2 * half_depth
-    east = 2 * math.hypot(outer_e, a - half_depth) + 2 * half_depth
     V = config.aircraft.cruise_airspeed_mps
     P = level_power_W(config.aircraft, V)
-    assert res.summary.energy_MJ == pytest.approx(P * west / V / 1e6, rel=5e-3)   # measured +0.04 %
+    # the EXTRA energy of the detour against the hull's corners grown by the 100 m NLP margin (the margin
+    # moves the corners out and down: (-2100, 1600) and (-2100, -1600)): measured 0.531 MJ against 0.524 MJ by
+    # hand (+1.3 %), 5 %; without the margin the hand detour is 0.474 MJ (-11 %), and no detour is 0
+    mg = config.planner.airspace.margin_m
+    assert no_zone.summary.energy_MJ == pytest.approx(P * geo["length"] / V / 1e6, rel=1e-9)   # measured 4e-15
+
+    def hand_extra_MJ(offset_m):
+        return P * (2 * math.hypot(offset_m + mg, a - half_depth - mg) + 2 * (half_depth + mg) - geo["length"]) / V / 1e6
+    extra_MJ = res.summary.energy_MJ - no_zone.summary.energy_MJ
+    assert extra_MJ == pytest.approx(hand_extra_MJ(outer_w), rel=0.05)
+    assert extra_MJ > hand_extra_MJ(outer_w)
     x, y = geo["to_xy"].transform(*dense_track_deg(res)[::-1])
     assert x[np.argmin(np.abs(y))] < -outer_w       # passed on the west, outside the U
     from shapely.geometry import Point, Polygon   # the independent inside test
@@ -194,7 +210,11 @@ def test_nonconvex_polygon_detour_matches_the_hand_corners(config, planner, geo)
     assert not any(u.contains(Point(p)) for p in zip(x, y))
     cands = {c["label"]: c for c in res.details["airspace_candidates"]}
     assert cands["U:right"]["energy_MJ"] == pytest.approx(res.summary.energy_MJ)   # south-bound: west is right
-    assert cands["U:left"]["energy_MJ"] == pytest.approx(P * east / V / 1e6, rel=5e-3)
+    # the other way (east, around the far corners) by hand: 1.989 MJ extra; its candidate plan measured 2.403
+    # MJ (+21 %, ~130 m longer than the hull path: 33 samples over 56 km keep their 100 m from a 3.2 km side
+    # only at the samples). Bounded on both sides, which tells east from west (0.52 MJ) and from no detour
+    east_extra_MJ = cands["U:left"]["energy_MJ"] - no_zone.summary.energy_MJ
+    assert hand_extra_MJ(outer_e) < east_extra_MJ < 1.3 * hand_extra_MJ(outer_e)
 
 
 # -- the dense check catches what the collocation points miss ----------------------------------------------
