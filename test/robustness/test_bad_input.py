@@ -446,7 +446,9 @@ def test_a_wind_grid_larger_than_max_wind_grid_points_is_rejected(live):
     kept = live.node.service.status().wind
     big = _grid(extent=2_020_000.0)                   # 10 km spacing over 2020 km: 203 x 203 points
     m = grid_to_cloud(big)
-    assert 203 * 203 > 40401
+    # the cloud really is 203 x 203 (41209 points), one row and column past the node's limit 201 x 201
+    assert (big.lat_deg.size, big.lon_deg.size) == (203, 203)
+    assert live.node.get_parameter("max_wind_grid_points").value == 40401 == 201 * 201
     live.node._on_wind(m)
     assert live.node.service.status().wind is kept
     d = live.diagnostics()["wind field"]
