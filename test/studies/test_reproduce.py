@@ -166,6 +166,27 @@ def test_cli_reproduce_resumes_without_solving_and_prints(rows, capsys, monkeypa
     assert solved == [dropped["key"]] and len(plans) == 1
 
 
+def _reserve_kWh(config, altitude_m):
+    """The configured reserve (planner.yaml: best_endurance_minutes) written out here: reserve_minutes at the
+    minimum over the airspeed limits of level-flight momentum theory (test/core/independent_flight.py, ISA
+    density written out), minimised by scipy's bounded Brent - not battery.best_endurance."""
+    import sys
+
+    from scipy.optimize import minimize_scalar
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+    from independent_flight import level_power_W
+
+    b, lim = config.planner.battery, config.planner.limits
+    assert b.reserve_policy == "best_endurance_minutes"
+    T_K = 288.15 - 0.0065 * altitude_m
+    rho = 101325.0 * (T_K / 288.15) ** (9.80665 / (287.05287 * 0.0065)) / (287.05287 * T_K)
+    best = minimize_scalar(lambda V: float(level_power_W(config.aircraft, rho, V)),
+                           bounds=(lim.min_airspeed_mps, lim.max_airspeed_mps), method="bounded",
+                           options={"xatol": 1e-8})
+    return best.fun * 60.0 * b.reserve_minutes / 3.6e6
+
+
 def test_reproduce_full_mission_table_per_route(rows, config, tmp_path):
     from evtol_wind_planner.paper import ROUTES
     from evtol_wind_planner.studies.reproduce import reproduce_full_mission
@@ -174,12 +195,23 @@ def test_reproduce_full_mission_table_per_route(rows, config, tmp_path):
     (row,) = reproduce_full_mission(tmp_path, config, routes=ny_cross)
     # the cruise-only energy is the study's (the worker's plan of the same route)
     assert row["cruise_MJ"] == pytest.approx(_get(rows, "ny", "ny-crosswind", "wind_optimal")["energy_MJ"], rel=1e-9)
-    b = config.planner.battery
     assert row["status"] == "OK"
-    assert row["battery_used_kWh"] == pytest.approx(row["mission_MJ"] / 3.6, rel=1e-12)   # 1 kWh = 3.6 MJ
-    assert row["extra_MJ"] == pytest.approx(row["mission_MJ"] - row["cruise_MJ"], rel=1e-12)
-    # the margin by hand: what the battery holds at departure minus the mission and the reserve
-    assert row["margin_kWh"] == pytest.approx(b.usable_capacity_kWh * b.initial_soc - row["battery_used_kWh"]
-                                              - row["reserve_kWh"], rel=1e-9)
+    # the mission energy is that of a full plan made here (the same deterministic solve: measured identical)
+    rt = ny_cross[0]
+    full = Planner(config).plan(Mission.from_degrees(rt.origin_deg, rt.destination_deg), paper_wind(rt.wind),
+                                "wind_optimal", "fixed", profile="full")
+    assert row["mission_MJ"] == pytest.approx(full.summary.energy_MJ, rel=1e-12)
+    assert row["extra_MJ"] == pytest.approx(full.summary.energy_MJ - row["cruise_MJ"], rel=1e-12)
+    used_kWh = full.summary.energy_MJ / 3.6                                               # 1 kWh = 3.6 MJ
+    assert row["battery_used_kWh"] == pytest.approx(used_kWh, rel=1e-12)
+    # the reserve and the margin by hand: 20 min at the best-endurance power at 1600 ft (41.47 kWh), what the
+    # battery holds at departure minus the mission and that reserve. The reserve measured equal to 2e-16
+    # (relative); two minimisers on a flat minimum may differ at second order in xatol (< 1e-12): 1e-11
+    b = config.planner.battery
+    reserve = _reserve_kWh(config, config.aircraft.cruise_altitude_m)
+    assert row["reserve_kWh"] == pytest.approx(reserve, rel=1e-11)
+    # the margin (46.2 kWh) measured equal to 2e-16 (relative): 1e-11 as the reserve
+    assert row["margin_kWh"] == pytest.approx(b.usable_capacity_kWh * b.initial_soc - used_kWh - reserve, rel=1e-11)
+    assert row["margin_kWh"] > 0 and row["soc_at_landing"] > 0
     text = (tmp_path / "full_mission.md").read_text().splitlines()
     assert text[0].startswith("| case | scenario | cruise_MJ | mission_MJ") and text[2].startswith("| ny | crosswind |")
