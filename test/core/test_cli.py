@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 EXE = str(Path(sys.executable).with_name("evtol-wind-planner"))
@@ -53,15 +54,30 @@ def test_bad_arguments_one_line_exit_2(args, needle):
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
 
 
-def test_plan_full_profile_json_keys_and_battery():
+def test_plan_full_profile_json_keys_and_battery(tmp_path):
     args = ["plan", "--origin", "40.0,-74.0", "--destination", "40.15,-74.0", "--profile", "full", "--json"]
-    r = run(*args)
+    r = run(*args, "--trajectory", str(tmp_path / "tr.json"))
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert set(out) >= KEYS | {"mission_energy_MJ", "cruise_altitude_m", "phases", "battery_used_kWh", "reserve_kWh",
                                "soc_at_landing"}
     assert out["battery_used_kWh"] == pytest.approx(out["mission_energy_MJ"] / 3.6, rel=1e-12)
-    assert sum(p["energy_MJ"] for p in out["phases"]) == pytest.approx(out["mission_energy_MJ"], rel=1e-12)
+    # each printed phase against the time series written beside it (not against their sum, which holds by
+    # construction): Simpson's rule per (node, midpoint, node) of the phase's power samples is the
+    # collocation's quadrature (measured 7e-14 relative on the 30 nm route, test_full_mission), its first to
+    # last time stamp its duration
+    tr = json.loads((tmp_path / "tr.json").read_text())
+    phase, t, P = (np.asarray(tr[k], float) for k in ("phase_index", "t_s", "power_W"))
+    assert len(out["phases"]) == int(phase.max()) + 1 == 7
+    total = 0.0
+    for k, ph in enumerate(out["phases"]):
+        i = np.flatnonzero(phase == k)
+        tk, Pk = t[i], P[i]
+        e = sum((tk[j + 2] - tk[j]) / 6 * (Pk[j] + 4 * Pk[j + 1] + Pk[j + 2]) for j in range(0, i.size - 1, 2))
+        assert e / 1e6 == pytest.approx(ph["energy_MJ"], rel=1e-12), ph["name"]
+        assert tk[-1] - tk[0] == pytest.approx(ph["duration_s"], abs=2e-12), ph["name"]
+        total += e
+    assert total / 1e6 == pytest.approx(out["mission_energy_MJ"], rel=1e-12)
     # a battery that cannot hold energy + reserve: exit 1, INSUFFICIENT_ENERGY
     small = out["battery_used_kWh"] + 1.0
     r = run(*args, "--battery-kWh", str(small))
