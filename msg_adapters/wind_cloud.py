@@ -1,4 +1,5 @@
-"""sensor_msgs/PointCloud2 <-> :class:`~evtol_wind_planner.wind.GridWind` (the ``wind_field`` topic).
+"""sensor_msgs/PointCloud2 <-> :class:`~evtol_wind_planner.wind.GridWind` (the ``wind_field`` topic), or
+:class:`~evtol_wind_planner.ensemble.EnsembleWind` for an ensemble forecast.
 
 Layout (the interface contract). Every point is one sample: fields ``latitude``, ``longitude`` (deg),
 ``wind_north``, ``wind_east`` (m/s, the direction the air moves toward), optionally ``time`` (FLOAT64, UNIX
@@ -15,7 +16,16 @@ made regular is rejected with an :class:`AdapterError` naming the field and the 
 (:meth:`GridWind.at_altitude` picks the cruise level); a single altitude is informative
 (:func:`cloud_altitude_m`).
 
-:func:`grid_to_cloud` writes one row per (time, altitude, latitude) and one column per longitude.
+Ensembles (issue 21): an optional ``member`` field holds each point's member number (the centre's: GRIB
+``perturbationNumber``, control 0; an integer >= 0), FLOAT32 or FLOAT64 like the other fields (integers
+are exact in both up to 2^24), or an integer type (INT8 .. UINT32). With it the points form a full tensor
+grid over (member, time, altitude, latitude, longitude), in any order: every member has the same number
+of points, on the same (time, altitude, latitude, longitude) grid. The cloud is then an
+:class:`EnsembleWind` (of one member, too, when the field is present); without the field a GridWind, as
+before. A member value that is not finite, not an integer or negative, or members of different point
+counts or grids, are rejected naming the field, the value and where.
+
+:func:`grid_to_cloud` writes one row per (member, time, altitude, latitude) and one column per longitude.
 No sensor_msgs_py: points are read and written with numpy structured dtypes built from the PointField list,
 vectorised (a 201 x 201 x 6-epoch cloud unpacks in milliseconds).
 """
@@ -28,16 +38,22 @@ import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import Header
 
+from evtol_wind_planner.ensemble import EnsembleWind
 from evtol_wind_planner.wind import GridWind, WindError
 
 from .errors import GEODETIC_FRAME, AdapterError
 from .stamps import s_to_time, time_to_s
 
 REQUIRED_FIELDS = ("latitude", "longitude", "wind_north", "wind_east")
-OPTIONAL_FIELDS = ("altitude", "time")
+OPTIONAL_FIELDS = ("altitude", "time", "member")
+AXES = ("member", "time", "altitude", "latitude", "longitude")     # the grid's axes, outermost first
 _NUMPY_OF = {PointField.FLOAT32: "f4", PointField.FLOAT64: "f8"}
+# the member field may also be an integer type (its values are member numbers)
+_INT_NUMPY_OF = {PointField.INT8: "i1", PointField.UINT8: "u1", PointField.INT16: "i2", PointField.UINT16: "u2",
+                 PointField.INT32: "i4", PointField.UINT32: "u4"}
 _DATATYPE_OF = {"float32": PointField.FLOAT32, "float64": PointField.FLOAT64}
-_SIZE_OF = {PointField.FLOAT32: 4, PointField.FLOAT64: 8}
+_SIZE_OF = {PointField.FLOAT32: 4, PointField.FLOAT64: 8, PointField.INT8: 1, PointField.UINT8: 1,
+            PointField.INT16: 2, PointField.UINT16: 2, PointField.INT32: 4, PointField.UINT32: 4}
 
 
 def pack_points(columns: dict, datatype: str = "float64", *, offsets: dict | None = None,
@@ -87,34 +103,41 @@ def pack_points(columns: dict, datatype: str = "float64", *, offsets: dict | Non
     return msg
 
 
-def grid_to_cloud(wind: GridWind, datatype: str = "float64", altitude_m: float | None = None,
+def grid_to_cloud(wind: GridWind | EnsembleWind, datatype: str = "float64", altitude_m: float | None = None,
                   frame_id: str = GEODETIC_FRAME, stamp_s: float | None = None) -> PointCloud2:
-    """A GridWind (any epochs and levels) as the ``wind_field`` cloud.
+    """A GridWind (any epochs and levels) - or an EnsembleWind of such members - as the ``wind_field`` cloud.
 
     A single epoch: no ``time`` field, ``header.stamp`` = ``wind.valid_time_s`` (or 0). Several epochs: a
     FLOAT64 ``time`` field and ``header.stamp`` = ``stamp_s`` (default: the first epoch). ``altitude``: the
-    field's levels, or the single ``altitude_m`` given. Rows: (time, altitude, latitude); columns: longitude.
+    field's levels, or the single ``altitude_m`` given. An EnsembleWind adds a ``member`` field (its member
+    numbers, in ``datatype`` as ``altitude``). Rows: ([member,] time, altitude, latitude); columns: longitude.
     """
-    n_t, n_lat, n_lon = wind.shape
-    levels = wind.levels_m if wind.levels_m is not None else (
+    ensemble = isinstance(wind, EnsembleWind)
+    fields = wind.members if ensemble else (wind,)
+    ref = fields[0]
+    n_t, n_lat, n_lon = ref.shape
+    levels = ref.levels_m if ref.levels_m is not None else (
         None if altitude_m is None else np.array([float(altitude_m)]))
     n_z = 1 if levels is None else levels.size
-    wn = wind.wind_north_mps.reshape(n_t, n_z, n_lat, n_lon)
-    we = wind.wind_east_mps.reshape(n_t, n_z, n_lat, n_lon)
-    shape4 = (n_t, n_z, n_lat, n_lon)
-    rows = n_t * n_z * n_lat
-    cols = {"latitude": np.broadcast_to(wind.lat_deg[None, None, :, None], shape4).reshape(rows, n_lon),
-            "longitude": np.broadcast_to(wind.lon_deg[None, None, None, :], shape4).reshape(rows, n_lon),
+    n_m = len(fields)
+    shape5 = (n_m, n_t, n_z, n_lat, n_lon)
+    rows = n_m * n_t * n_z * n_lat
+    wn = np.stack([f.wind_north_mps.reshape(shape5[1:]) for f in fields])
+    we = np.stack([f.wind_east_mps.reshape(shape5[1:]) for f in fields])
+    axis = lambda a, k: np.broadcast_to(np.reshape(a, [-1 if i == k else 1 for i in range(5)]), shape5).reshape(rows, n_lon)  # noqa: E731
+    cols = {"latitude": axis(ref.lat_deg, 3), "longitude": axis(ref.lon_deg, 4),
             "wind_north": wn.reshape(rows, n_lon), "wind_east": we.reshape(rows, n_lon)}
     if levels is not None:
-        cols["altitude"] = np.broadcast_to(levels[None, :, None, None], shape4).reshape(rows, n_lon)
+        cols["altitude"] = axis(levels, 2)
     types = {}
     if n_t > 1:
-        cols["time"] = np.broadcast_to(wind.times_s[:, None, None, None], shape4).reshape(rows, n_lon)
+        cols["time"] = axis(ref.times_s, 1)
         types["time"] = "float64"
-        stamp = s_to_time(float(wind.times_s[0]) if stamp_s is None else stamp_s)
+        stamp = s_to_time(float(ref.times_s[0]) if stamp_s is None else stamp_s)
     else:
-        stamp = s_to_time(wind.valid_time_s) if wind.valid_time_s else s_to_time(0.0)
+        stamp = s_to_time(ref.valid_time_s) if ref.valid_time_s else s_to_time(0.0)
+    if ensemble:
+        cols["member"] = axis(np.asarray(wind.numbers, float), 0)
     return pack_points(cols, datatype, header=Header(stamp=stamp, frame_id=frame_id), datatypes=types)
 
 
@@ -133,9 +156,14 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
     formats = []
     for n in wanted:
         f = fields[n]
-        if f.datatype not in _NUMPY_OF:
+        if n == "member" and f.datatype in _INT_NUMPY_OF:
+            formats.append(order + _INT_NUMPY_OF[f.datatype])
+        elif f.datatype not in _NUMPY_OF:
+            extra = ", or an integer type (INT8 .. UINT32)" if n == "member" else ""
             raise AdapterError(f"fields.{n}.datatype: {f.datatype} unsupported; FLOAT32 ({PointField.FLOAT32}) "
-                               f"or FLOAT64 ({PointField.FLOAT64})")
+                               f"or FLOAT64 ({PointField.FLOAT64}){extra}")
+        else:
+            formats.append(order + _NUMPY_OF[f.datatype])
         if n == "time" and f.datatype != PointField.FLOAT64:
             raise AdapterError(f"fields.time.datatype: {f.datatype}; the time field must be FLOAT64 "
                                f"({PointField.FLOAT64}): a FLOAT32 cannot hold UNIX seconds")
@@ -144,7 +172,6 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
         size = _SIZE_OF[f.datatype]
         if f.offset + size > msg.point_step:
             raise AdapterError(f"fields.{n}.offset: {f.offset} + {size} bytes exceeds point_step {msg.point_step}")
-        formats.append(order + _NUMPY_OF[f.datatype])
     if msg.row_step < msg.width * msg.point_step:
         raise AdapterError(f"row_step: {msg.row_step} < width {msg.width} x point_step {msg.point_step}")
     data = msg.data
@@ -163,7 +190,8 @@ def unpack_points(msg: PointCloud2, names=REQUIRED_FIELDS, optional=OPTIONAL_FIE
         bad = ~np.isfinite(a)
         if bad.any():
             i, j = np.argwhere(bad)[0]
-            raise AdapterError(f"{n}: value {float(a[i, j])!r} at row {i}, column {j} is not finite")
+            why = "; every point needs its member number" if n == "member" else ""
+            raise AdapterError(f"{n}: value {float(a[i, j])!r} at row {i}, column {j} is not finite{why}")
         out[n] = a
     return out
 
@@ -203,18 +231,33 @@ def _regular(axis: np.ndarray, name: str, tol: float, snap: bool) -> np.ndarray:
 
 def _where(cols: dict, k: int, width: int) -> str:
     return f"row {k // width}, column {k % width} (" + ", ".join(
-        f"{n} {float(cols[n].ravel()[k])!r}" for n in ("time", "altitude", "latitude", "longitude") if n in cols) + ")"
+        f"{n} {_value(n, cols[n].ravel()[k])}" for n in AXES if n in cols) + ")"
+
+
+def _value(name: str, v) -> str:
+    return str(int(v)) if name == "member" else repr(float(v))
+
+
+def _members(cols: dict, width: int) -> np.ndarray:
+    """The member numbers of the points (int64), checked: integers >= 0."""
+    m = cols["member"].ravel()
+    bad = (m != np.round(m)) | (m < 0)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise AdapterError(f"member: value {float(m[k])!r} at row {k // width}, column {k % width} is not a member "
+                           f"number (an integer >= 0)")
+    return m.astype(np.int64)
 
 
 def cloud_to_grid(msg: PointCloud2, name: str = "wind_field", *, max_wind_grid_points: int | None = None,
-                  max_wind_cloud_points: int | None = None) -> GridWind:
-    """The GridWind of a ``wind_field`` cloud (several epochs and levels allowed); raises AdapterError
-    naming what is malformed.
+                  max_wind_cloud_points: int | None = None) -> GridWind | EnsembleWind:
+    """The GridWind of a ``wind_field`` cloud (several epochs and levels allowed) - an EnsembleWind when it
+    has a ``member`` field; raises AdapterError naming what is malformed.
 
     Size bounds (None: none; the planner node's parameters of the same names): ``max_wind_cloud_points``
-    bounds all the points of the cloud (height x width, every epoch and level), checked before anything is
-    unpacked; ``max_wind_grid_points`` bounds the horizontal grid (latitudes x longitudes), checked once the
-    axes are known, before the field is assembled."""
+    bounds all the points of the cloud (height x width: every member, epoch and level), checked before
+    anything is unpacked; ``max_wind_grid_points`` bounds the horizontal grid (latitudes x longitudes; the
+    members and epochs do not count), checked once the axes are known, before the field is assembled."""
     if msg.header.frame_id != GEODETIC_FRAME:
         raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; the wind_field cloud must be in "
                            f"{GEODETIC_FRAME!r}")
@@ -225,6 +268,15 @@ def cloud_to_grid(msg: PointCloud2, name: str = "wind_field", *, max_wind_grid_p
     cols = unpack_points(msg)
     f32 = {f.name for f in msg.fields if f.datatype == PointField.FLOAT32}
     axes, idx = {}, {}
+    if "member" in cols:
+        m = _members(cols, msg.width)
+        axes["member"], inverse, counts_m = np.unique(m, return_inverse=True, return_counts=True)
+        idx["member"] = inverse.ravel()
+        if counts_m.min() != counts_m.max():
+            lo, hi = int(np.argmin(counts_m)), int(np.argmax(counts_m))
+            raise AdapterError(f"points: member {int(axes['member'][lo])} has {int(counts_m[lo])} points but member "
+                               f"{int(axes['member'][hi])} has {int(counts_m[hi])}; every member needs the same "
+                               f"(time, altitude, latitude, longitude) grid")
     for n in ("time", "altitude", "latitude", "longitude"):
         if n not in cols:
             continue
@@ -233,18 +285,19 @@ def cloud_to_grid(msg: PointCloud2, name: str = "wind_field", *, max_wind_grid_p
         tol = (4 * np.finfo(np.float32).eps if n in f32 else 1e-12) * scale
         axes[n] = _distinct(v, n, tol)
         idx[n] = _index(v, axes[n], tol)
-    shape = tuple(axes[n].size if n in axes else 1 for n in ("time", "altitude", "latitude", "longitude"))
-    if max_wind_grid_points is not None and shape[2] * shape[3] > max_wind_grid_points:
-        raise AdapterError(f"latitude x longitude: {shape[2]} x {shape[3]} = {shape[2] * shape[3]} points "
+    shape = tuple(axes[n].size if n in axes else 1 for n in AXES)
+    n_lat, n_lon = shape[3], shape[4]
+    if max_wind_grid_points is not None and n_lat * n_lon > max_wind_grid_points:
+        raise AdapterError(f"latitude x longitude: {n_lat} x {n_lon} = {n_lat * n_lon} points "
                            f"exceeds max_wind_grid_points {max_wind_grid_points}")
     n_pts = cols["latitude"].size
     lin = np.zeros(n_pts, np.int64)
-    for n in ("time", "altitude", "latitude", "longitude"):
-        lin = lin * (axes[n].size if n in axes else 1) + (idx[n] if n in idx else 0)
+    for n, size in zip(AXES, shape):
+        lin = lin * size + (idx[n] if n in idx else 0)
     total = int(np.prod(shape))
     counts = np.bincount(lin, minlength=total)
-    dims = " x ".join(f"{s} {n if n != 'time' else 'epochs'}" for s, n in zip(
-        shape, ("time", "altitude", "latitude", "longitude")) if n in axes)
+    dims = " x ".join(f"{s} {dict(time='epochs', member='members').get(n, n)}" for s, n in zip(shape, AXES)
+                      if n in axes)
     if counts.max() > 1:
         k = int(np.argmax(counts > 1))
         first = np.flatnonzero(lin == k)[:2]
@@ -252,13 +305,12 @@ def cloud_to_grid(msg: PointCloud2, name: str = "wind_field", *, max_wind_grid_p
                            f"the same as at {_where(cols, int(first[0]), msg.width)} (axes: {dims})")
     if total != n_pts or counts.min() == 0:
         k = int(np.argmin(counts))
-        it, iz, ia, io = np.unravel_index(k, shape)
-        missing = ", ".join(f"{n} {float(axes[n][i])!r}" for n, i in zip(("time", "altitude", "latitude", "longitude"),
-                                                                           (it, iz, ia, io)) if n in axes)
+        at = np.unravel_index(k, shape)
+        missing = ", ".join(f"{n} {_value(n, axes[n][i])}" for n, i in zip(AXES, at) if n in axes)
         raise AdapterError(f"points: not a full tensor grid: {n_pts} points for the {dims} combinations of the "
                            f"distinct values ({total}); no point at {missing}")
-    if shape[2] < 2 or shape[3] < 2:
-        raise AdapterError(f"points: {shape[2]} latitude(s) x {shape[3]} longitude(s); a grid needs at least 2 of each")
+    if n_lat < 2 or n_lon < 2:
+        raise AdapterError(f"points: {n_lat} latitude(s) x {n_lon} longitude(s); a grid needs at least 2 of each")
     lat = _regular(axes["latitude"], "latitude", (4 * np.finfo(np.float32).eps if "latitude" in f32 else 1e-12)
                    * max(1.0, float(np.max(np.abs(axes["latitude"])))), "latitude" in f32)
     lon = _regular(axes["longitude"], "longitude", (4 * np.finfo(np.float32).eps if "longitude" in f32 else 1e-12)
@@ -278,16 +330,23 @@ def cloud_to_grid(msg: PointCloud2, name: str = "wind_field", *, max_wind_grid_p
     we = cols["wind_east"].ravel()[order].reshape(shape)
     levels = axes["altitude"] if "altitude" in axes and axes["altitude"].size > 1 else None
     if levels is None:
-        wn, we = wn[:, 0], we[:, 0]
+        wn, we = wn[:, :, 0], we[:, :, 0]
     stamp = time_to_s(msg.header.stamp)
     valid = None
     if times is None:
         valid = stamp if stamp > 0 else None
     elif times.size == 1:
         valid, times = float(times[0]), None
+
+    def grid(k: int, label: str) -> GridWind:
+        a, b = wn[k], we[k]
+        return GridWind(lat, lon, a if a.shape[0] > 1 else a[0], b if b.shape[0] > 1 else b[0], times_s=times,
+                        valid_time_s=valid, name=label, levels_m=levels)
     try:
-        return GridWind(lat, lon, wn if wn.shape[0] > 1 else wn[0], we if we.shape[0] > 1 else we[0], times_s=times,
-                        valid_time_s=valid, name=name, levels_m=levels)
+        if "member" not in axes:
+            return grid(0, name)
+        numbers = tuple(int(n) for n in axes["member"])
+        return EnsembleWind(tuple(grid(k, f"{name} member {n}") for k, n in enumerate(numbers)), numbers, name=name)
     except WindError as e:  # the core's check, restated in the adapter's terms
         raise AdapterError(f"wind_field: {e}") from e
 
