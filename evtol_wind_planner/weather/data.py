@@ -6,6 +6,11 @@ per column and epoch, between the two levels that bracket it) -> earth-relative 
 grid-relative u/v by the projection's meridian convergence, :mod:`.projection`) -> crop to the region -> resample to a regular lat/lon grid (10 km by
 default, as the paper) by linear interpolation on a Delaunay triangulation of the native points.
 
+An ensemble (issue 21) keeps a leading member axis through the whole pipeline: :class:`NativeWind` and
+:class:`WindLevels` arrays are (member, time, level, y, x) when ``members`` names the member numbers, and
+every step (level interpolation per column, rotation, crop, one triangulation for the resampling) applies
+to every member alike. :meth:`WindLevels.wind` makes it an :class:`~evtol_wind_planner.ensemble.EnsembleWind`.
+
 Units: m/s toward north/east, degrees at the edges (axes), seconds since the UNIX epoch for times.
 """
 
@@ -49,6 +54,8 @@ def parse_iso(text: str, what: str = "time") -> float:
 class NativeWind:
     """Winds on the file's own grid, all levels: arrays (time, level, y, x), rows ordered south to north.
 
+    ``members``: the ensemble's member numbers (GRIB ``perturbationNumber``/``number``, control 0) when the
+    arrays carry a leading member axis, (member, time, level, y, x); empty for one field.
     ``heights_m`` holds the height MSL of every sample (geopotential height for isobaric levels, or their
     ISA pressure altitude when the file has no gh) or is None when the levels are heights MSL themselves
     (``level_values`` in m); ``vertical`` says which. ``grid_relative``: u/v along the grid axes (rotated
@@ -71,6 +78,86 @@ class NativeWind:
     vertical: str = ""
     level_type: str = ""
     notes: str = ""
+    members: tuple = ()
+
+    def select_member(self, index: int) -> "NativeWind":
+        """The one field of member ``index`` (no member axis); self when there is no member axis."""
+        if not self.members:
+            return self
+        sub = lambda a: None if a is None else a[index]  # noqa: E731
+        return replace(self, u=sub(self.u), v=sub(self.v), heights_m=sub(self.heights_m), members=())
+
+    def with_member_axis(self, number: int = 0) -> "NativeWind":
+        """This field as an ensemble of one member numbered ``number`` (self when it already has the axis)."""
+        if self.members:
+            return self
+        add = lambda a: None if a is None else a[None]  # noqa: E731
+        return replace(self, u=add(self.u), v=add(self.v), heights_m=add(self.heights_m), members=(int(number),))
+
+    def without_single_member(self) -> "NativeWind":
+        """One member: its field without the member axis (what a file of one member gives); else self."""
+        return self.select_member(0) if len(self.members) == 1 else self
+
+
+def _times_text(times) -> str:
+    return ", ".join(iso_utc(t) for t in times) or "none"
+
+
+def stack_members(parts: list[NativeWind], source: str) -> NativeWind:
+    """One ensemble (member axis, members sorted by number) of the member-axis fields ``parts`` (a file's
+    members, or one file per member). Raises WindError naming the member, its file and what differs when
+    the parts do not share the grid, the projection, the epochs, the levels or how the heights were
+    obtained, or when a member number repeats."""
+    parts = [p.with_member_axis() for p in parts]
+    ref, n0 = parts[0], parts[0].members[0]
+    seen: dict = {}
+    for p in parts:
+        for n in p.members:
+            if n in seen:
+                raise WindError(f"{p.source}: member number {n} again (already in {seen[n]}); the members of an "
+                                f"ensemble need distinct numbers (GRIB perturbationNumber / number, a NetCDF "
+                                f"member / realization / number coordinate)")
+            seen[n] = p.source
+    for p in parts[1:]:
+        who = f"{p.source}: member {p.members[0]}"
+        base = f"member {n0}" + (f" ({ref.source})" if ref.source != p.source else "")
+        if p.lat_deg.shape != ref.lat_deg.shape:
+            raise WindError(f"{who}: grid {p.grid_name} {p.lat_deg.shape[0]}x{p.lat_deg.shape[1]} differs from "
+                            f"{base}'s {ref.grid_name} {ref.lat_deg.shape[0]}x{ref.lat_deg.shape[1]}")
+        d = max(float(np.nanmax(np.abs(p.lat_deg - ref.lat_deg))),
+                float(np.nanmax(np.abs(_wrap180(p.lon_deg - ref.lon_deg)))))
+        if d > 1e-6:
+            raise WindError(f"{who}: grid points differ from {base}'s by up to {d:.6g} deg "
+                            f"(same shape {p.lat_deg.shape[0]}x{p.lat_deg.shape[1]})")
+        pa = p.projection.describe() if p.projection is not None else p.grid_name
+        pb = ref.projection.describe() if ref.projection is not None else ref.grid_name
+        if pa != pb or p.grid_relative != ref.grid_relative:
+            raise WindError(f"{who}: projection {pa} (grid-relative u/v {p.grid_relative}) differs from {base}'s "
+                            f"{pb} (grid-relative {ref.grid_relative})")
+        if p.times_s.size != ref.times_s.size or np.max(np.abs(p.times_s - ref.times_s), initial=0.0) > 1e-3:
+            lack = [t for t in ref.times_s if not np.any(np.abs(p.times_s - t) <= 1e-3)]
+            extra = [t for t in p.times_s if not np.any(np.abs(ref.times_s - t) <= 1e-3)]
+            raise WindError(f"{who}: epochs differ from {base}'s: {p.times_s.size} epochs vs {ref.times_s.size}"
+                            + (f", missing {_times_text(lack)}" if lack else "")
+                            + (f", extra {_times_text(extra)}" if extra else ""))
+        if (p.level_kind, p.level_units, p.level_type) != (ref.level_kind, ref.level_units, ref.level_type) or \
+                p.level_values.shape != ref.level_values.shape or not np.allclose(p.level_values, ref.level_values):
+            fmt = lambda w: f"{w.level_type or w.level_kind} {', '.join(f'{x:g}' for x in w.level_values)} {w.level_units}"  # noqa: E731
+            raise WindError(f"{who}: levels {fmt(p)} differ from {base}'s {fmt(ref)}")
+        if (p.heights_m is None) != (ref.heights_m is None) or p.vertical != ref.vertical:
+            raise WindError(f"{who}: heights from {p.vertical or p.level_kind} differ from {base}'s "
+                            f"{ref.vertical or ref.level_kind} (the members must share how heights are obtained)")
+    numbers = [n for p in parts for n in p.members]
+    order = np.argsort(numbers, kind="stable")
+    cat = lambda name: np.concatenate([getattr(p, name) for p in parts])[order]  # noqa: E731
+    notes = list(dict.fromkeys(x for p in parts for x in p.notes.split("; ") if x))
+    return replace(ref, source=source, u=cat("u"), v=cat("v"),
+                   heights_m=None if ref.heights_m is None else cat("heights_m"),
+                   members=tuple(int(numbers[i]) for i in order), notes="; ".join(notes))
+
+
+def _wrap180(d):
+    return (np.asarray(d, float) + 180.0) % 360.0 - 180.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,30 +208,38 @@ class WindData:
 
 # -- the pipeline ----------------------------------------------------------------------------------------
 def to_altitude(nw: NativeWind, altitude_m: float) -> tuple[np.ndarray, np.ndarray, str]:
-    """u, v (time, y, x) at ``altitude_m`` MSL, linear in height between bracketing levels, and a description."""
-    nt, nl, ny, nx = nw.u.shape
+    """u, v (..., y, x) at ``altitude_m`` MSL, linear in height between bracketing levels, and a description.
+    The leading axes (time; member, time for an ensemble) are interpolated alike, column by column."""
+    lead, (nl, ny, nx) = nw.u.shape[:-3], nw.u.shape[-3:]
     if nw.heights_m is None:
-        z = np.broadcast_to(nw.level_values[None, :, None, None].astype(float), nw.u.shape)
+        z = np.broadcast_to(nw.level_values[:, None, None].astype(float), nw.u.shape)
     else:
         z = nw.heights_m
+    n = int(np.prod(lead, dtype=np.int64))
+    z, u, v = z.reshape(n, nl, ny, nx), nw.u.reshape(n, nl, ny, nx), nw.v.reshape(n, nl, ny, nx)
+    out = lambda a: a.reshape(*lead, ny, nx)  # noqa: E731
     alt_ft = altitude_m / 0.3048
     exact = np.isclose(z, altitude_m, atol=1e-6).all(axis=(0, 2, 3))
     if exact.any():
         k = int(np.argmax(exact))
-        return nw.u[:, k], nw.v[:, k], (f"{alt_ft:.0f} ft MSL ({altitude_m:.2f} m): level {nw.level_values[k]:g} "
-                                       f"{nw.level_units} read directly")
+        return out(u[:, k]), out(v[:, k]), (f"{alt_ft:.0f} ft MSL ({altitude_m:.2f} m): level "
+                                            f"{nw.level_values[k]:g} {nw.level_units} read directly")
     if nl < 2:
         raise WindError(f"{nw.source}: one vertical level only ({nw.level_values[0]:g} {nw.level_units}); "
                         f"need levels bracketing {altitude_m:.2f} m MSL")
-    order = np.argsort(z.reshape(nt, nl, -1).mean(axis=(0, 2)))  # ascending height
-    z, u, v, lev = z[:, order], nw.u[:, order], nw.v[:, order], nw.level_values[order]
+    order = np.argsort(z.reshape(n, nl, -1).mean(axis=(0, 2)))  # ascending height
+    z, u, v, lev = z[:, order], u[:, order], v[:, order], nw.level_values[order]
     below = (z <= altitude_m).sum(axis=1) - 1  # index of the level at or below, per column
     ok = (below >= 0) & (below < nl - 1)
     if not ok.all():
         bad = int((~ok).sum())
         zmin, zmax = float(np.nanmin(z[:, 0])), float(np.nanmax(z[:, -1]))
+        where = ""
+        if nw.members:
+            first = np.unravel_index(int(np.argmax(~ok.reshape(*lead, ny, nx))), (*lead, ny, nx))
+            where = f" (first in member {nw.members[first[0]]})"
         raise WindError(f"{nw.source}: the levels ({lev[0]:g}..{lev[-1]:g} {nw.level_units}, heights "
-                        f"{zmin:.0f}..{zmax:.0f} m) do not bracket {altitude_m:.2f} m MSL in {bad} columns")
+                        f"{zmin:.0f}..{zmax:.0f} m) do not bracket {altitude_m:.2f} m MSL in {bad} columns{where}")
     k0 = below[:, None]
     take = lambda a, k: np.take_along_axis(a, k, axis=1)[:, 0]  # noqa: E731
     z0, z1 = take(z, k0), take(z, k0 + 1)
@@ -159,7 +254,7 @@ def to_altitude(nw: NativeWind, altitude_m: float) -> tuple[np.ndarray, np.ndarr
                f"{float(z1.max()):.0f} m)")
     else:
         how = f"linear in height between levels {pair_txt} {nw.level_units} MSL"
-    return ui, vi, f"{alt_ft:.0f} ft MSL ({altitude_m:.2f} m): {how}"
+    return out(ui), out(vi), f"{alt_ft:.0f} ft MSL ({altitude_m:.2f} m): {how}"
 
 
 # the largest regular grid a read produces (points per epoch and level): a continental file at 10 km
@@ -255,7 +350,12 @@ def _resample(nw: NativeWind, region, resolution_km: float, *fields):
         vals = f.reshape(-1, f.shape[-2] * f.shape[-1]).T            # (points, n)
         r = LinearNDInterpolator(tri, vals)(q)                       # (queries, n)
         if not np.all(np.isfinite(r)):
-            raise WindError(f"{nw.source}: missing values inside the region {lat0:g},{lat1:g},{lon0:g},{lon1:g}")
+            where = ""
+            if nw.members and len(lead) >= 1 and lead[0] == len(nw.members):
+                bad = ~np.isfinite(r).all(axis=0).reshape(lead)
+                where = f" (member {nw.members[int(np.argwhere(bad)[0][0])]})"
+            raise WindError(f"{nw.source}: missing values inside the region {lat0:g},{lat1:g},{lon0:g},{lon1:g}"
+                            f"{where}")
         out.append(np.moveaxis(r.reshape(lat_ax.size, lon_ax.size, -1), -1, 0).reshape(*lead, lat_ax.size, lon_ax.size))
     return lat_ax, lon_ax, out
 
@@ -270,7 +370,13 @@ def _notes(nw: NativeWind, rotation: str, resolution_km: float) -> dict:
 
 def finish(nw: NativeWind, region_deg=None, altitude_m: float = CRUISE_ALTITUDE_M,
            resolution_km: float = 10.0) -> WindData:
-    """Cruise level, earth-relative, cropped, resampled: the :class:`WindData` of a :class:`NativeWind`."""
+    """Cruise level, earth-relative, cropped, resampled: the :class:`WindData` of a :class:`NativeWind`.
+    WindData holds one field: of an ensemble, the control (the lowest member number), said in the notes
+    (:func:`finish_levels` keeps every member)."""
+    if nw.members:
+        k = int(np.argmin(nw.members))
+        note = f"ensemble member {nw.members[k]} of {len(nw.members)} (WindData holds one member)"
+        nw = replace(nw.select_member(k), notes="; ".join(x for x in (nw.notes, note) if x))
     nw_c, region = _crop(nw, region_deg)
     regular_axes(region, resolution_km)      # refuse an oversized grid before any heavy work
     u, v, level = to_altitude(nw_c, altitude_m)
@@ -284,7 +390,8 @@ def finish(nw: NativeWind, region_deg=None, altitude_m: float = CRUISE_ALTITUDE_
 class WindLevels:
     """Winds at several heights MSL on a regular lat/lon grid: ``wind_*_mps`` of shape
     (time, level, lat, lon), m/s toward north/east (earth-relative); ``altitudes_m`` ascending, m MSL;
-    ``times_s`` UNIX s; ``level`` one line saying how the heights were obtained."""
+    ``times_s`` UNIX s; ``level`` one line saying how the heights were obtained. An ensemble: ``members``
+    names the member numbers and the arrays are (member, time, level, lat, lon)."""
 
     source: str
     level: str
@@ -295,26 +402,45 @@ class WindLevels:
     wind_north_mps: np.ndarray
     wind_east_mps: np.ndarray
     notes: dict = field(default_factory=dict)
+    members: tuple = ()
 
-    def grid_wind(self, name: str | None = None) -> GridWind:
-        """One :class:`GridWind` of every epoch (regular times) and height: multi-level with more than one
-        height, time-varying with more than one epoch (else valid at its one epoch)."""
+    def _grid(self, wn: np.ndarray, we: np.ndarray, name: str) -> GridWind:
         multi = self.altitudes_m.size > 1
-        wn, we = (self.wind_north_mps, self.wind_east_mps) if multi else (self.wind_north_mps[:, 0],
-                                                                          self.wind_east_mps[:, 0])
+        if not multi:
+            wn, we = wn[:, 0], we[:, 0]
         several = self.times_s.size > 1
         return GridWind(self.lat_deg, self.lon_deg, wn if several else wn[0], we if several else we[0],
                         times_s=self.times_s if several else None,
-                        valid_time_s=None if several else float(self.times_s[0]), name=name or self.source,
+                        valid_time_s=None if several else float(self.times_s[0]), name=name,
                         levels_m=self.altitudes_m if multi else None)
+
+    def grid_wind(self, name: str | None = None) -> GridWind:
+        """One :class:`GridWind` of every epoch (regular times) and height: multi-level with more than one
+        height, time-varying with more than one epoch (else valid at its one epoch). An ensemble raises
+        WindError (:meth:`wind` keeps its members)."""
+        if self.members:
+            raise WindError(f"{self.source}: an ensemble of {len(self.members)} members is not one GridWind; "
+                            f"WindLevels.wind() gives the EnsembleWind")
+        return self._grid(self.wind_north_mps, self.wind_east_mps, name or self.source)
+
+    def wind(self, name: str | None = None):
+        """:meth:`grid_wind`, or for an ensemble the :class:`~evtol_wind_planner.ensemble.EnsembleWind` of
+        one such GridWind per member (named ``<name> member <number>``)."""
+        if not self.members:
+            return self.grid_wind(name)
+        from ..ensemble import EnsembleWind
+
+        name = name or self.source
+        return EnsembleWind(tuple(self._grid(self.wind_north_mps[k], self.wind_east_mps[k], f"{name} member {n}")
+                                  for k, n in enumerate(self.members)), self.members, name=name)
 
 
 def default_levels_m(nw: NativeWind) -> np.ndarray:
-    """The native levels' mean heights (m MSL) that every column and epoch brackets."""
-    z = (np.broadcast_to(nw.level_values[None, :, None, None].astype(float), nw.u.shape)
+    """The native levels' mean heights (m MSL) that every column and epoch (and member) brackets."""
+    z = (np.broadcast_to(nw.level_values[:, None, None].astype(float), nw.u.shape)
          if nw.heights_m is None else nw.heights_m)
-    lo, hi = float(np.nanmax(np.nanmin(z, axis=1))), float(np.nanmin(np.nanmax(z, axis=1)))
-    mean = np.sort(np.nanmean(z, axis=(0, 2, 3)))
+    lo, hi = float(np.nanmax(np.nanmin(z, axis=-3))), float(np.nanmin(np.nanmax(z, axis=-3)))
+    mean = np.sort(np.nanmean(np.moveaxis(z, -3, 0).reshape(z.shape[-3], -1), axis=1))
     return mean[(mean >= lo) & (mean <= hi)]
 
 
@@ -330,8 +456,8 @@ def finish_levels(nw: NativeWind, region_deg=None, levels_m=None, resolution_km:
         raise WindError(f"{nw.source}: levels_m {levels_m if levels_m is not None else list(alts)}: expected "
                         f"finite heights (m MSL), ascending, at least one")
     pairs = [to_altitude(nw_c, float(a)) for a in alts]
-    u = np.stack([p[0] for p in pairs], axis=1)                     # (time, level, y, x)
-    v = np.stack([p[1] for p in pairs], axis=1)
+    u = np.stack([p[0] for p in pairs], axis=-3)                    # ([member,] time, level, y, x)
+    v = np.stack([p[1] for p in pairs], axis=-3)
     u, v, rotation = _to_earth(nw_c, u, v)
     lat_ax, lon_ax, (wn, we) = _resample(nw_c, region, resolution_km, v, u)
     level = (f"{alts.size} heights {alts[0]:.0f}..{alts[-1]:.0f} m MSL, linear in height between "
@@ -339,4 +465,4 @@ def finish_levels(nw: NativeWind, region_deg=None, levels_m=None, resolution_km:
              f"{nw.level_units} via {nw.vertical or 'their heights'}")
     return WindLevels(source=nw.source, level=level, times_s=np.asarray(nw.times_s, float), altitudes_m=alts,
                       lat_deg=lat_ax, lon_deg=lon_ax, wind_north_mps=wn, wind_east_mps=we,
-                      notes=_notes(nw, rotation, resolution_km))
+                      notes=_notes(nw, rotation, resolution_km), members=tuple(nw.members))

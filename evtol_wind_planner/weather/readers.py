@@ -1,6 +1,6 @@
 """Readers: GRIB2 (eccodes, as NCEP's Rapid Refresh files) and NetCDF (xarray, CF conventions).
 
-``read_wind(path, ...)`` detects the format from the first bytes and returns a :class:`.data.WindData` at
+``read_wind(source, ...)`` detects the format from the first bytes and returns a :class:`.data.WindData` at
 1600 ft MSL on a regular lat/lon grid. Every unreadable or unsuitable file raises
 :class:`~evtol_wind_planner.wind.WindError` whose one-line message names the file and what is missing.
 
@@ -13,8 +13,21 @@ levels. Without gh on isobaric levels the heights are the ISA pressure altitudes
 ``level`` description. Grids ``regular_ll``, ``regular_gg``, ``lambert``, ``polar_stereographic`` and
 ``mercator`` (the projection from the grid description through pyproj, :mod:`.projection`; grid-relative
 u/v, ``uvRelativeToGrid = 1``, rotated by the meridian convergence); spherical harmonics, reduced and
-unstructured grids are refused with one line. An ensemble is read at its lowest member number (the
-control), said in the notes.
+unstructured grids are refused with one line.
+
+Ensembles (issue 21): GRIB messages of several member numbers (``number``, i.e. ``perturbationNumber`` of
+product definition template 1 "individual ensemble forecast", control 0) and NetCDF variables with a
+``member`` / ``realization`` / ``number`` dimension (or a coordinate of standard_name ``realization``) are
+read with a member axis, every member through the same levels, rotation, crop and resampling;
+:func:`read_wind_levels` and :func:`~.forecast.read_forecast` keep every member (:class:`.data.WindLevels`
+``members``, an :class:`~evtol_wind_planner.ensemble.EnsembleWind`), :func:`read_wind` (one field, for the
+analyses) the control, said in the notes. A file of one member reads as it always did, without the axis.
+
+Sources: every reader takes one path, or for an ensemble written one file per member (GEFS ``gep01``...,
+ECMWF ``pf``/``cf`` files) a list of paths, a directory (its GRIB/NetCDF files by name, other files such
+as ``.idx`` skipped) or a glob pattern (``"gefs/*.grib2"``): :func:`source_paths`. The members of several
+files must differ in member number and share grid, epochs, levels and height source; a file or member
+that does not is refused naming the member, its file and what differs.
 
 NetCDF: u/v found by CF ``standard_name`` (``eastward_wind``/``northward_wind`` earth-relative,
 ``x_wind``/``y_wind`` grid-relative) or by name (u, v, ugrd, vgrd; then a ``uvRelativeToGrid`` attribute
@@ -27,18 +40,21 @@ polar stereographic, Mercator, ...) for projected grids. Without gh on pressure 
 from __future__ import annotations
 
 import calendar
+import glob
 import os
 
 import numpy as np
 
 from ..wind import WindError
-from .data import CRUISE_ALTITUDE_M, NativeWind, WindData, WindLevels, finish, finish_levels, iso_utc
+from .data import (CRUISE_ALTITUDE_M, NativeWind, WindData, WindLevels, finish, finish_levels, iso_utc,
+                   stack_members)
 from .isa import pressure_altitude_m
 from .projection import from_cf, from_grib, grid_spacing_error
 
 G0 = 9.80665  # m/s^2, standard gravity: geopotential (m^2/s^2) -> geopotential height (m)
 
-__all__ = ["read_wind", "read_wind_levels", "read_native", "read_grib", "read_netcdf", "detect_format"]
+__all__ = ["read_wind", "read_wind_levels", "read_native", "read_grib", "read_netcdf", "detect_format",
+           "source_paths"]
 
 
 _GRIB_SEARCH_BYTES = 1024   # a WMO abbreviated heading before the first message is ~20-40 bytes
@@ -58,16 +74,77 @@ def detect_format(path) -> str:
     raise WindError(f"{path}: not a GRIB2 or NetCDF file (first bytes {head[:4]!r})")
 
 
-def read_native(path, start_s: float | None = None, end_s: float | None = None) -> NativeWind:
-    fmt = detect_format(path)
-    return (read_grib if fmt == "grib" else read_netcdf)(path, start_s, end_s)
+def _is_weather_file(path: str) -> bool:
+    try:
+        detect_format(path)
+    except WindError:
+        return False
+    return True
+
+
+def source_paths(source) -> list[str]:
+    """The files of a wind source: a path; a directory (its GRIB/NetCDF files, sorted by name; files that
+    are neither, such as ``.idx`` indexes, skipped); a glob pattern matching no existing file name; or a
+    list/tuple of those (an ensemble written one file per member)."""
+    if isinstance(source, (list, tuple)):
+        if not source:
+            raise WindError("wind source: an empty list of files")
+        return [p for s in source for p in source_paths(s)]
+    path = os.fspath(source)
+    if os.path.isdir(path):
+        files = [os.path.join(path, n) for n in sorted(os.listdir(path))
+                 if not n.startswith(".") and os.path.isfile(os.path.join(path, n))]
+        found = [f for f in files if _is_weather_file(f)]
+        if not found:
+            raise WindError(f"{path}: a directory with no GRIB2 or NetCDF file ({len(files)} other files)")
+        return found
+    if not os.path.exists(path) and any(c in path for c in "*?["):
+        found = sorted(f for f in glob.glob(path) if os.path.isfile(f))
+        if not found:
+            raise WindError(f"{path}: no file matches this pattern")
+        return found
+    return [path]
+
+
+def _source_name(source, paths) -> str:
+    if len(paths) == 1:
+        return paths[0]
+    if isinstance(source, (list, tuple)):
+        return f"{paths[0]} and {len(paths) - 1} more files"
+    return os.fspath(source)
+
+
+def _read_members(path, start_s, end_s) -> NativeWind:
+    """One file with a member axis (an ensemble of one when the file has one member)."""
+    return (_grib_members if detect_format(path) == "grib" else _netcdf_members)(path, start_s, end_s)
+
+
+def read_native(source, start_s: float | None = None, end_s: float | None = None) -> NativeWind:
+    """The native grid of a file (or of one file per member, :func:`source_paths`): an ensemble with a
+    member axis, one member without."""
+    paths = source_paths(source)
+    parts = [_read_members(p, start_s, end_s) for p in paths]
+    nw = parts[0] if len(parts) == 1 else stack_members(parts, _source_name(source, paths))
+    if len(nw.members) > 1:
+        note = f"ensemble of {len(nw.members)} members ({_numbers_text(nw.members)})"
+        if len(parts) > 1:
+            note += f" from {len(parts)} files"
+        nw.notes = "; ".join(x for x in (note, nw.notes) if x)
+    return nw.without_single_member()
+
+
+def _numbers_text(numbers) -> str:
+    n = list(numbers)
+    run = n == list(range(n[0], n[0] + len(n)))
+    return f"numbers {n[0]}..{n[-1]}" if run and len(n) > 2 else "numbers " + ", ".join(map(str, n))
 
 
 def read_wind(path, region_deg=None, start_s: float | None = None, end_s: float | None = None,
               altitude_m: float = CRUISE_ALTITUDE_M, resolution_km: float = 10.0) -> WindData:
     """Winds of a GRIB2 or NetCDF file at ``altitude_m`` MSL, earth-relative, on a regular lat/lon grid
     ``resolution_km`` apart over ``region_deg`` = (lat0, lat1, lon0, lon1) (default: all the data covers),
-    for the epochs in [start_s, end_s] (UNIX s, inclusive; default all)."""
+    for the epochs in [start_s, end_s] (UNIX s, inclusive; default all). Of an ensemble: the control (the
+    lowest member number), said in ``notes["reader"]``; :func:`read_wind_levels` keeps every member."""
     return finish(read_native(path, start_s, end_s), region_deg, altitude_m, resolution_km)
 
 
@@ -78,7 +155,9 @@ def read_wind_levels(path, region_deg=None, levels_m=None, start_s: float | None
     default: the file's own levels whose mean height lies where every column brackets it), earth-relative,
     on a regular lat/lon grid ``resolution_km`` apart over ``region_deg`` = (lat0, lat1, lon0, lon1) deg
     (default: a square of ``half_size_m`` about the data's centre, or all the data covers). Arrays (time,
-    level, lat, lon) in :class:`.data.WindLevels`; :meth:`~.data.WindLevels.grid_wind` makes it a GridWind."""
+    level, lat, lon) in :class:`.data.WindLevels` - (member, time, level, lat, lon) for an ensemble, with
+    ``members`` its member numbers; :meth:`~.data.WindLevels.wind` makes it a GridWind (an EnsembleWind).
+    ``path``: a file, or one file per member (:func:`source_paths`)."""
     return finish_levels(read_native(path, start_s, end_s), region_deg, levels_m, resolution_km, half_size_m)
 
 
@@ -185,23 +264,41 @@ def _shape(a, ny, nx, consecutive):
 
 
 def read_grib(path, start_s=None, end_s=None) -> NativeWind:
+    """One GRIB file: a member axis when it holds several member numbers."""
+    return _grib_members(path, start_s, end_s).without_single_member()
+
+
+def _grib_members(path, start_s=None, end_s=None) -> NativeWind:
     import eccodes as ec
 
     path = os.fspath(path)
     fields: dict[tuple, np.ndarray] = {}   # (shortName, typeOfLevel, level, time, member) -> values (ny, nx)
     seen: set = set()            # (shortName, typeOfLevel) of every message, for the errors
-    members: set = set()
+    members: dict = {}           # member number -> numberOfForecastsInEnsemble (None: not said)
     # NCEP packs u and v as two fields of one GRIB2 message: read every field as its own message
     ec.codes_grib_multi_support_on()
     try:
         grid = _scan_grib(ec, path, start_s, end_s, fields, seen, members)
     finally:
         ec.codes_grib_multi_support_off()
-    return _assemble_grib(path, start_s, end_s, fields, seen, members, grid)
+    numbers = sorted(members)
+    if len(numbers) <= 1:
+        nw = _assemble_grib(path, start_s, end_s, {k[:4]: v for k, v in fields.items()}, seen, grid)
+        return nw.with_member_axis(numbers[0] if numbers else 0)
+    # an ensemble: each member assembled alone (the same rules), then stacked with every difference named
+    parts = [_assemble_grib(path, start_s, end_s, {k[:4]: v for k, v in fields.items() if k[4] == m}, seen, grid,
+                            member=m).with_member_axis(m) for m in numbers]
+    nw = stack_members(parts, path)
+    sizes = sorted({n for n in members.values() if n})
+    if sizes:
+        nw.notes = "; ".join(x for x in (nw.notes, f"numberOfForecastsInEnsemble {'/'.join(map(str, sizes))}") if x)
+    return nw
 
 
 def _scan_grib(ec, path, start_s, end_s, fields, seen, members):
-    """Every u/v/gh/z message on a supported level type into ``fields``; returns the first one's grid."""
+    """Every u/v/gh/z message on a supported level type into ``fields``; returns the first one's grid.
+    ``members``: every member number seen (GRIB ``number``; 0 when the message has none) -> the
+    ensemble's size (``numberOfForecastsInEnsemble``) or None."""
     grid = None
     with open(path, "rb") as fh:
         while True:
@@ -224,16 +321,22 @@ def _scan_grib(ec, path, start_s, end_s, fields, seen, members):
                                            hhmm // 100, hhmm % 100, 0)))
                 if not _in_window(t, start_s, end_s):
                     continue
-                member = int(msg.get("number") or 0)
-                members.add(member)
+                number = msg.get("number")
+                member = int(number or 0)
+                members.setdefault(member, msg.get("numberOfForecastsInEnsemble"))
                 level = float(msg.need("level"))
                 if grid is None:
                     grid = _grib_grid(msg)
+                    grid["first"] = (short, member)
                 elif (msg.get("gridType") != grid["gridType"] or msg.get("md5GridSection") != grid["md5"]
                       or int(msg.need("numberOfPoints")) != grid["ny"] * grid["nx"]):
-                    raise WindError(f"{path}: {short} messages on different grids ({msg.get('gridType')} "
-                                    f"{msg.get('numberOfPoints')} points vs {grid['gridType']} "
-                                    f"{grid['ny'] * grid['nx']}); the readers take one grid per file")
+                    who = f" of member {member}" if number is not None else ""
+                    first = f"the first {grid['first'][0]}'s" + (f" (member {grid['first'][1]})" if len(members) > 1
+                                                                 or number is not None else "")
+                    raise WindError(f"{path}: {short} messages on different grids: {short}{who} on "
+                                    f"{msg.get('gridType')} {msg.get('numberOfPoints')} points vs {first} "
+                                    f"{grid['gridType']} {grid['ny'] * grid['nx']}; the readers take one grid per "
+                                    f"file")
                 if short in ("u", "v"):
                     grid.setdefault("uvrel", set()).add(int(msg.get("uvRelativeToGrid") or 0))
                 vals = ec.codes_get_values(h).astype(float)
@@ -251,22 +354,20 @@ def _scan_grib(ec, path, start_s, end_s, fields, seen, members):
     return grid
 
 
-def _assemble_grib(path, start_s, end_s, fields, seen, members, grid) -> NativeWind:
+def _assemble_grib(path, start_s, end_s, fields, seen, grid, member: int | None = None) -> NativeWind:
+    """One field of ``fields`` ((shortName, typeOfLevel, level, time) -> values); ``member``: the member
+    number these are of, in an ensemble (named in the errors)."""
     window = " in the time window" if start_s is not None or end_s is not None else ""
     notes = []
-    if len(members) > 1:    # an ensemble: the control (lowest member number), said in the notes
-        m0 = min(members)
-        fields = {k: v for k, v in fields.items() if k[4] == m0}
-        notes.append(f"ensemble member {m0} of {len(members)}")
-    fields = {k[:4]: v for k, v in fields.items()}
+    where = path if member is None else f"{path}: member {member}"
     have = {k[0] for k in fields}
     if not have & {"u", "v"}:
-        raise WindError(f"{path}: no wind: neither {_WANTED['u']} nor {_WANTED['v']} on isobaric or "
+        raise WindError(f"{where}: no wind: neither {_WANTED['u']} nor {_WANTED['v']} on isobaric or "
                         f"heightAboveSea levels{window} (found: {_inventory(seen)})")
     for a, b in (("u", "v"), ("v", "u")):
         if a not in have:
             tols = sorted({k[1] for k in fields if k[0] == b})
-            raise WindError(f"{path}: {_WANTED[a]} missing{window}: {b} on {', '.join(tols)} but no {a} "
+            raise WindError(f"{where}: {_WANTED[a]} missing{window}: {b} on {', '.join(tols)} but no {a} "
                             f"(found: {_inventory(seen)})")
     # the level type with the most u messages
     tol = max(sorted({k[1] for k in fields if k[0] == "u"}), key=lambda s: sum(k[1] == s and k[0] == "u" for k in fields))
@@ -276,7 +377,7 @@ def _assemble_grib(path, start_s, end_s, fields, seen, members, grid) -> NativeW
     levels = [lv for lv in u_levels if all((s, tol, lv, t) in fields for s in ("u", "v") for t in times)]
     if not levels:
         v_levels = sorted({k[2] for k in fields if k[1] == tol and k[0] == "v"})
-        raise WindError(f"{path}: no {tol} level has both u and v at every epoch{window} (u at "
+        raise WindError(f"{where}: no {tol} level has both u and v at every epoch{window} (u at "
                         f"{_fmt_levels(u_levels)}, v at {_fmt_levels(v_levels)} {units}; {len(times)} epochs)")
     if len(levels) < len(u_levels):
         notes.append(f"u without v at every epoch skipped at {_fmt_levels(sorted(set(u_levels) - set(levels)))} {units}")
@@ -295,7 +396,7 @@ def _assemble_grib(path, start_s, end_s, fields, seen, members, grid) -> NativeW
     if len(uvrel) > 1:
         raise WindError(f"{path}: u/v messages disagree on uvRelativeToGrid ({sorted(uvrel)})")
     proj = grid["projection"]
-    rel = bool(uvrel.pop()) and not proj.is_latlon
+    rel = bool(next(iter(uvrel))) and not proj.is_latlon
     lat, lon, u, v, *zz = _orient(grid["lat"], grid["lon"], u, v, *([z] if z is not None else []))
     return NativeWind(path, np.array(times), lat, lon, kind, np.array(levels), units, u, v,
                       zz[0] if zz else None, rel, proj, grid["gridType"], vertical=vertical, level_type=tol,
@@ -341,7 +442,52 @@ _NC_U = "u-wind (standard_name eastward_wind / x_wind, or a variable u, ugrd, uw
 _NC_V = "v-wind (standard_name northward_wind / y_wind, or a variable v, vgrd, vwnd)"
 
 
+_MEMBER_DIMS = ("member", "realization", "number")
+
+
+def _member_dim(ds, dims):
+    """The ensemble dimension among ``dims``: named member / realization / number, or whose coordinate has
+    standard_name realization; None."""
+    for d in dims:
+        if d in _MEMBER_DIMS or (d in ds.variables and ds[d].attrs.get("standard_name") == "realization"):
+            return d
+    return None
+
+
+def _member_numbers(path, ds, mdim, n) -> tuple:
+    if mdim not in ds.variables:
+        return tuple(range(n))         # a dimension without a coordinate: the members by position
+    vals = np.asarray(ds[mdim].values)
+    if vals.dtype.kind not in "iuf" or not np.all(np.isfinite(vals)) or np.any(vals != np.round(vals)) \
+            or np.any(vals < 0):
+        raise WindError(f"{path}: member coordinate {mdim!r} {vals.tolist()!r}: expected integer member numbers >= 0")
+    if len(set(vals.tolist())) != vals.size:
+        raise WindError(f"{path}: member coordinate {mdim!r} {vals.tolist()!r} repeats a member number")
+    return tuple(int(x) for x in vals)
+
+
+def _scalar_member(path, ds) -> int:
+    """The member number of a file of one member: a scalar member / realization / number coordinate
+    (as cfgrib writes), else 0."""
+    for c in _MEMBER_DIMS:
+        if c in ds.coords and ds[c].ndim == 0:
+            return _check_number(path, c, ds[c].values)
+    return 0
+
+
+def _check_number(path, name, value) -> int:
+    v = float(value)
+    if not np.isfinite(v) or v != round(v) or v < 0:
+        raise WindError(f"{path}: member coordinate {name!r} {value!r}: expected an integer member number >= 0")
+    return int(v)
+
+
 def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
+    """One NetCDF file: a member axis when a variable has a member dimension of several members."""
+    return _netcdf_members(path, start_s, end_s).without_single_member()
+
+
+def _netcdf_members(path, start_s=None, end_s=None) -> NativeWind:
     import xarray as xr
 
     path = os.fspath(path)
@@ -369,10 +515,11 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
             raise WindError(f"{path}: {un} has dims {U.dims}; expected (time, level, y, x) or (level, y, x)")
         tdim = next((d for d in U.dims if d in ds.variables and np.issubdtype(ds[d].dtype, np.datetime64)), None)
         hdims = U.dims[-2:]
-        vdims = [d for d in U.dims if d not in hdims and d != tdim]
+        mdim = _member_dim(ds, U.dims[:-2])
+        vdims = [d for d in U.dims if d not in hdims and d not in (tdim, mdim)]
         if len(vdims) != 1:
-            raise WindError(f"{path}: {un} has dims {U.dims}; expected (time, level, y, x) with one vertical "
-                            f"dimension")
+            raise WindError(f"{path}: {un} has dims {U.dims}; expected ([member,] time, level, y, x) with one "
+                            f"vertical dimension")
         vd = vdims[0]
         vcoord = ds[vd] if vd in ds.variables else None
         vunits = (vcoord.attrs.get("units", "") if vcoord is not None else "").strip()
@@ -398,7 +545,7 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
                             f"(standard_name altitude); heights above ground need the terrain height")
         else:
             raise WindError(f"{path}: vertical coordinate {vd!r} has units {vunits!r}; expected hPa/Pa or m MSL")
-        order = [d for d in (tdim, vd, *hdims) if d is not None]
+        order = [d for d in (mdim, tdim, vd, *hdims) if d is not None]
         sel = {}
         if tdim is not None:
             t_all = ds[tdim].values.astype("datetime64[ns]").astype(np.int64) / 1e9
@@ -409,12 +556,15 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
             t_attr = U.attrs.get("valid_time_s", 0.0)
             times = np.array([float(t_attr)])
 
-        def arr(var):
+        def arr(var):  # (member, time, level, y, x)
             a = var.transpose(*[d for d in order if d in var.dims]).isel({k: v for k, v in sel.items() if k in var.dims})
             a = np.asarray(a.values, float)
-            return a if tdim is not None else a[None]
+            if tdim is None:
+                a = np.expand_dims(a, 1 if mdim is not None else 0)
+            return a if mdim is not None else a[None]
         u, v = arr(U), arr(V)
-        levels = np.asarray(vcoord.values, float) if vcoord is not None else np.arange(u.shape[1], dtype=float)
+        members = (_member_numbers(path, ds, mdim, u.shape[0]) if mdim is not None else (_scalar_member(path, ds),))
+        levels = np.asarray(vcoord.values, float) if vcoord is not None else np.arange(u.shape[-3], dtype=float)
         if kind == "isobaric":
             z = arr(Z) * zscale if Z is not None else _isa_heights(levels, vunits or "Pa", u.shape)
         else:
@@ -452,4 +602,4 @@ def read_netcdf(path, start_s=None, end_s=None) -> NativeWind:
         grid_name = proj.kind if proj is not None else ("regular_ll" if lat.ndim == 1 else "curvilinear")
         la, lo, u, v, *zz = _orient(la, lo, u, v, *([z] if z is not None else []))
         return NativeWind(path, times, la, lo, kind, levels, vunits, u, v, zz[0] if zz else None, rel, proj,
-                          grid_name, vertical=vertical, level_type=vd)
+                          grid_name, vertical=vertical, level_type=vd, members=members)

@@ -1,0 +1,344 @@
+"""Ensembles in (issue 21 part 1): GRIB2 members (one file, or one file per member) and NetCDF member /
+realization dimensions read into an EnsembleWind.
+
+Files are written here (:mod:`ensemble_files`, eccodes and xarray) in the ECMWF ENS / NCEP GEFS layouts.
+Truth: (1) the same files decoded independently (cfgrib's ``number`` dimension via xarray, eccodes message
+by message); (2) the planted fields: member n has, at every level, a plane in latitude/longitude plus a
+linear shear in ITS OWN geopotential height (gh shifted by 12 m per member number), so linear
+interpolation in height at any altitude z gives A_n + B (lat - 40) + C (lon + 74) + s (z - 487.68 m) +
+0.5 m/s per 3 h exactly, and the linear resampling reproduces a plane: a member interpolated with another
+member's heights would be off by s x 12 m x n (0.19 m/s for n = 4)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ensemble_files as E
+from evtol_wind_planner.ensemble import EnsembleWind
+from evtol_wind_planner.weather import read_native, read_wind, read_wind_levels
+from evtol_wind_planner.weather.forecast import read_forecast
+from evtol_wind_planner.wind import GridWind, WindError
+
+LAT = np.round(39.0 + 0.25 * np.arange(11), 6)          # 39 .. 41.5 N
+LON = np.round(-75.5 + 0.25 * np.arange(13), 6)         # 75.5 .. 72.5 W
+BASE = E.utc(2025, 1, 16, 0)
+STEPS_H = (0, 3, 6)
+LEVELS_HPA = (1000.0, 925.0, 850.0)
+NUMBERS = (0, 1, 2, 3, 4)
+A_N = {0: 5.0, 1: -10.0, 2: -5.0, 3: 0.0, 4: 10.0}      # m/s, the members' offsets (mean 0); others 0.75 n - 4
+B_N, C_N, B_E, C_E = 3.0, -2.0, -1.5, 4.0               # m/s per degree
+SHEAR = (4.0, -2.5)                                     # m/s per km, north and east
+REGION = (39.6, 40.9, -74.8, -73.2)
+Z_REF = 487.68
+
+
+def planted(n, z_m, step_i, lat=LAT, lon=LON):
+    """(north, east) of member n at height z_m (m MSL), epoch index step_i, on the grid (lat, lon)."""
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    a = A_N.get(n, 0.75 * n - 4.0)
+    wn = a + B_N * (la - 40) + C_N * (lo + 74) + SHEAR[0] * (z_m - Z_REF) / 1000 + 0.5 * step_i
+    we = -0.5 * a + B_E * (la - 40) + C_E * (lo + 74) + SHEAR[1] * (z_m - Z_REF) / 1000 - 0.25 * step_i
+    return wn, we
+
+
+def member_fields(n, lat=LAT, lon=LON, steps=STEPS_H):
+    """u, v, gh (step, level, lat, lon) of member n: its gh is ISA + 12 m x n + a slope in latitude."""
+    la = np.meshgrid(lat, lon, indexing="ij")[0]
+    gh = np.array([[E.isa_height_m(p) + 12.0 * n + 20.0 * (la - 40) for p in LEVELS_HPA] for _ in steps])
+    u = np.empty_like(gh)
+    v = np.empty_like(gh)
+    for i in range(len(steps)):
+        for j in range(len(LEVELS_HPA)):
+            wn, we = planted(n, gh[i, j], i, lat, lon)     # the plane + shear at this sample's own height
+            u[i, j], v[i, j] = we, wn
+    return {"u": u, "v": v, "gh": gh}
+
+
+@pytest.fixture(scope="module")
+def grib(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ens")
+    members = {n: member_fields(n) for n in NUMBERS}
+    out = {}
+    for layout in ("ecmwf", "gefs"):
+        out[layout] = E.write_grib_ensemble(d / f"{layout}.grib2", LAT, LON, BASE, STEPS_H, LEVELS_HPA, members,
+                                            layout=layout)[0]
+    per = d / "gefs_members"
+    per.mkdir()
+    out["per_member"] = E.write_grib_ensemble(per, LAT, LON, BASE, STEPS_H, LEVELS_HPA, members, per_member=True)
+    (per / "gec00.grib2.idx").write_text("1:0:d=2025011600:UGRD:1000 mb:anl:ENS=low-res ctl\n")  # as NOMADS ships
+    out["dir"] = str(per)
+    return out
+
+
+def cfgrib_u(path, layout):
+    """u by member number with cfgrib (xarray): (number, step, isobaricInhPa, latitude, longitude), latitudes
+    ascending. ECMWF's control (dataType cf) and perturbed members (pf) are two cfgrib datasets, as with the
+    real ENS files."""
+    import xarray as xr
+
+    filters = [{"dataType": "cf"}, {"dataType": "pf"}] if layout == "ecmwf" else [{}]
+    parts = []
+    for f in filters:
+        ds = xr.open_dataset(path, engine="cfgrib", backend_kwargs={"indexpath": "", "filter_by_keys": f})
+        u = ds["u"]
+        if "number" not in u.dims:
+            u = u.expand_dims(number=[int(ds["number"])])
+        parts.append(u)
+    u = xr.concat(parts, "number").sortby("number").sortby("latitude").sortby("isobaricInhPa")
+    return u
+
+
+@pytest.mark.parametrize("layout", ["ecmwf", "gefs"])
+def test_every_member_of_a_grib_file_as_cfgrib_decodes_it(grib, layout):
+    nw = read_native(grib[layout])
+    assert nw.members == NUMBERS
+    assert nw.u.shape == (5, 3, 3, LAT.size, LON.size)
+    assert list(nw.level_values) == [850.0, 925.0, 1000.0]
+    np.testing.assert_array_equal(nw.times_s, BASE + 3600.0 * np.array(STEPS_H))
+    ref = cfgrib_u(grib[layout], layout)
+    np.testing.assert_array_equal(ref["number"].values, NUMBERS)
+    np.testing.assert_array_equal(ref["latitude"].values, nw.lat_deg[:, 0])
+    np.testing.assert_array_equal(nw.u.astype(np.float32), ref.values)   # the same decoded values (cfgrib: float32)
+    assert "ensemble of 5 members (numbers 0..4)" in nw.notes and "numberOfForecastsInEnsemble" in nw.notes
+
+
+def test_per_member_files_read_as_eccodes_decodes_them(grib):
+    nw = read_native(grib["per_member"])      # a list of paths, one file per member
+    ref = E.decode_with_eccodes(grib["per_member"], "gh")
+    assert nw.members == NUMBERS and len(ref) == 5 * 3 * 3
+    for (n, t, p), vals in ref.items():
+        k, i, j = NUMBERS.index(n), list(nw.times_s).index(t), list(nw.level_values).index(p)
+        np.testing.assert_array_equal(nw.heights_m[k, i, j], vals)
+    assert "from 5 files" in nw.notes
+
+
+@pytest.mark.parametrize("layout", ["ecmwf", "gefs"])
+def test_read_forecast_gives_every_member_at_its_own_heights(grib, layout):
+    ens = read_forecast(grib[layout], REGION, [300.0, Z_REF, 700.0])
+    assert isinstance(ens, EnsembleWind) and ens.numbers == NUMBERS and ens.control_index == 0
+    np.testing.assert_array_equal(ens.levels_m, [300.0, Z_REF, 700.0])
+    np.testing.assert_array_equal(ens.epochs_s, BASE + 3600.0 * np.array(STEPS_H))
+    assert ens.lat_deg[0] == pytest.approx(REGION[0]) and ens.lon_deg[0] == pytest.approx(REGION[2])
+    worst = 0.0
+    for k, n in enumerate(NUMBERS):
+        m = ens.member(k)
+        for i in range(3):
+            for j, z in enumerate((300.0, Z_REF, 700.0)):
+                wn, we = planted(n, z, i, m.lat_deg, m.lon_deg)
+                worst = max(worst, np.abs(m.wind_north_mps[i, j] - wn).max(), np.abs(m.wind_east_mps[i, j] - we).max())
+    assert worst < 2e-4      # 24-bit packing of u/v (~2e-6 m/s) and gh (~1e-4 m); measured ~1e-5
+    wn, we = planted(3, Z_REF, 1, ens.lat_deg, ens.lon_deg)   # A_3 = 0 = the mean of the offsets
+    np.testing.assert_allclose(ens.mean().wind_north_mps[1, 1], wn, rtol=0, atol=2e-4)
+    np.testing.assert_allclose(ens.mean().wind_east_mps[1, 1], we, rtol=0, atol=2e-4)
+
+
+def test_one_file_per_member_as_a_list_a_directory_or_a_glob(grib):
+    one = read_forecast(grib["gefs"], REGION)
+    for source in (grib["per_member"], grib["dir"], grib["dir"] + "/gep0[1-4].grib2", grib["dir"] + "/*.grib2"):
+        ens = read_forecast(source, REGION)
+        want = NUMBERS[1:] if isinstance(source, str) and "[" in source else NUMBERS
+        assert ens.numbers == want, source
+        for n in want:
+            np.testing.assert_array_equal(ens.member(ens.numbers.index(n)).wind_north_mps,
+                                          one.member(n).wind_north_mps)
+            np.testing.assert_array_equal(ens.member(ens.numbers.index(n)).wind_east_mps,
+                                          one.member(n).wind_east_mps)
+    assert read_forecast(grib["dir"] + "/gep0[1-4].grib2", REGION).control_index is None
+
+
+def test_a_file_of_one_member_reads_as_before(tmp_path):
+    path = E.write_grib_ensemble(tmp_path / "gep03.grib2", LAT, LON, BASE, STEPS_H, LEVELS_HPA,
+                                 {3: member_fields(3)})[0]
+    g = read_forecast(path, REGION)
+    assert isinstance(g, GridWind) and read_native(path).members == ()
+    wn, we = planted(3, Z_REF, 2, g.lat_deg, g.lon_deg)
+    np.testing.assert_allclose(g.wind_north_mps[2], wn, rtol=0, atol=2e-4)
+
+
+def test_read_wind_keeps_one_member_and_says_so(grib):
+    d = read_wind(grib["gefs"], REGION)
+    assert d.notes["reader"].endswith("ensemble member 0 of 5 (WindData holds one member)")
+    wn, _ = planted(0, Z_REF, 0, d.lat_deg, d.lon_deg)
+    np.testing.assert_allclose(d.wind_north_mps[0], wn, rtol=0, atol=2e-4)
+    with pytest.raises(WindError, match=r"an ensemble of 5 members is not one GridWind; WindLevels\.wind\(\)"):
+        read_wind_levels(grib["gefs"], REGION, [Z_REF]).grid_wind()
+
+
+# -- NetCDF ------------------------------------------------------------------------------------------------
+def write_nc(path, dim="member", numbers=NUMBERS, order=None, coord=True, nan_member=None):
+    """eastward/northward_wind on altitude levels (m MSL) with a member dimension ``dim`` in ``order``."""
+    import pandas as pd
+    import xarray as xr
+
+    order = order or (dim, "time", "altitude", "lat", "lon")
+    alts = np.array([150.0, 400.0, 650.0, 900.0])
+    wn = np.empty((len(numbers), 3, alts.size, LAT.size, LON.size))
+    we = np.empty_like(wn)
+    for k, n in enumerate(numbers):
+        for i in range(3):
+            for j, z in enumerate(alts):
+                wn[k, i, j], we[k, i, j] = planted(n, z, i)
+    if nan_member is not None:
+        wn[numbers.index(nan_member), 1, 2, 5, 6] = np.nan
+    dims = tuple(order)               # dimension names, ``dim`` among them
+    perm = [("member", "time", "altitude", "lat", "lon").index("member" if d == dim else d) for d in order]
+    coords = {"time": pd.to_datetime((BASE + 3600.0 * np.array(STEPS_H)) * 1e9),
+              "altitude": ("altitude", alts, {"units": "m", "standard_name": "altitude"}),
+              "lat": ("lat", LAT, {"units": "degrees_north"}), "lon": ("lon", LON, {"units": "degrees_east"})}
+    if coord:
+        coords[dim] = (dim, np.asarray(numbers), {"standard_name": "realization"} if dim == "realization" else {})
+    ds = xr.Dataset({"northward_wind": (dims, wn.transpose(perm), {"standard_name": "northward_wind", "units": "m s-1"}),
+                     "eastward_wind": (dims, we.transpose(perm), {"standard_name": "eastward_wind", "units": "m s-1"})},
+                    coords=coords)
+    ds.to_netcdf(path)
+    return str(path)
+
+
+@pytest.mark.parametrize("dim, order", [
+    ("member", ("member", "time", "altitude", "lat", "lon")),
+    ("realization", ("time", "realization", "altitude", "lat", "lon")),   # not the leading dimension
+    ("number", ("time", "altitude", "number", "lat", "lon")),
+])
+def test_netcdf_member_dimension(tmp_path, dim, order):
+    import xarray as xr
+
+    numbers = (0, 3, 7, 11, 12)
+    path = write_nc(tmp_path / f"{dim}.nc", dim, numbers, order)
+    # the file holds the planted values (decoded with xarray, independent of the readers)
+    with xr.open_dataset(path) as ds:
+        wn4 = ds["northward_wind"].sel({dim: 7}).isel(time=2).sel(altitude=650.0).values
+    np.testing.assert_allclose(wn4, planted(7, 650.0, 2)[0], rtol=0, atol=1e-12)
+    ens = read_forecast(path, REGION, [400.0, 700.0])
+    assert isinstance(ens, EnsembleWind) and ens.numbers == numbers and ens.control_index == 0
+    for k, n in enumerate(numbers):
+        for j, z in enumerate((400.0, 700.0)):
+            wn, we = planted(n, z, 2, ens.lat_deg, ens.lon_deg)
+            np.testing.assert_allclose(ens.member(k).wind_north_mps[2, j], wn, rtol=0, atol=1e-10)
+            np.testing.assert_allclose(ens.member(k).wind_east_mps[2, j], we, rtol=0, atol=1e-10)
+
+
+def test_netcdf_one_file_per_member_with_a_scalar_member_coordinate(tmp_path):
+    """cfgrib writes a member's file with a scalar ``number`` coordinate; each such file is one member."""
+    import xarray as xr
+
+    path = write_nc(tmp_path / "all.nc", "number", (0, 1, 2))
+    paths = []
+    with xr.open_dataset(path) as ds:
+        for n in (2, 0, 1):
+            p = tmp_path / f"m{n}.nc"
+            ds.sel(number=n).to_netcdf(p)            # keeps number as a scalar coordinate
+            paths.append(str(p))
+    ens = read_forecast(paths, REGION)
+    assert ens.numbers == (0, 1, 2)
+    wn, _ = planted(2, Z_REF, 1, ens.lat_deg, ens.lon_deg)
+    np.testing.assert_allclose(ens.member(2).wind_north_mps[1], wn, rtol=0, atol=1e-10)
+    with pytest.raises(WindError, match=r"m0\.nc: member number 0 again \(already in .*m0\.nc\)"):
+        read_forecast([paths[1], paths[1]], REGION)
+
+
+def test_netcdf_member_rejections(tmp_path):
+    with pytest.raises(WindError, match=r"missing values inside the region .* \(member 3\)"):
+        read_forecast(write_nc(tmp_path / "nan.nc", nan_member=3), REGION)
+    import xarray as xr
+    path = write_nc(tmp_path / "frac.nc")
+    with xr.open_dataset(path) as ds:
+        ds = ds.load().assign_coords(member=[0.0, 1.0, 2.5, 3.0, 4.0])
+    ds.to_netcdf(tmp_path / "frac2.nc")
+    with pytest.raises(WindError, match=r"frac2\.nc: member coordinate 'member' \[0\.0, 1\.0, 2\.5, 3\.0, 4\.0\]: "
+                                        r"expected integer member numbers >= 0"):
+        read_forecast(tmp_path / "frac2.nc", REGION)
+    # no coordinate variable: the members by position
+    ens = read_forecast(write_nc(tmp_path / "nocoord.nc", coord=False, numbers=(0, 1, 2)), REGION)
+    assert ens.numbers == (0, 1, 2)
+
+
+# -- bad ensembles: each names the member and what differs -------------------------------------------------
+def _per_member(tmp_path, overrides):
+    """One file per member; ``overrides``: number -> dict(lat=, lon=, steps=, fields=) for that member."""
+    d = tmp_path / "members"
+    d.mkdir()
+    for n in NUMBERS:
+        o = overrides.get(n, {})
+        lat, lon, steps = o.get("lat", LAT), o.get("lon", LON), o.get("steps", STEPS_H)
+        E.write_grib_ensemble(d, lat, lon, BASE, steps, LEVELS_HPA, {n: member_fields(n, lat, lon, steps)},
+                              per_member=True)
+    return str(d)
+
+
+def test_a_member_file_on_another_grid_is_named(tmp_path):
+    d = _per_member(tmp_path, {2: {"lat": LAT + 0.25}})
+    with pytest.raises(WindError, match=r"gep02\.grib2: member 2: grid points differ from member 0 "
+                                        r"\(.*gec00\.grib2\)'s by up to 0\.25 deg"):
+        read_forecast(d, REGION)
+
+
+def test_a_member_file_with_other_dimensions_is_named(tmp_path):
+    d = _per_member(tmp_path, {4: {"lon": LON[:-1]}})
+    with pytest.raises(WindError, match=r"gep04\.grib2: member 4: grid regular_ll 11x12 differs from member 0 "
+                                        r"\(.*gec00\.grib2\)'s regular_ll 11x13"):
+        read_forecast(d, REGION)
+
+
+def test_a_member_file_missing_an_epoch_is_named(tmp_path):
+    d = _per_member(tmp_path, {3: {"steps": (0, 3)}})
+    with pytest.raises(WindError, match=r"gep03\.grib2: member 3: epochs differ from member 0 \(.*\)'s: 2 epochs "
+                                        r"vs 3, missing 2025-01-16T06:00:00Z"):
+        read_forecast(d, REGION)
+
+
+def _one_file(tmp_path, drop):
+    """All members in one file, without the messages ``drop(number, short, step_h, level_hPa)`` is true for."""
+    import eccodes as ec
+
+    full = E.write_grib_ensemble(tmp_path / "full.grib2", LAT, LON, BASE, STEPS_H, LEVELS_HPA,
+                                 {n: member_fields(n) for n in NUMBERS})[0]
+    out = tmp_path / "cut.grib2"
+    with open(full, "rb") as src, open(out, "wb") as dst:
+        while (h := ec.codes_grib_new_from_file(src)) is not None:
+            key = (ec.codes_get(h, "number"), ec.codes_get(h, "shortName"), ec.codes_get(h, "forecastTime"),
+                   ec.codes_get(h, "level"))
+            if not drop(*key):
+                ec.codes_write(h, dst)
+            ec.codes_release(h)
+    return str(out)
+
+
+@pytest.mark.parametrize("drop, pattern", [
+    (lambda n, s, t, p: n == 1 and t == 6, r"cut\.grib2: member 1: epochs differ from member 0's: 2 epochs vs 3, "
+                                           r"missing 2025-01-16T06:00:00Z"),
+    (lambda n, s, t, p: n == 4 and s == "v" and p == 850, r"cut\.grib2: member 4: levels isobaricInhPa 925, 1000 hPa "
+                                                          r"differ from member 0's isobaricInhPa 850, 925, 1000 hPa"),
+    (lambda n, s, t, p: n == 2 and s == "gh", r"cut\.grib2: member 2: heights from ISA pressure altitude \(no gh\) "
+                                              r"differ from member 0's geopotential height \(gh\)"),
+    (lambda n, s, t, p: n == 3 and s == "v", r"cut\.grib2: member 3: v-wind .* missing: u on isobaricInhPa but no v"),
+])
+def test_a_member_missing_a_field_or_an_epoch_is_named(tmp_path, drop, pattern):
+    with pytest.raises(WindError, match=pattern):
+        read_forecast(_one_file(tmp_path, drop), REGION)
+
+
+def test_members_on_different_grids_in_one_file_are_named(tmp_path, grib):
+    other = E.write_grib_ensemble(tmp_path / "m2.grib2", LAT[:-1], LON, BASE, STEPS_H, LEVELS_HPA,
+                                  {2: member_fields(2, LAT[:-1])})[0]
+    mixed = tmp_path / "mixed.grib2"
+    keep = Path(grib["gefs"]).read_bytes()
+    mixed.write_bytes(keep + Path(other).read_bytes())    # members 0-4, then member 2 again on 10 x 13 points
+    with pytest.raises(WindError, match=r"mixed\.grib2: u messages on different grids: u of member 2 on regular_ll "
+                                        r"130 points vs the first u's \(member 0\) regular_ll 143"):
+        read_native(mixed)
+
+
+def test_a_member_number_given_by_two_files_is_named(tmp_path, grib):
+    with pytest.raises(WindError, match=r"gefs\.grib2: member number 0 again \(already in .*gec00\.grib2\)"):
+        read_native([grib["per_member"][0], grib["gefs"]])
+
+
+def test_sources_that_name_no_file(tmp_path):
+    (tmp_path / "notes.txt").write_text("no forecast here")
+    with pytest.raises(WindError, match=r"a directory with no GRIB2 or NetCDF file \(1 other files\)"):
+        read_native(tmp_path)
+    with pytest.raises(WindError, match=r"gep\*\.grib2: no file matches this pattern"):
+        read_native(str(tmp_path / "gep*.grib2"))
+    with pytest.raises(WindError, match="an empty list of files"):
+        read_native([])
