@@ -42,13 +42,24 @@ def parse_latlon(text: str, name: str) -> tuple[float, float]:
 
 
 class WindFile(str):
-    """A ``--wind`` argument naming a GRIB2/NetCDF file: read once the route is known (its region)."""
+    """A ``--wind`` argument naming a GRIB2/NetCDF file (or a directory / glob of one file per ensemble
+    member): read once the route is known (its region)."""
+
+
+#: the warning of a plan in an ensemble's member mean (issue 21 part 1; the per-member evaluation comes later)
+ENSEMBLE_MEAN_WARNING = "ensemble of {n} members: planned in the member mean; the per-member evaluation is not built yet"
+
+
+def _is_wind_source(text: str) -> bool:
+    import glob
+
+    return os.path.isfile(text) or os.path.isdir(text) or (any(c in text for c in "*?[") and bool(glob.glob(text)))
 
 
 def parse_wind(text: str):
     """``calm``, ``dfw``, ``ny``, ``dfw-simulated``, ``uniform:WN,WE`` (m/s, toward north/east) or the path
-    of a GRIB2/NetCDF forecast file."""
-    if text not in WIND_NAMES and not text.startswith("uniform:") and os.path.isfile(text):
+    of a GRIB2/NetCDF forecast file (a directory or a glob pattern: an ensemble, one file per member)."""
+    if text not in WIND_NAMES and not text.startswith("uniform:") and _is_wind_source(text):
         return WindFile(text)
     if text.startswith("uniform:"):
         try:
@@ -75,7 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--destination", required=True, type=lambda s: parse_latlon(s, "--destination"), metavar="LAT,LON")
     p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME|FILE",
                    help=f"{', '.join(WIND_NAMES)}, uniform:WN,WE (m/s), or a GRIB2/NetCDF forecast file (all its "
-                        f"epochs at the cruise altitude, over the route)")
+                        f"epochs at the cruise altitude, over the route; an ensemble - one file, or a directory "
+                        f"or glob of one file per member - is planned in its member mean, with a warning)")
     p.add_argument("--wind-resolution-km", type=float, default=10.0, metavar="KM",
                    help="--wind FILE: the regular lat/lon grid the file is resampled to (default 10 km)")
     p.add_argument("--mode", default="wind_optimal", choices=MODES)
@@ -124,11 +136,15 @@ def airspace_summary(result) -> dict:
 
 
 def cmd_plan(args, config) -> int:
+    from .ensemble import EnsembleWind
     from .planner import Planner
 
-    wind, departure = args.wind, args.departure
+    wind, departure, ensemble_warning = args.wind, args.departure, None
     if isinstance(wind, WindFile):
         wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km)
+        if isinstance(wind, EnsembleWind):   # planned in the member mean, said in the result (issue 21 part 1)
+            ensemble_warning = ENSEMBLE_MEAN_WARNING.format(n=len(wind))
+            wind = wind.nominal("mean")
         if departure is None:
             departure = float(wind.epochs_s[0]) if wind.epochs_s is not None else 0.0
     mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0,
@@ -142,6 +158,8 @@ def cmd_plan(args, config) -> int:
         battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
     result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace, profile=args.profile,
                                   altitude=args.altitude, battery=battery)
+    if ensemble_warning:
+        result = result.with_warning(ensemble_warning)
     summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
                 if result.details.get(k)}
@@ -167,7 +185,8 @@ def cmd_plan(args, config) -> int:
 
 def forecast_over_route(path: str, origin_deg, destination_deg, config, resolution_km: float):
     """The file's gridded field - every epoch, at the cruise altitude - over the route's bounding box and
-    a margin of half the route length (at least 20 km) on every side."""
+    a margin of half the route length (at least 20 km) on every side: a GridWind, or an EnsembleWind of
+    every member for an ensemble (``path`` a file, or a directory / glob of one file per member)."""
     from .geodesy import EARTH_RADIUS_M
     from .weather.forecast import read_forecast
 

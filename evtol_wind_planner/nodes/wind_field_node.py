@@ -6,7 +6,8 @@ The field is one of the paper's (``dfw``, ``ny``, ``dfw-simulated``), ``calm`` o
 :mod:`.wind_grid`) - or, with ``file`` set, a GRIB2/NetCDF forecast: every epoch, at the altitudes
 ``levels`` (m MSL), over ``region`` (lat0, lat1, lon0, lon1 deg; NaN = a ``grid_extent_m`` square about the
 centre, the data's centre when ``center_*`` is NaN), resampled every ``grid_spacing_m``, as one 4-D cloud
-(``time`` and ``altitude`` point fields, :mod:`msg_adapters.wind_cloud`). Latched (reliable, transient local, depth 1), so late joiners get it; republished on
+(``time`` and ``altitude`` point fields, :mod:`msg_adapters.wind_cloud`); an ensemble file (or ``file`` a
+directory / glob of one file per member) publishes every member, with a ``member`` point field. Latched (reliable, transient local, depth 1), so late joiners get it; republished on
 every accepted parameter change. ``header.stamp`` = ``valid_time_s`` (0: none).
 """
 
@@ -41,7 +42,8 @@ PARAMS = {
     "altitude_m": (CRUISE_ALTITUDE_M, "altitude of the layer (m above MSL), published in the altitude field"),
     "valid_time_s": (0.0, "valid time (epoch s) stamped on the cloud; 0 = none"),
     "point_type": ("float64", "point field type: float64 | float32"),
-    "file": ("", "a GRIB2/NetCDF forecast file to publish (every epoch; empty = the field parameter)"),
+    "file": ("", "a GRIB2/NetCDF forecast file to publish (every epoch and ensemble member; a directory or glob: "
+                 "one file per member; empty = the field parameter)"),
     "region": ([math.nan] * 4, "file: lat0, lat1, lon0, lon1 (deg); NaN = a grid_extent_m square about the centre"),
     "levels": ([CRUISE_ALTITUDE_M], "file: altitudes (m MSL) to publish; more than one gives a multi-level cloud"),
 }
@@ -67,7 +69,8 @@ def build_cloud(p: dict) -> PointCloud2:
 
 
 def file_grid(p: dict):
-    """The forecast of ``p["file"]`` as a GridWind (every epoch, the ``levels``, the ``region``)."""
+    """The forecast of ``p["file"]`` as a GridWind (every epoch, the ``levels``, the ``region``), or an
+    EnsembleWind of every member for an ensemble."""
     from evtol_wind_planner.weather.forecast import read_forecast, region_around
 
     region = [float(v) for v in p["region"]]

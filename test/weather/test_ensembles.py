@@ -1,5 +1,6 @@
 """Ensembles in (issue 21 part 1): GRIB2 members (one file, or one file per member) and NetCDF member /
-realization dimensions read into an EnsembleWind.
+realization dimensions read into an EnsembleWind; ``plan --wind ENSEMBLE`` plans in the member mean with a
+warning; wind_field_node publishes every member.
 
 Files are written here (:mod:`ensemble_files`, eccodes and xarray) in the ECMWF ENS / NCEP GEFS layouts.
 Truth: (1) the same files decoded independently (cfgrib's ``number`` dimension via xarray, eccodes message
@@ -9,6 +10,9 @@ interpolation in height at any altitude z gives A_n + B (lat - 40) + C (lon + 74
 0.5 m/s per 3 h exactly, and the linear resampling reproduces a plane: a member interpolated with another
 member's heights would be off by s x 12 m x n (0.19 m/s for n = 4)."""
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +24,7 @@ from evtol_wind_planner.weather import read_native, read_wind, read_wind_levels
 from evtol_wind_planner.weather.forecast import read_forecast
 from evtol_wind_planner.wind import GridWind, WindError
 
+EXE = str(Path(sys.executable).with_name("evtol-wind-planner"))
 LAT = np.round(39.0 + 0.25 * np.arange(11), 6)          # 39 .. 41.5 N
 LON = np.round(-75.5 + 0.25 * np.arange(13), 6)         # 75.5 .. 72.5 W
 BASE = E.utc(2025, 1, 16, 0)
@@ -342,3 +347,55 @@ def test_sources_that_name_no_file(tmp_path):
         read_native(str(tmp_path / "gep*.grib2"))
     with pytest.raises(WindError, match="an empty list of files"):
         read_native([])
+
+
+# -- plan --wind ENSEMBLE and the wind_field node --------------------------------------------------------
+def test_plan_in_a_uniform_ensemble_plans_in_the_mean_and_warns(tmp_path):
+    """Members with uniform north winds of +5, -10, -5, 0, +10 m/s (control +5): the route due north flies in
+    the member mean (0 m/s), d / V - not the control's d / (V + 5) - and says so."""
+    shape = (3, 3, LAT.size, LON.size)
+    gh = np.broadcast_to(E.isa_height_m(np.array(LEVELS_HPA))[None, :, None, None], shape)
+    members = {n: {"u": np.zeros(shape), "v": np.full(shape, w), "gh": gh}
+               for n, w in zip(NUMBERS, (5.0, -10.0, -5.0, 0.0, 10.0))}
+    path = E.write_grib_ensemble(tmp_path / "uniform.grib2", LAT, LON, BASE, STEPS_H, LEVELS_HPA, members)[0]
+    r = subprocess.run([EXE, "plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--wind", path,
+                        "--json"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["solver_status"] == "OK"
+    assert out["warnings"] == ["ensemble of 5 members: planned in the member mean; the per-member evaluation is "
+                               "not built yet"]
+    d_m = 0.5 * np.pi / 180 * (6371008.8 + Z_REF)     # the meridian arc at the cruise altitude
+    assert out["duration_s"] == pytest.approx(d_m / 50.41, rel=1e-6)
+    assert out["duration_s"] - d_m / (50.41 + 5.0) > 99.0      # the control's plan would be 99.5 s shorter
+
+
+def test_wind_field_node_publishes_every_member(grib):
+    pytest.importorskip("rclpy")
+    from evtol_wind_planner.nodes.wind_field_node import PARAMS, build_cloud
+    from msg_adapters.wind_cloud import cloud_to_grid
+
+    p = {k: v[0] for k, v in PARAMS.items()}
+    p.update(file=grib["ecmwf"], region=list(REGION), levels=[300.0, 700.0], grid_spacing_m=20_000.0)
+    m = build_cloud(p)
+    assert {f.name for f in m.fields} >= {"time", "altitude", "member"}
+    ens = cloud_to_grid(m)
+    assert isinstance(ens, EnsembleWind) and ens.numbers == NUMBERS
+    np.testing.assert_array_equal(ens.levels_m, [300.0, 700.0])
+    for k, n in enumerate(NUMBERS):
+        wn, we = planted(n, 700.0, 2, ens.lat_deg, ens.lon_deg)
+        np.testing.assert_allclose(ens.member(k).wind_north_mps[2, 1], wn, rtol=0, atol=2e-4)
+        np.testing.assert_allclose(ens.member(k).wind_east_mps[2, 1], we, rtol=0, atol=2e-4)
+    p.update(file=grib["dir"])                  # one file per member: the same cloud
+    assert bytes(build_cloud(p).data) == bytes(m.data)
+
+
+def test_plan_wind_takes_a_directory_or_a_glob_of_member_files(grib):
+    import argparse
+
+    from evtol_wind_planner.cli import WindFile, parse_wind
+
+    assert isinstance(parse_wind(grib["dir"]), WindFile)
+    assert isinstance(parse_wind(grib["dir"] + "/gep*.grib2"), WindFile)
+    with pytest.raises(argparse.ArgumentTypeError, match=r"--wind: '.*/nothing\*\.grib2' unknown"):
+        parse_wind(grib["dir"] + "/nothing*.grib2")
