@@ -51,7 +51,7 @@ def test_battery_verdict_at_the_threshold(config, planner, altitude):
     r = planner.plan(m, calm(), "wind_optimal", "fixed", profile="full", altitude=altitude)
     assert r.ok, r.message
     tr = r.trajectory
-    from evtol_wind_planner.phases import PHASES   # the phase names (they may move with the profiles)
+    from evtol_wind_planner.result import PHASES   # the phase names (they may move with the profiles)
 
     h = float(tr.altitude_m[tr.phase_index == PHASES.index("cruise")][0])
     if altitude == "fixed":

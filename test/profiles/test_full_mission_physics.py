@@ -67,7 +67,7 @@ TOL = {"force_N": 4e-4, "parasite_W": 0.02, "profile_W": 3e-11, "induced_W": {"c
 
 @pytest.mark.parametrize("route", ["calm", "ny"])
 def test_every_sample_is_momentum_theory_on_its_own_kinematics(config, plans, route):
-    from evtol_wind_planner.phases import PHASES   # the phase names (they may move with the profiles)
+    from evtol_wind_planner.result import PHASES   # the phase names (they may move with the profiles)
 
     ac = config.aircraft
     tr = plans[route].trajectory
@@ -90,7 +90,7 @@ def test_the_checks_see_climb_drag_and_kinetic_power(config, plans):
     """The terms the check above holds the plan to are not negligible: in the calm vertical climb F . v
     carries m g V_z (~0.15 MW at 5 m/s) and the vertical drag; in the transitions m a . v is tens of kW; over
     the NY pads the air velocity (minus the wind, ~29 m/s) makes the parasite power D V ~17 kW."""
-    from evtol_wind_planner.phases import PHASES
+    from evtol_wind_planner.result import PHASES
 
     ac, g = config.aircraft, 9.80665
     tr = plans["calm"].trajectory

@@ -72,7 +72,7 @@ def test_cruise_in_a_wind_growing_linearly_in_time(config, planner, ramp):
 
 @pytest.mark.slow
 def test_full_mission_cruise_in_a_wind_growing_linearly_in_time(config, planner, ramp):
-    from evtol_wind_planner.phases import PHASES   # the phase names (they may move with the profiles)
+    from evtol_wind_planner.result import PHASES   # the phase names (they may move with the profiles)
 
     ac = config.aircraft
     m = Mission.from_degrees(KEWR, SOUTH, departure_time_s=T0)
