@@ -70,9 +70,9 @@ def request_failure(mission: Mission, wind: WindField, mode: str, speed: str, co
 def forecast_span(result: PlanResult, field: WindField, config: Config) -> PlanResult:
     """Which epochs and levels the plan used; a flight outside a multi-epoch forecast's time span is a
     warning or a WIND_COVERAGE failure (``checks.outside_forecast``). ``field``: the field at the cruise
-    altitude."""
-    levels = list(field.levels_used_m())
-    result.details["wind_levels_used_m"] = levels
+    altitude (its epochs; its levels unless the result names the levels it flew)."""
+    result.details.setdefault("wind_levels_used_m", list(field.levels_used_m()))   # the profile's, if it has
+    #   flown several heights (profile: full)
     epochs = getattr(field, "epochs_s", None)
     if epochs is None or result.trajectory is None:
         result.details["wind_epochs_used_s"] = [] if epochs is None else [float(e) for e in epochs]

@@ -75,8 +75,7 @@ class Planner:
             result = prof.plan(request)
             if airspace is not None and prof.legacy.empty_airspace_note:   # an empty set (the node's default)
                 result = dataclasses.replace(result, details={**result.details, "zones_considered": 0})
-        if prof.legacy.forecast_span:
-            result = forecast_span(result, field, self.config)
+        result = forecast_span(result, field, self.config)
         levels = wind.levels_m
         if (prof.legacy.levels_warning and levels is not None and len(levels) and result.ok
                 and not (levels[0] - 1e-6 <= h <= levels[-1] + 1e-6)):

@@ -52,7 +52,7 @@ class FullMissionProfile(Profile):
     battery_by_default = True
     violation_path = "the full mission's path"
     legacy = Legacy(conflict_checks=False, window_for_path=False, retry_failed_near_edge=True, tighten_on_held=True,
-                    warm_fallback_cold=True, forecast_span=False, empty_airspace_note=False, levels_warning=False)
+                    warm_fallback_cold=True, empty_airspace_note=False, levels_warning=False)
 
     def __init__(self, config: Config, windows: WindowPolicy):
         self.config = config
@@ -333,7 +333,9 @@ class _FullPlan(Plan):
                            "cruise_energy_MJ": float(outs[CRUISE]["energy_J"]) / 1e6, "phases": phases}
         details = {"raw": raw, "structure": self.key, "mission_summary": mission_summary, "phase_outputs": outs,
                    "plan_time_ms": (time.perf_counter() - self.request.started_s) * 1e3,
-                   "ipopt_status": raw.ipopt_status, "start": attempt.start, "build_time_s": self.nlp.build_time_s}
+                   "ipopt_status": raw.ipopt_status, "start": attempt.start, "build_time_s": self.nlp.build_time_s,
+                   # every level the climb, the cruise and the descent were interpolated from
+                   "wind_levels_used_m": sorted({z for f in self.at.values() for z in f.levels_used_m()})}
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=self.field.describe(),
                           summary=summary, trajectory=traj, request_id=m.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h_cruise), details=details)

@@ -100,21 +100,22 @@ def test_a_wind_that_grows_linearly_in_time_gives_the_hand_solved_duration(plann
     assert not r.details.get("warnings")
 
 
-def test_outside_the_forecast_span_warns_or_fails_per_config():
+@pytest.mark.parametrize("profile", ["cruise", "full"])
+def test_outside_the_forecast_span_warns_or_fails_per_config(profile):
     times = T0 + 1800.0 * np.arange(3)
     lat = np.linspace(40.0, 40.9, 10)
     lon = np.linspace(-74.6, -73.8, 9)
     wn = np.stack([np.full((10, 9), -5.0 - k) for k in range(3)])
     g = GridWind(lat, lon, wn, np.zeros_like(wn), times_s=times)
     early = Mission.from_degrees(ORIGIN, DEST, departure_time_s=T0 - 900.0)
-    r = Planner(load_config()).plan(early, g, "wind_optimal", "fixed")
+    r = Planner(load_config()).plan(early, g, "wind_optimal", "fixed", profile=profile)
     assert r.status == "OK" and any("outside the forecast's time span" in w for w in r.details["warnings"])
     cfg = load_config()
     strict = cfg.with_planner(checks=dataclasses.replace(cfg.planner.checks, outside_forecast="error"))
-    r = Planner(strict).plan(early, g, "wind_optimal", "fixed")
+    r = Planner(strict).plan(early, g, "wind_optimal", "fixed", profile=profile)
     assert r.status == "WIND_COVERAGE" and "outside_forecast: error" in r.message
     inside = Mission.from_degrees(ORIGIN, DEST, departure_time_s=T0 + 60.0)
-    assert Planner(strict).plan(inside, g, "wind_optimal", "fixed").status == "OK"
+    assert Planner(strict).plan(inside, g, "wind_optimal", "fixed", profile=profile).status == "OK"
 
 
 def test_the_cruise_level_is_interpolated_linearly_in_height(planner):
@@ -131,6 +132,10 @@ def test_the_cruise_level_is_interpolated_linearly_in_height(planner):
     ref = planner.plan(m, uniform(2.0 + 6.0 * w, -3.0 + 6.0 * w), "wind_optimal", "fixed")
     assert r.ok and r.details["wind_levels_used_m"] == [300.0, 600.0]
     assert r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-9)
+    # the whole mission flies the pads (0 m: the lowest level, held), the climb through 300 m and the cruise
+    # between 300 and 600 m: the levels it used are those two, and no more
+    full = planner.plan(m, g, "wind_optimal", "fixed", profile="full")
+    assert full.summary is not None and full.details["wind_levels_used_m"] == [300.0, 600.0]
 
 
 def test_a_path_that_presses_on_the_window_edge_is_resolved_in_a_wider_window():
