@@ -73,7 +73,7 @@ class Planner:
             result = self.router.plan(prof, request, airspace)
         else:
             result = prof.plan(request)
-            if airspace is not None and prof.legacy.empty_airspace_note:   # an empty set (the node's default)
+            if airspace is not None:   # an empty set (the node's default): nothing was considered
                 result = dataclasses.replace(result, details={**result.details, "zones_considered": 0})
         result = forecast_span(result, field, self.config)
         levels = wind.levels_m

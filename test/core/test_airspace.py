@@ -139,6 +139,16 @@ def test_great_circle_and_baseline_across_a_zone_are_conflicts(planner, geo, aro
 
 
 # -- zones that must cost nothing ---------------------------------------------------------------------------
+@pytest.mark.parametrize("profile", ["cruise", "full"])
+def test_an_empty_zone_set_is_no_zone_and_says_so(planner, profile):
+    # the node's default: an empty Airspace; the plan is the zone-free one and its report says none counted
+    bare = planner.plan(mission(), CALM, profile=profile)
+    res = planner.plan(mission(), CALM, profile=profile, airspace=Airspace())
+    assert res.status == bare.status and res.details["zones_considered"] == 0
+    assert "zones_considered" not in bare.details
+    assert res.summary.energy_MJ == bare.summary.energy_MJ
+
+
 def _identical(res, no_zone):
     assert res.ok, res.message
     assert res.details["zones_considered"] == 0
