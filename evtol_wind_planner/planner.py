@@ -76,13 +76,7 @@ class Planner:
             if airspace is not None:   # an empty set (the node's default): nothing was considered
                 result = dataclasses.replace(result, details={**result.details, "zones_considered": 0})
         result = forecast_span(result, field, self.config)
-        levels = wind.levels_m
-        if (prof.legacy.levels_warning and levels is not None and len(levels) and result.ok
-                and not (levels[0] - 1e-6 <= h <= levels[-1] + 1e-6)):
-            result = result.with_warning(
-                f"the cruise altitude {h:g} m lies outside the forecast's levels ({levels[0]:g} .. {levels[-1]:g} m "
-                f"MSL): the wind is held at the nearest level")
-        return self._battery(result, prof, battery)
+        return self._battery(_levels_note(result, wind, h), prof, battery)
 
     def _battery(self, result: PlanResult, prof: Profile, battery: BatteryConfig | None) -> PlanResult:
         """The battery's verdict (the profile's default battery when none is given); a full mission's
@@ -97,3 +91,16 @@ class Planner:
             return result
         a = result.details.get("battery") or battery_mod.assess(energy, self.config, battery, h)
         return dataclasses.replace(result, details={**result.details, "mission_summary": {**ms, **a.as_dict()}})
+
+
+def _levels_note(result: PlanResult, wind: WindField, h_default_m: float) -> PlanResult:
+    """An OK plan whose cruise altitude (the plan's own, else ``h_default_m``) lies outside a multi-level
+    forecast's levels carries a warning: the wind there is held at the nearest level."""
+    levels = wind.levels_m
+    if levels is None or not len(levels) or not result.ok:
+        return result
+    h = result.details.get("mission_summary", {}).get("cruise_altitude_m", h_default_m)
+    if levels[0] - 1e-6 <= h <= levels[-1] + 1e-6:
+        return result
+    return result.with_warning(f"the cruise altitude {h:g} m lies outside the forecast's levels ({levels[0]:g} .. "
+                               f"{levels[-1]:g} m MSL): the wind is held at the nearest level")

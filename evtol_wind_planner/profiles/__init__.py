@@ -86,7 +86,6 @@ class Legacy:
     retry_failed_near_edge: bool     # a failed solve near the window's edge is re-solved wider
     tighten_on_held: bool            # tighten when a zone held by the rows is entered (else: on AIRSPACE_VIOLATION)
     warm_fallback_cold: bool         # a failed warm solve is re-solved cold
-    levels_warning: bool             # a cruise altitude outside the forecast's levels warned
 
 
 class Plan:

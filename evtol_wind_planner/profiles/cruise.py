@@ -39,7 +39,7 @@ class CruiseProfile(Profile):
     battery_by_default = False
     violation_path = "the re-simulated path"
     legacy = Legacy(conflict_checks=True, window_for_path=True, retry_failed_near_edge=False, tighten_on_held=False,
-                    warm_fallback_cold=False, levels_warning=True)
+                    warm_fallback_cold=False)
 
     def __init__(self, config: Config, windows: WindowPolicy):
         self.config = config

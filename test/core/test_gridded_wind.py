@@ -263,6 +263,10 @@ def test_a_cruise_altitude_outside_the_levels_is_a_warning(planner):
     assert len(r.warnings) == 1 and "outside the forecast's levels (1500 .. 3000 m MSL)" in r.warnings[0]
     inside = GridWind(lat, lon, high.wind_north_mps, high.wind_east_mps, levels_m=[300.0, 3000.0], valid_time_s=T0)
     assert planner.plan(m, inside).warnings == []
+    # the whole mission's cruise is held the same way, and says so; inside the levels it does not
+    full = planner.plan(m, high, profile="full")
+    assert full.ok and [w for w in full.warnings if "outside the forecast's levels (1500 .. 3000 m MSL)" in w]
+    assert not [w for w in planner.plan(m, inside, profile="full").warnings if "forecast's levels" in w]
 
 
 @pytest.mark.slow
