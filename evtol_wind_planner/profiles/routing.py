@@ -100,8 +100,6 @@ class Router:
         """(message, details) of an AIRSPACE_CONFLICT known before any solve, else None: an end point inside a
         zone active when it is flown, or the great circle through one for a mode that flies it."""
         m = request.mission
-        if not profile.legacy.conflict_checks:
-            return None
         duration = (yardstick.summary.duration_s if yardstick.summary else
                     m.distance_m(self.config.aircraft.cruise_altitude_m)
                     / (m.airspeed_mps or self.config.aircraft.cruise_airspeed_mps))

@@ -131,8 +131,8 @@ def test_circle_plan_never_enters_the_circle(geo, around_circle):
 
 def test_great_circle_and_baseline_across_a_zone_are_conflicts(planner, geo, around_circle):
     a = collection(circle("TFR", geo["mid"][0], geo["mid"][1], 3000.0))
-    for mode in ("great_circle", "baseline"):
-        res = planner.plan(mission(), CALM, mode, airspace=a)
+    for mode, profile in (("great_circle", "cruise"), ("baseline", "cruise"), ("great_circle", "full")):
+        res = planner.plan(mission(), CALM, mode, airspace=a, profile=profile)
         assert res.status == "AIRSPACE_CONFLICT" and not res.ok
         assert "'TFR'" in res.message and "3000.0 m" in res.message   # depth: the centre is on the route
         assert res.trajectory is None
@@ -363,8 +363,10 @@ def test_a_zone_that_closes_before_the_aircraft_can_reach_it_costs_nothing(plann
     assert res.ok and res.details["zones_considered"] == 0
     assert res.summary.energy_MJ == pytest.approx(no_zone.summary.energy_MJ, rel=1e-9)
     z_open = circle("Z", DEST[0], DEST[1], 2000.0, active_until=5000.0)
-    res = planner.plan(mission(), CALM, airspace=collection(z_open))
-    assert res.status == "AIRSPACE_CONFLICT" and "destination lies inside active zone 'Z'" in res.message
+    for profile in ("cruise", "full"):      # the whole mission's landing too: refused before any solve
+        res = planner.plan(mission(), CALM, airspace=collection(z_open), profile=profile)
+        assert res.status == "AIRSPACE_CONFLICT" and "destination lies inside active zone 'Z'" in res.message
+        assert res.trajectory is None
 
 
 def test_a_thin_strip_beside_the_route_costs_nothing(planner, geo, no_zone):
