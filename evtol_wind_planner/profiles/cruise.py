@@ -38,7 +38,7 @@ class CruiseProfile(Profile):
     name = "cruise"
     battery_by_default = False
     violation_path = "the re-simulated path"
-    legacy = Legacy(window_for_path=True, retry_failed_near_edge=False, tighten_on_held=False,
+    legacy = Legacy(retry_failed_near_edge=False, tighten_on_held=False,
                     warm_fallback_cold=False)
 
     def __init__(self, config: Config, windows: WindowPolicy):

@@ -51,7 +51,7 @@ class FullMissionProfile(Profile):
     name = "full"
     battery_by_default = True
     violation_path = "the full mission's path"
-    legacy = Legacy(window_for_path=False, retry_failed_near_edge=True, tighten_on_held=True,
+    legacy = Legacy(retry_failed_near_edge=True, tighten_on_held=True,
                     warm_fallback_cold=True)
 
     def __init__(self, config: Config, windows: WindowPolicy):

@@ -131,8 +131,8 @@ class Router:
         margins of the zones it entered grown (module docstring)."""
         acfg = self.acfg
         plan = profile.prepare(request, route)
-        window = (self.windows.for_path(field, request.mission, yardstick, route.flight["lat"], route.flight["lon"])
-                  if profile.legacy.window_for_path else None)
+        # a gridded field: the window starts wide enough for the candidate's detour (same NLP, its size fixed)
+        window = self.windows.for_path(field, request.mission, yardstick, route.flight["lat"], route.flight["lon"])
         extra, warm = {}, None
         for attempt in range(acfg.max_tightenings + 1):
             zone_p = route.frame.nlp_parameters(route.slots, extra or None)

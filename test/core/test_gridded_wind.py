@@ -213,12 +213,13 @@ def test_a_failed_re_solve_in_a_wider_window_keeps_the_converged_full_mission():
     assert r.summary.energy_MJ == pytest.approx(widened.summary.energy_MJ, rel=1e-6)
 
 
-@pytest.mark.parametrize("radius_m", [3000.0, 12000.0])
-def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(planner, radius_m):
+@pytest.mark.parametrize("radius_m, profile", [(3000.0, "cruise"), (12000.0, "cruise"),
+                                               pytest.param(12000.0, "full", marks=pytest.mark.slow)])
+def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(planner, radius_m, profile):
     """A circle centred on the route in the NY field sampled on a 57 x 57 grid: the same energy as around it
     in the analytic field (eqs. 26-27; the window reproduces a linear field exactly), through the window NLP
     (not the full grid's), and - for the 12 km circle, whose detour lies beyond the default window's edge -
-    in a window widened to hold the detour."""
+    in a window widened to hold the detour before the first solve (no widening after it)."""
     from pyproj import Geod
 
     from evtol_wind_planner.airspace import Airspace
@@ -228,13 +229,16 @@ def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(pl
         {"type": "Feature", "geometry": {"type": "Point", "coordinates": [mid[1], mid[0]]},
          "properties": {"name": "TFR", "radius_m": radius_m}}]})
     m = Mission.from_degrees(ORIGIN, DEST)
-    ref = planner.plan(m, paper_wind("ny"), "wind_optimal", "fixed", airspace=zone)
-    r = planner.plan(m, square(paper_wind("ny"), 57), "wind_optimal", "fixed", airspace=zone)
+    big = dataclasses.replace(planner.config.planner.battery, usable_capacity_kWh=400.0)   # NY's headwind
+    kw = dict(airspace=zone, profile=profile, battery=big)
+    ref = planner.plan(m, paper_wind("ny"), "wind_optimal", "fixed", **kw)
+    r = planner.plan(m, square(paper_wind("ny"), 57), "wind_optimal", "fixed", **kw)
     assert ref.ok and r.ok, (ref.message, r.message)
     # two different NLPs (linear field vs window) at IPOPT's tolerance: measured 2e-13 (3 km), 5e-10 (12 km)
     assert r.summary.energy_MJ == pytest.approx(ref.summary.energy_MJ, rel=1e-8)
-    assert r.details["structure"][0].wind_key[0] == "window"
-    assert r.details["structure"][0].zone_slots != (0, 0)
+    wind_key, zone_slots = (r.details["structure"][0].wind_key, r.details["structure"][0].zone_slots) \
+        if profile == "cruise" else (r.details["structure"][3], r.details["structure"][7])
+    assert wind_key[0] == "window" and zone_slots != (0, 0)
     # the path's cross-track offset (the route is a meridian: along the parallel, pyproj) lies inside the window
     R = geodesy.EARTH_RADIUS_M + planner.config.aircraft.cruise_altitude_m
     geod = Geod(a=R, b=R)
@@ -247,6 +251,7 @@ def test_a_plan_around_a_zone_in_a_sampled_linear_field_uses_the_route_window(pl
     if radius_m > 10000.0:   # the detour is beyond the default window's edge: the window grew to hold it
         default = planner.config.planner.wind_window.half_width
         assert reach > planner.config.planner.wind_window.edge_fraction * default and half_width > default
+        assert r.details["wind_window"]["widenings"] == 0      # ... before the first solve
 
 
 def test_a_cruise_altitude_outside_the_levels_is_a_warning(planner):
