@@ -38,7 +38,7 @@ class CruiseProfile(Profile):
     name = "cruise"
     battery_by_default = False
     violation_path = "the re-simulated path"
-    legacy = Legacy(retry_failed_near_edge=False, tighten_on_held=False,
+    legacy = Legacy(tighten_on_held=False,
                     warm_fallback_cold=False)
 
     def __init__(self, config: Config, windows: WindowPolicy):
@@ -62,7 +62,7 @@ class CruiseProfile(Profile):
         if plan.warm is None and plan.guess().trajectory is None:    # the great circle cannot be flown
             return dataclasses.replace(plan.guess(), mode=request.mode)
         attempt = plan.guarded(plan.solve())
-        attempt, report = self.windows.fit(attempt, plan.solve, self.legacy.retry_failed_near_edge)
+        attempt, report = self.windows.fit(attempt, plan.solve)
         return self.windows.apply_report(plan.assemble(attempt), report)
 
     def prepare(self, request: Request, route: Route | None = None) -> "_CruisePlan":

@@ -51,7 +51,7 @@ class FullMissionProfile(Profile):
     name = "full"
     battery_by_default = True
     violation_path = "the full mission's path"
-    legacy = Legacy(retry_failed_near_edge=True, tighten_on_held=True,
+    legacy = Legacy(tighten_on_held=True,
                     warm_fallback_cold=True)
 
     def __init__(self, config: Config, windows: WindowPolicy):
@@ -116,7 +116,7 @@ class FullMissionProfile(Profile):
         best = result = None
         for band in bands:
             plan = _FullPlan(self, request, band, yardstick, single_band=len(bands) == 1)
-            attempt, report = self.windows.fit(plan.solve(), plan.solve, self.legacy.retry_failed_near_edge)
+            attempt, report = self.windows.fit(plan.solve(), plan.solve)
             r = self.windows.apply_report(plan.assemble(attempt), report)
             if best is None or (attempt.ok and (not best.ok or attempt.context["energy_J"] < best.context["energy_J"])):
                 best, result = attempt, r

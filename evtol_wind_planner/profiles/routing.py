@@ -137,8 +137,7 @@ class Router:
         for attempt in range(acfg.max_tightenings + 1):
             zone_p = route.frame.nlp_parameters(route.slots, extra or None)
             att = plan.solve(window, warm, zone_p)
-            att, report = self.windows.fit(att, lambda w, a, zp=zone_p: plan.solve(w, a, zp),
-                                           profile.legacy.retry_failed_near_edge)
+            att, report = self.windows.fit(att, lambda w, a, zp=zone_p: plan.solve(w, a, zp))
             if att.window is not None and hasattr(att.window, "geometry"):
                 window = (att.window.geometry.half_width, att.window.geometry.along_margin)
             r = self.windows.apply_report(plan.assemble(att), report)

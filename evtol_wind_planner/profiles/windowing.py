@@ -67,8 +67,7 @@ class WindowPolicy:
         wider = self.widened(window.geometry, c_max, beyond)
         return None if wider == (window.geometry.half_width, window.geometry.along_margin) else wider
 
-    def fit(self, attempt: Attempt, solve: Callable[[tuple, Attempt | None], Attempt],
-            retry_failed_near_edge: bool = True) -> tuple[Attempt, dict | None]:
+    def fit(self, attempt: Attempt, solve: Callable[[tuple, Attempt | None], Attempt]) -> tuple[Attempt, dict | None]:
         """The widening loop (module docstring): ``solve((half width, margin), warm)`` re-solves in a wider
         window. Returns the attempt to assemble and the report for ``details["wind_window"]`` (None when the
         NLP saw no route window); a ``"warning"`` in it is the plan's warning."""
@@ -82,7 +81,7 @@ class WindowPolicy:
         while True:
             lat, lon = attempt.path()
             why, c_max, beyond = window.outgrown(lat, lon, ww.edge_fraction)
-            if (not why and retry_failed_near_edge and not attempt.ok
+            if (not why and not attempt.ok
                     and c_max > 0.5 * ww.edge_fraction * window.geometry.half_width):
                 why = (f"failed ({attempt.raw.ipopt_status}) with the path at {c_max:.3f} of half width "
                        f"{window.geometry.half_width:.3f} route lengths")
