@@ -81,7 +81,6 @@ class Legacy:
     """Where the two profiles still differ in a shared loop (kept by the refactor of issue 18 so that it moved
     no number; each goes in a commit of its own, with its reason)."""
 
-    tighten_on_held: bool            # tighten when a zone held by the rows is entered (else: on AIRSPACE_VIOLATION)
     warm_fallback_cold: bool         # a failed warm solve is re-solved cold
 
 

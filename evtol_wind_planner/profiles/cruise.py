@@ -38,8 +38,7 @@ class CruiseProfile(Profile):
     name = "cruise"
     battery_by_default = False
     violation_path = "the re-simulated path"
-    legacy = Legacy(tighten_on_held=False,
-                    warm_fallback_cold=False)
+    legacy = Legacy(warm_fallback_cold=False)
 
     def __init__(self, config: Config, windows: WindowPolicy):
         self.config = config

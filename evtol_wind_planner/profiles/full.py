@@ -51,8 +51,7 @@ class FullMissionProfile(Profile):
     name = "full"
     battery_by_default = True
     violation_path = "the full mission's path"
-    legacy = Legacy(tighten_on_held=True,
-                    warm_fallback_cold=True)
+    legacy = Legacy(warm_fallback_cold=True)
 
     def __init__(self, config: Config, windows: WindowPolicy):
         self.config = config

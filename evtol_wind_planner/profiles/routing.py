@@ -142,9 +142,9 @@ class Router:
                 window = (att.window.geometry.half_width, att.window.geometry.along_margin)
             r = self.windows.apply_report(plan.assemble(att), report)
             r = self.verdict(profile, request, r, route.frame, airspace, routed)
+            # the zones the rows hold that the verdict found entered (a zone below the cruise, met in a climb,
+            # is not in the rows: growing its margin would change nothing)
             held = [(n, d) for n, d in r.details.get("airspace_violations") or [] if n in routed]
-            if not profile.legacy.tighten_on_held:
-                held = list(r.details.get("airspace_violations") or []) if r.status == "AIRSPACE_VIOLATION" else []
             if not held or r.summary is None or attempt == acfg.max_tightenings:
                 break
             for name, depth in held:
