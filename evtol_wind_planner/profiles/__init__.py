@@ -8,7 +8,7 @@ solve is shared and written once:
 * the gridded-wind window and its widening loop (:class:`.windowing.WindowPolicy`);
 * the ways around keep-out zones, the candidate loop with margin tightening and the airspace verdict, 2-D
   or 3-D by the track the profile gives (:class:`.routing.Router`);
-* the warm-start gate (:func:`usable_warm_start`) and the IPOPT wrapper
+* the warm-start gate (:func:`usable_warm_start`, :func:`solve_started`) and the IPOPT wrapper
   (:class:`~evtol_wind_planner.solver.NlpSolver`);
 * the checks, the forecast's span and the battery verdict (:class:`~evtol_wind_planner.planner.Planner`,
   :mod:`~evtol_wind_planner.checks`).
@@ -31,7 +31,7 @@ from ..result import PlanResult
 from ..solver import RawSolution
 from ..wind import WindField
 
-__all__ = ["Request", "Route", "Attempt", "Plan", "Profile", "Legacy", "usable_warm_start"]
+__all__ = ["Request", "Route", "Attempt", "Plan", "Profile", "usable_warm_start", "solve_started"]
 
 
 @dataclass(frozen=True)
@@ -74,14 +74,6 @@ class Attempt:
     @property
     def ok(self) -> bool:
         return self.raw.status == "OK"
-
-
-@dataclass(frozen=True)
-class Legacy:
-    """Where the two profiles still differ in a shared loop (kept by the refactor of issue 18 so that it moved
-    no number; each goes in a commit of its own, with its reason)."""
-
-    warm_fallback_cold: bool         # a failed warm solve is re-solved cold
 
 
 class Plan:
@@ -150,6 +142,22 @@ class Profile:
     def nlp_count(self) -> int:
         """NLPs built so far (each built once per structure)."""
         return 0
+
+
+def solve_started(warm_solve: Callable[[], RawSolution] | None, cold_solve: Callable[[], RawSolution],
+                  start: str) -> tuple[RawSolution, str]:
+    """The warm-start gate's second half: solve warm (``warm_solve``; None: cold at once) and, when that
+    fails, cold (a start from another problem that failed: the cold start decides; the report counts both).
+    Returns the solution and how it was started."""
+    if warm_solve is None:
+        return cold_solve(), start
+    raw = warm_solve()
+    if raw.status == "OK":
+        return raw, start
+    again = cold_solve()
+    again.iterations += raw.iterations
+    again.solve_time_s += raw.solve_time_s
+    return again, start + ", failed; cold"
 
 
 def usable_warm_start(warm_start: PlanResult | None, structure: tuple) -> RawSolution | None:

@@ -26,7 +26,7 @@ from ..simulate import Resimulator, resim_verdict
 from ..solver import RawSolution, SolverCache
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
-from . import Attempt, Legacy, Plan, Profile, Request, Route, usable_warm_start
+from . import Attempt, Plan, Profile, Request, Route, solve_started, usable_warm_start
 from .windowing import WindowPolicy
 
 __all__ = ["CruiseProfile"]
@@ -38,7 +38,6 @@ class CruiseProfile(Profile):
     name = "cruise"
     battery_by_default = False
     violation_path = "the re-simulated path"
-    legacy = Legacy(warm_fallback_cold=False)
 
     def __init__(self, config: Config, windows: WindowPolicy):
         self.config = config
@@ -154,29 +153,30 @@ class _CruisePlan(Plan):
         solver, m = self.solver, self.request.mission
         wind = self.nlp_wind(window)
         tail = np.zeros(0) if zone_p is None else np.asarray(zone_p, float)
+
+        def run(w0, t_ref, V_ref, lam=()):
+            p = np.concatenate([solver.ocp.parameters(m, wind, t_ref, V_ref), tail])
+            return solver.solve(p, w0, *self._bounds(wind, p), *lam)
+
+        def cold():      # the cold start: along the way around its wind-triangle flight, else the great circle
+            if self.route is not None:
+                return run(self._guess_along(), self.route.flight["duration_s"], self.V_ref)
+            base = self.guess()
+            return run(self._guess(base), base.summary.duration_s, self.V_ref)
+
         if guess is not None:          # cold from the caller's decision vector, on the cold start's time scale
             T = self.route.flight["duration_s"] if self.route is not None else self.guess().summary.duration_s
-            p = np.concatenate([solver.ocp.parameters(m, wind, T, self.V_ref), tail])
-            raw = solver.solve(p, np.asarray(guess, float), *self._bounds(wind, p))
-            start = "cold (given guess)"
-        elif warm is not None:       # a solution of this NLP: t_ref and the airspeed scale stay its own
-            w, t_ref, V_ref = warm.raw, float(warm.raw.p[P["t_ref"]]), float(warm.raw.p[P["V_ref"]])
-            p = np.concatenate([solver.ocp.parameters(m, wind, t_ref, V_ref), tail])
-            raw = solver.solve(p, w.w, *self._bounds(wind, p), w.lam_x, w.lam_g)
-            start = "warm"
-        elif self.route is not None:   # along the way around: its wind-triangle flight
-            p = np.concatenate([solver.ocp.parameters(m, wind, self.route.flight["duration_s"], self.V_ref), tail])
-            raw = solver.solve(p, self._guess_along(), *self._bounds(wind, p))
-            start = "cold"
+            raw, start = run(np.asarray(guess, float), T, self.V_ref), "cold (given guess)"
+        elif warm is not None:         # a solution of this NLP: t_ref and the airspeed scale stay its own
+            w = warm.raw
+            raw, start = solve_started(lambda: run(w.w, float(w.p[P["t_ref"]]), float(w.p[P["V_ref"]]),
+                                                   (w.lam_x, w.lam_g)), cold, "warm")
         elif self.warm is not None:    # the request's warm start (same NLP structure)
-            p = solver.ocp.parameters(m, wind, float(self.warm.p[P["t_ref"]]), self.V_ref)
-            raw = solver.solve(p, self.warm.w, *self._bounds(wind, p), self.warm.lam_x, self.warm.lam_g)
-            start = "warm_start"
+            w = self.warm
+            raw, start = solve_started(lambda: run(w.w, float(w.p[P["t_ref"]]), self.V_ref, (w.lam_x, w.lam_g)),
+                                       cold, "warm_start")
         else:
-            base = self.guess()
-            p = solver.ocp.parameters(m, wind, base.summary.duration_s, self.V_ref)
-            raw = solver.solve(p, self._guess(base), *self._bounds(wind, p))
-            start = "cold"
+            raw, start = cold(), "cold"
         return self._attempt(raw, wind, start)
 
     def _attempt(self, raw: RawSolution, wind: WindField, start: str) -> Attempt:
@@ -283,7 +283,7 @@ class _CruisePlan(Plan):
                    "baseline_energy_MJ": ys.energy_MJ if ys else float("nan"),
                    "baseline_duration_s": ys.duration_s if ys else float("nan"),
                    "plan_time_ms": (time.perf_counter() - self.request.started_s) * 1e3,
-                   "ipopt_status": raw.ipopt_status, "resim": resim}
+                   "ipopt_status": raw.ipopt_status, "resim": resim, "start": attempt.start}
         # a failed solve keeps its last iterate for diagnosis; ``ok`` is False, so nothing publishes it
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=self.field.describe(),
                           summary=summary, trajectory=traj, request_id=m.request_id,

@@ -37,7 +37,7 @@ from ..result import PlanResult, Summary, Trajectory, track_length_m
 from ..simulate import MissionResimulator, resim_verdict
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
-from . import Attempt, Legacy, Plan, Profile, Request, Route, usable_warm_start
+from . import Attempt, Plan, Profile, Request, Route, solve_started, usable_warm_start
 from .windowing import WindowPolicy
 
 __all__ = ["FullMissionProfile"]
@@ -51,7 +51,6 @@ class FullMissionProfile(Profile):
     name = "full"
     battery_by_default = True
     violation_path = "the full mission's path"
-    legacy = Legacy(warm_fallback_cold=True)
 
     def __init__(self, config: Config, windows: WindowPolicy):
         self.config = config
@@ -250,20 +249,14 @@ class _FullPlan(Plan):
         if guess is not None:          # cold from the caller's decision vector (the guess's time scales)
             w0, start_raw, start = np.asarray(guess, float), None, "cold (given guess)"
         t_refs = t_refs0 if start_raw is None else start_raw.p[len(P):len(P) + len(PHASES)]
-        p = nlp.parameters(m, winds, t_refs, V_ref, zone_p)
-        lbx, ubx = nlp.bounds(m, self.h_o, self.h_d, band, V_ref, t_refs)
-        if start_raw is not None:
-            raw = nlp.solve(p, start_raw.w, lbx, ubx, start_raw.lam_x, start_raw.lam_g, V_ref=V_ref)
-            if raw.status != "OK" and self.profile.legacy.warm_fallback_cold:
-                # a start from another problem that failed: the cold start decides (the report counts both)
-                p = nlp.parameters(m, winds, t_refs0, V_ref, zone_p)
-                lbx, ubx = nlp.bounds(m, self.h_o, self.h_d, band, V_ref, t_refs0)
-                failed = raw
-                raw, start, t_refs = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref), start + ", failed; cold", t_refs0
-                raw.iterations += failed.iterations
-                raw.solve_time_s += failed.solve_time_s
-        else:
-            raw = nlp.solve(p, w0, lbx, ubx, V_ref=V_ref)
+
+        def run(w0, t_refs, lam=()):
+            p = nlp.parameters(m, winds, t_refs, V_ref, zone_p)
+            return nlp.solve(p, w0, *nlp.bounds(m, self.h_o, self.h_d, band, V_ref, t_refs), *lam, V_ref=V_ref)
+
+        warm_solve = None if start_raw is None else (
+            lambda: run(start_raw.w, t_refs, (start_raw.lam_x, start_raw.lam_g)))
+        raw, start = solve_started(warm_solve, lambda: run(w0, t_refs0), start)
         outs = {}
 
         def outputs():
@@ -275,7 +268,8 @@ class _FullPlan(Plan):
             o = outputs()
             return np.concatenate([d["lat"] for d in o]), np.concatenate([d["lon"] for d in o])
         context = {"key": self.key, "fields": self.fields, "outputs": outputs,
-                   "energy_J": raw.objective * P_REF_W * float(np.sum(t_refs))}   # incl. the DURATION_PULL term
+                   # incl. the DURATION_PULL term; the phases' t_ref of the solve that counts (raw.p)
+                   "energy_J": raw.objective * P_REF_W * float(np.sum(raw.p[len(P):len(P) + len(PHASES)]))}
         return Attempt(raw, cruise_window if isinstance(cruise_window, RouteWindow) else None, path, start, context)
 
     def _start(self, warm: Attempt | None):

@@ -120,6 +120,22 @@ def test_warm_start_only_from_a_valid_plan_of_the_same_structure(config):
     assert usable_warm_start(good, structure) is good.details["raw"]
 
 
+@pytest.mark.parametrize("speed", ["fixed", "free"])
+def test_a_warm_start_that_fails_is_re_solved_cold(config, speed):
+    # a warm start of the right structure whose primal is garbage (NaN: IPOPT stops at once) - the cold start
+    # decides, the report says so and counts both solves
+    p = Planner(config)
+    m, w = mission_of(NY_HEAD), paper_wind("ny")
+    good = p.plan(m, w, speed=speed)
+    raw = good.details["raw"]
+    broken = dataclasses.replace(good, details={**good.details, "raw": dataclasses.replace(raw, w=raw.w * np.nan)})
+    r = p.plan(m, w, speed=speed, warm_start=broken)
+    assert r.ok and r.details["start"] == "warm_start, failed; cold", (r.status, r.details.get("start"))
+    assert r.summary.energy_MJ == pytest.approx(good.summary.energy_MJ, rel=1e-9)
+    assert r.summary.iterations >= good.summary.iterations
+    assert p.plan(m, w, speed=speed, warm_start=good).details["start"] == "warm_start"
+
+
 def test_cached_and_warm_plans_equal_cold_plans(config):
     cold = Planner(config)
     m, w = mission_of(NY_HEAD), paper_wind("ny")
