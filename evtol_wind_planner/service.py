@@ -308,26 +308,35 @@ class PlanService:
     def configure(self, make_planner: Callable[[], PlanFn], warmup: Mission,
                   timeout_s: float = 300.0) -> tuple[bool, str, PlanResult | None]:
         """Start the worker (it calls ``make_planner()`` on its thread) and plan ``warmup`` first, with the
-        embedded default wind. (ok, reason, warm-up result); on failure the worker is stopped again."""
+        embedded default wind. (ok, reason, warm-up result); on failure the worker is stopped again. A
+        :meth:`stop` from another thread (the process's signal handling) ends the wait at once: (False,
+        "stopped during the warm-up plan", None), the worker left to end its solve on its own."""
         if self._worker is not None and self._worker.is_alive():
             # a previous worker did not finish its last solve within the join: a second one would solve
             # in parallel with it (CasADi: one solver thread per process)
             return False, "the previous worker is still finishing a solve; configure again later", None
-        self._worker_stop = threading.Event()
-        self._worker = threading.Thread(target=self._work, args=(self._worker_stop, make_planner),
+        stop = self._worker_stop = threading.Event()
+        self._worker = threading.Thread(target=self._work, args=(stop, make_planner),
                                         name=f"{self._name}-solver", daemon=True)
         self._worker.start()
-        job = Job(warmup, "warmup")
+        job = Job(warmup, "warmup", on_done=lambda j: self._wake())
         with self._cv:
             self._queue.appendleft(job)
             self._cv.notify_all()
-        if not job.done.wait(timeout=timeout_s) or job.result is None or not job.result.ok:
+            self._cv.wait_for(lambda: job.done.is_set() or stop.is_set(), timeout=timeout_s)
+        if stop.is_set() and not job.done.is_set():
+            return False, "stopped during the warm-up plan", None
+        if not job.done.is_set() or job.result is None or not job.result.ok:
             msg = job.result.message if job.result is not None else f"no answer within {timeout_s:g} s"
             self.stop()
             return False, f"warm-up plan failed: {msg}", job.result
         with self._cv:
             self._state = "inactive"
         return True, "", job.result
+
+    def _wake(self) -> None:
+        with self._cv:
+            self._cv.notify_all()
 
     def activate(self) -> None:
         with self._cv:

@@ -285,6 +285,33 @@ def test_one_worker_only_configure_refused_while_the_previous_is_inside_a_solve(
     h.service.stop()
 
 
+def test_a_stop_during_the_warm_up_ends_configure_at_once_and_the_worker_finishes_on_its_own():
+    """The process's signal handling (nodes/process.py) stops the service from another thread while
+    configure waits for the warm-up: configure returns at once instead of after the warm-up solve."""
+    entered, release = threading.Event(), threading.Event()
+
+    def held(mission, *a, **kw):
+        entered.set()
+        release.wait(30)
+        return _ok(mission, *a, **kw)
+
+    h = Host(plan=held)
+    got = []
+    t = threading.Thread(target=lambda: got.append(h.service.configure(lambda: held, _mission("warmup"),
+                                                                       timeout_s=30.0)))
+    t.start()
+    assert entered.wait(10)
+    t0 = time.monotonic()
+    h.service.stop(join=False)
+    t.join(10)
+    assert not t.is_alive() and time.monotonic() - t0 < 5.0
+    assert got == [(False, "stopped during the warm-up plan", None)]
+    assert h.service.status().state == "unconfigured" and h.service.worker_alive   # still inside its solve
+    release.set()
+    h.service.stop()
+    assert not h.service.worker_alive and h.reported == []
+
+
 def test_job_kind_is_checked():
     with pytest.raises(ValueError, match=r"Job.kind: 'email' unknown"):
         Job(_mission("1"), "email")
