@@ -55,9 +55,10 @@ setup(
     entry_points={
         "console_scripts": [
             "evtol-wind-planner = evtol_wind_planner.cli:main",
-            "planner_node = evtol_wind_planner.nodes.planner_node:main",
-            "great_circle_node = evtol_wind_planner.nodes.great_circle_node:main",
-            "wind_field_node = evtol_wind_planner.nodes.wind_field_node:main",
+            # the nodes start in nodes/entry.py: SIGINT/SIGTERM are caught before the heavy imports
+            "planner_node = evtol_wind_planner.nodes.entry:planner_node",
+            "great_circle_node = evtol_wind_planner.nodes.entry:great_circle_node",
+            "wind_field_node = evtol_wind_planner.nodes.entry:wind_field_node",
         ],
     },
 )

@@ -46,7 +46,7 @@ from msg_adapters.stamps import request_id, time_to_s
 from msg_adapters.wind_cloud import cloud_to_grid
 
 from . import parameters
-from .process import StartupError, run_node
+from .process import StartupError, on_stop, run_node
 from .qos import LATCHED, REQUEST_BUFFER
 
 
@@ -111,7 +111,8 @@ class PlannerNode(LifecycleNode):
         warmup = Mission.from_degrees(r.origin_deg, r.destination_deg, request_id="warmup")
         ok, self.config_error, result = self.service.configure(make_planner, warmup, timeout_s=300.0)
         if not ok:
-            self.get_logger().error(f"configure: {self.config_error}")
+            if self.context.ok():   # else a signal stopped the process during the warm-up: nothing went wrong
+                self.get_logger().error(f"configure: {self.config_error}")
             return TransitionCallbackReturn.FAILURE
         self.get_logger().info(f"configured: {params['mode']}/{params['speed']}, warm-up plan "
                                f"{result.summary.solve_time_ms:.0f} ms")
@@ -245,6 +246,7 @@ class PlannerNode(LifecycleNode):
 def main(args=None, node_name: str = "wind_optimal_planner", mode: str = "wind_optimal") -> int:
     def build():
         node = PlannerNode(node_name, mode)
+        on_stop(lambda: node.service.stop(join=False))   # a signal during the warm-up ends configure's wait
         if node.get_parameter("autostart").value:
             node.quiet_config_errors = True
             configured = node.trigger_configure() == TransitionCallbackReturn.SUCCESS
