@@ -13,32 +13,15 @@ all here and nowhere else:
 * **stale request**: a job that waited longer than ``params["max_request_age_s"]`` (0 = no limit) before the
   worker took it gets ``STALE_REQUEST``; a departure further than ``params["max_departure_lag_s"]`` in the
   past is ``DEPARTURE_IN_PAST`` (:meth:`PlanService.departure_failure`, checked by the caller at intake);
-* **wind age**: a plan made with a field from the topic carries ``details["wind_age_s"]``, and a 'stale
-  wind' warning (level WARN) beyond ``params["max_wind_age_s"]`` (0 = no limit);
-* **rejected wind**: while the LAST ``wind_field`` received was rejected (:meth:`PlanService.reject_wind`;
-  cleared by the next good one, :meth:`PlanService.set_wind`), jobs are still planned - and topic plans
-  published - in the kept field (the last good one, else the embedded default): a field that is known and
-  was good beats no plan at all, and the consumer decides. Every result of such a job, whatever its status,
-  carries ``details["wind_rejected"]`` (the reason) and the warning ``"last wind_field rejected (<reason>);
-  planned in <kept field>"`` (level at least WARN). The state is read when the worker TAKES a job, together
-  with the field: a rejection (or a good cloud) arriving during a solve changes the next job, not the one in
-  flight, whose report describes the field it was really planned in. Requests refused before the worker
-  took them (INACTIVE, QUEUE_OVERFLOW, SUPERSEDED, DEPARTURE_IN_PAST, INVALID_MISSION at intake) were not
-  planned in any field and do not name it (they are WARN or ERROR anyway);
-* **airspace**: every job is planned with the zones in force when the worker TAKES it (like the wind: a
-  zone set arriving during a solve changes the next job, not the one in flight), passed to the planner as
-  ``airspace=`` - an empty :class:`~evtol_wind_planner.airspace.Airspace` when there are none, so every plan
-  report carries ``zones_considered``; the warm-up plans with an empty one (a zone on the warm-up route must
-  not fail ``configure``). The zones in force are the UNION of two sets: the ``airspace_file`` parameter's
-  (:meth:`PlanService.load_airspace_file`: the standing zones configured with the node, e.g. airports) and
-  the ``airspace`` topic's (:meth:`PlanService.set_topic_airspace`: the ones that change at run time, e.g.
-  TFRs; an empty collection clears them, never the file's). A union because the two sources are owned by
-  different people: a run-time publisher that restarts or clears its set must not lift the standing zones,
-  and an extra zone errs on the safe side. Names must be unique across both (an update repeating a name of
-  the other set is rejected with the reason). A rejected update (:meth:`PlanService.reject_airspace`, or a
-  file that does not load) keeps the zones in force; while the LAST ``airspace`` message stands rejected,
-  every job the worker takes carries ``details["airspace_rejected"]`` and the warning ``"last airspace
-  message rejected (<reason>); planned with <zones in force>"`` (level at least WARN), as for the wind;
+* **inputs**: every job is planned with the wind field and the zones in force when the worker TAKES it,
+  read together from :attr:`PlanService.inputs` (:class:`~evtol_wind_planner.inputs.PlanInputs`: the kept
+  and rejected state, the airspace union and the notes every result carries - their rules are in
+  :mod:`~evtol_wind_planner.inputs`), passed to the planner as ``plan(mission, wind, ..., airspace=zones)``;
+  the warm-up plans in the embedded default wind with no zones and no notes. A topic plan carries its
+  field's age (``details["wind_age_s"]``, 'stale wind' beyond ``params["max_wind_age_s"]``). Requests
+  refused before the worker took them (INACTIVE, QUEUE_OVERFLOW, SUPERSEDED, DEPARTURE_IN_PAST,
+  INVALID_MISSION at intake) were not planned in any field and carry no note about it (they are WARN or
+  ERROR anyway);
 * **one worker**: :meth:`PlanService.configure` refuses to start a worker while the previous one is still
   inside a solve; a stopped worker is never revived.
 
@@ -60,13 +43,13 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
-from .airspace import Airspace, AirspaceError
+from .airspace import Airspace
+from .inputs import AirspaceStatus, InputSnapshot, PlanInputs, wind_age
 from .mission import Mission
 from .result import TIMING_KEYS, PlanResult
-from .wind import paper_wind
 
-__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "AirspaceStatus", "wind_age",
-           "wind_rejected_warning", "airspace_rejected_warning"]
+# AirspaceStatus and wind_age live in .inputs; re-exported for the status's readers (msg_adapters.report)
+__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "AirspaceStatus", "wind_age"]
 
 KINDS = ("topic", "service", "warmup")
 NOT_AN_ID = ("", "0.000000000")            # request ids that identify nothing (an unset stamp)
@@ -111,13 +94,13 @@ class ServiceStatus:
     failed: int
     last: PlanResult | None
     params: dict
-    wind: object                       # the WindField new jobs will use
+    wind: object                       # the WindField new jobs will use (inputs.WindStatus.field)
     wind_from_topic: bool
     wind_received_s: float             # now_s() when the current topic field arrived (nan: embedded default)
-    wind_error: str                    # why the last topic field was rejected ("" after a good one)
+    wind_error: str                    # "last wind_field rejected: <reason>" ("" after a good one)
     winds_rejected: int
     now_s: float
-    airspace: "AirspaceStatus | None" = None
+    airspace: AirspaceStatus | None = None
 
     @property
     def wind_age_s(self) -> float | None:
@@ -130,57 +113,17 @@ class ServiceStatus:
         return limit > 0 and age is not None and age > limit
 
 
-@dataclass(frozen=True)
-class AirspaceStatus:
-    """The zones in force (module docstring, "airspace") and where they came from."""
-
-    zones: Airspace                    # what the next job plans with: the file's zones, then the topic's
-    file: str                          # the airspace_file they were read from ("" = none)
-    file_zones: int
-    topic_zones: int
-    from_topic: bool                   # an airspace message was accepted since the start
-    error: str                         # why the LAST airspace message was rejected ("" after a good one)
-    rejected: int                      # airspace messages and airspace_file values rejected
-    last_rejection: str                # the latest of them, with its source ("" = none yet)
-
-    def describe(self) -> str:
-        where = [f"{self.file_zones} from airspace_file {self.file}" if self.file else "",
-                 f"{self.topic_zones} from the airspace topic" if self.from_topic else ""]
-        where = ", ".join(w for w in where if w)
-        return f"{len(self.zones)} zone(s)" + (f" ({where})" if where else " (no airspace_file, no airspace message)")
-
-
-def airspace_rejected_warning(reason: str, kept: str) -> str:
-    """The warning on a plan made while the last ``airspace`` message was rejected for ``reason``; ``kept``
-    describes the zones it was planned with."""
-    return f"last airspace message rejected ({reason}); planned with {kept}"
-
-
-def wind_rejected_warning(reason: str, kept) -> str:
-    """The warning on a plan made while the last ``wind_field`` was rejected for ``reason``; ``kept`` is the
-    field it was planned in."""
-    return f"last wind_field rejected ({reason}); planned in {kept.describe()}"
-
-
-def wind_age(wind, from_topic: bool, received_s: float, at_s: float) -> tuple[float | None, str]:
-    """How old a wind field is at time ``at_s`` (a departure, or now; s): ``at_s`` minus its valid time, or
-    the time since it arrived when it has no stamp; (None, "") for an embedded default."""
-    if not from_topic:
-        return None, ""
-    valid = getattr(wind, "valid_time_s", None)
-    if valid:
-        return at_s - valid, "departure time minus the field's valid time"
-    return at_s - received_s, "time since it arrived (the field has no valid time)"
-
-
 class PlanService:
-    """The bounded queue and its worker; thread-safe (submit from any thread, one worker solves)."""
+    """The bounded queue and its worker; thread-safe (submit from any thread, one worker solves). The wind
+    and the zones jobs take are :attr:`inputs` (a :class:`~evtol_wind_planner.inputs.PlanInputs`: pass one to
+    share it, else one is made for ``params["default_wind"]``); the caller updates them there."""
 
-    def __init__(self, params: Mapping, *, publish: Callable[[PlanResult, object], float],
+    def __init__(self, params: Mapping, *, publish: Callable[[PlanResult, object, Airspace], float],
                  report: Callable[[PlanResult], None], now_s: Callable[[], float] = time.time,
                  log_error: Callable[[str], None] = lambda text: None,
-                 running: Callable[[], bool] = lambda: True, name: str = "planner"):
-        self._cv = threading.Condition()
+                 running: Callable[[], bool] = lambda: True, name: str = "planner",
+                 inputs: PlanInputs | None = None):
+        self._cv = threading.Condition()   # lock order: self._cv, then the inputs' lock (never the reverse)
         self._queue: deque[Job] = deque()
         self._params = dict(params)
         self._publish, self._report_fn, self._now_s, self._log_error = publish, report, now_s, log_error
@@ -192,18 +135,9 @@ class PlanService:
         self._worker_stop = threading.Event()   # each worker has its own: a late one can never be revived
         self._counts = {"received": 0, "ok": 0, "failed": 0}
         self._last: PlanResult | None = None
-        self._wind = paper_wind(self._params["default_wind"])
-        self._wind_from_topic = False
-        self._wind_received_s = math.nan
-        self._wind_rejected = ""           # why the last wind_field was rejected ("" after a good one)
-        self._winds_rejected = 0
-        # zones (module docstring, "airspace"): the file's and the topic's set, and their union in force
-        self._zones = {"file": Airspace(source="airspace_file"), "topic": Airspace(source="airspace topic")}
-        self._airspace_file, self._airspace_from_topic = "", False
-        self._airspace_rejected, self._airspaces_rejected, self._airspace_last_rejection = "", 0, ""
-        self._airspace = Airspace()
+        self.inputs = inputs if inputs is not None else PlanInputs(self._params["default_wind"])
 
-    # -- parameters and wind ------------------------------------------------------------------------
+    # -- parameters -----------------------------------------------------------------------------------
     @property
     def params(self) -> dict:
         """A copy of the current parameters."""
@@ -212,97 +146,24 @@ class PlanService:
 
     def update_params(self, changes: Mapping) -> None:
         """Apply (already validated) parameter values; the embedded default wind follows ``default_wind``
-        until a field came from the topic. Queued jobs see the new values when the worker takes them. An
-        ``airspace_file`` is (re)loaded first (:meth:`load_airspace_file`): if it raises AirspaceError,
-        nothing changes."""
+        (:meth:`PlanInputs.set_default_wind`). Queued jobs see the new values when the worker takes them. An
+        ``airspace_file`` is (re)loaded first (:meth:`PlanInputs.load_airspace_file`): if it raises
+        AirspaceError, nothing changes."""
         if "airspace_file" in changes:
-            self.load_airspace_file(changes["airspace_file"])
+            self.inputs.load_airspace_file(changes["airspace_file"])
         with self._cv:
-            old_default = self._params["default_wind"]
             self._params.update(changes)
-            if not self._wind_from_topic and self._params["default_wind"] != old_default:
-                self._wind = paper_wind(self._params["default_wind"])
-
-    def set_wind(self, wind, received_s: float) -> str | None:
-        """A field from the topic, arrived at ``received_s`` (now_s clock): jobs the worker has not started
-        yet plan with it. Returns a 'stale wind' warning when it is already older than ``max_wind_age_s``."""
-        with self._cv:
-            self._wind, self._wind_from_topic, self._wind_rejected = wind, True, ""
-            self._wind_received_s = received_s
-            limit = self._params["max_wind_age_s"]
-        age, _ = wind_age(wind, True, received_s, received_s)
-        if limit > 0 and age > limit:
-            return f"stale wind: {wind.describe()} is {age:.1f} s old (valid time vs now; max_wind_age_s {limit:g} s)"
-        return None
-
-    def reject_wind(self, reason: str) -> str:
-        """Count a rejected field and keep the current one; returns the kept field's description. Until the
-        next good field (:meth:`set_wind`), jobs the worker takes carry the 'last wind_field rejected'
-        warning (module docstring, "rejected wind")."""
-        with self._cv:
-            self._wind_rejected = reason
-            self._winds_rejected += 1
-            return self._wind.describe()
-
-    # -- airspace (module docstring, "airspace") -------------------------------------------------------
-    def load_airspace_file(self, path: str) -> Airspace:
-        """Read ``path`` ("" = no file) as the file's zones (jobs not yet started plan with them); returns the
-        zones in force. Raises :class:`AirspaceError` (the file does not load, or repeats a topic zone's
-        name), counted as a rejection; the zones in force are then unchanged."""
-        try:
-            zones = Airspace.load(path) if path else Airspace(source="airspace_file")
-            return self._set_zones("file", zones, path)
-        except AirspaceError as e:
-            self._note_rejection(f"airspace_file {path!r}: {e}")
-            raise
-
-    def set_topic_airspace(self, zones: Airspace) -> Airspace:
-        """An accepted ``airspace`` message: its zones replace the topic's set (an empty one clears it) and
-        clear a standing rejection; returns the zones in force. Raises :class:`AirspaceError` when a name
-        repeats one of the file's zones (then nothing changes: call :meth:`reject_airspace`)."""
-        return self._set_zones("topic", zones)
-
-    def reject_airspace(self, reason: str) -> str:
-        """A rejected ``airspace`` message: the zones in force stay, jobs the worker takes carry the 'last
-        airspace message rejected' warning until the next good one; returns the kept zones' description."""
-        self._note_rejection(f"airspace message: {reason}")
-        with self._cv:
-            self._airspace_rejected = reason
-        return self.airspace_status().describe()
-
-    def airspace_status(self) -> AirspaceStatus:
-        with self._cv:
-            return AirspaceStatus(self._airspace, self._airspace_file, len(self._zones["file"]),
-                                  len(self._zones["topic"]), self._airspace_from_topic, self._airspace_rejected,
-                                  self._airspaces_rejected, self._airspace_last_rejection)
-
-    def _set_zones(self, which: str, zones: Airspace, path: str = "") -> Airspace:
-        with self._cv:
-            sets = {**self._zones, which: zones}
-            file = path if which == "file" else self._airspace_file
-            # the union in force; Airspace raises AirspaceError naming a zone name both sets use
-            union = Airspace(sets["file"].zones + sets["topic"].zones,
-                             source=f"airspace_file {file!r} + airspace topic" if file else "airspace topic")
-            self._zones, self._airspace = sets, union
-            if which == "file":
-                self._airspace_file = path
-            else:
-                self._airspace_from_topic, self._airspace_rejected = True, ""
-            return union
-
-    def _note_rejection(self, text: str) -> None:
-        with self._cv:
-            self._airspaces_rejected += 1
-            self._airspace_last_rejection = text
+            self.inputs.set_default_wind(self._params["default_wind"])
 
     def status(self) -> ServiceStatus:
         now = self._now_s()
         with self._cv:
+            taken = self.inputs.snapshot()
+            w = taken.wind
             return ServiceStatus(self._state, len(self._queue), self._counts["received"], self._counts["ok"],
-                                 self._counts["failed"], self._last, dict(self._params), self._wind,
-                                 self._wind_from_topic, self._wind_received_s,
-                                 f"last wind_field rejected: {self._wind_rejected}" if self._wind_rejected else "",
-                                 self._winds_rejected, now, airspace=self.airspace_status())
+                                 self._counts["failed"], self._last, dict(self._params), w.field, w.from_topic,
+                                 w.received_s, f"last wind_field rejected: {w.rejected}" if w.rejected else "",
+                                 w.rejections, now, airspace=taken.airspace)
 
     # -- lifecycle ------------------------------------------------------------------------------------
     def configure(self, make_planner: Callable[[], PlanFn], warmup: Mission,
@@ -432,8 +293,8 @@ class PlanService:
                 params: Mapping | None = None) -> PlanResult:
         """A failure result; ``params`` is the worker's snapshot for a job it took (mode and speed as
         planned, not as the parameters may have changed since)."""
-        p = params or self._params
-        return PlanResult.failure(status, message, p["mode"], p["speed"], (wind or self._wind).describe(),
+        p, wind = params or self._params, wind or self.inputs.wind.field
+        return PlanResult.failure(status, message, p["mode"], p["speed"], wind.describe(),
                                   request_id=mission.request_id if mission is not None else rid)
 
     def report(self, result: PlanResult) -> None:
@@ -457,16 +318,11 @@ class PlanService:
                     return
                 job = self._queue.popleft()
                 job.started_s = time.monotonic()
-                wind, params, active, state = self._wind, dict(self._params), self._active, self._state
-                from_topic, received_s = self._wind_from_topic, self._wind_received_s
-                rejected = self._wind_rejected      # with the field: what this job is planned in
-                zones, zones_rejected = self._airspace, self._airspace_rejected   # and the zones in force
+                params, active, state = dict(self._params), self._active, self._state
+                taken = self.inputs.snapshot()   # with the job: the field and the zones it is planned with
             if job.kind == "warmup":
-                wind, rejected = paper_wind(params["default_wind"]), ""
-                zones, zones_rejected = Airspace(), ""
-
-            def noted(r: PlanResult) -> PlanResult:   # the caveats of what this job was taken with
-                return self._zones_noted(self._noted(r, rejected, wind), zones_rejected, zones)
+                taken = InputSnapshot.embedded(params["default_wind"])
+            wind, zones, noted = taken.field, taken.zones, taken.noted
             if job.kind != "warmup" and not active:
                 self._finish(job, noted(self.failure(job.mission, "INACTIVE", f"the planner is {state}",
                                                      wind=wind, params=params)))
@@ -484,7 +340,7 @@ class PlanService:
                               max_wall_time_s=params["solve_time_limit_s"], airspace=zones,
                               **({"profile": "full"} if params.get("profile") == "full" else {}))
                 if job.kind != "warmup":
-                    result = self._with_wind_age(result, wind, from_topic, received_s, params, job.mission)
+                    result = taken.with_wind_age(result, job.mission, self._now_s(), params["max_wind_age_s"])
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
                 result = self.failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind,
                                       params=params)
@@ -495,40 +351,6 @@ class PlanService:
                 if stop.is_set() or not self._running():
                     return
                 self._log_error(f"request {job.mission.request_id}: could not publish: {e}")
-
-    @staticmethod
-    def _noted(result: PlanResult, rejected: str, wind) -> PlanResult:
-        """``result`` with the 'last wind_field rejected' warning when the job was taken while the last
-        ``wind_field`` stood rejected for ``rejected`` (its reason; "" = not rejected)."""
-        if not rejected:
-            return result
-        return result.with_warning(wind_rejected_warning(rejected, wind), wind_rejected=rejected)
-
-    @staticmethod
-    def _zones_noted(result: PlanResult, rejected: str, zones: Airspace) -> PlanResult:
-        """``result`` with the 'last airspace message rejected' warning when the job was taken while the
-        last ``airspace`` message stood rejected for ``rejected`` ("" = not rejected)."""
-        if not rejected:
-            return result
-        return result.with_warning(airspace_rejected_warning(rejected, f"{len(zones)} zone(s) in force"),
-                                   airspace_rejected=rejected)
-
-    def _with_wind_age(self, result: PlanResult, wind, from_topic: bool, received_s: float, params: Mapping,
-                       mission: Mission) -> PlanResult:
-        """The result with ``wind_age_s`` (and a 'stale wind' warning: level WARN) when the wind came from the
-        topic. Age: departure time minus the field's valid time; for a field without a stamp, the time since
-        it arrived (at the later of now and the departure)."""
-        stamped = bool(getattr(wind, "valid_time_s", None))
-        at = mission.departure_time_s if stamped else max(mission.departure_time_s, self._now_s())
-        age, basis = wind_age(wind, from_topic, received_s, at)
-        if age is None:
-            return result
-        result = dataclasses.replace(result, details={**result.details, "wind_age_s": age})
-        limit = params["max_wind_age_s"]
-        if limit > 0 and age > limit:
-            return result.with_warning(f"stale wind: {wind.describe()} is {age:.1f} s old ({basis}); "
-                                       f"max_wind_age_s {limit:g} s")
-        return result
 
     def _finish(self, job: Job, result: PlanResult, wind=None, zones: Airspace | None = None):
         """Publish (topic jobs that planned OK), report, and wake whoever waits for the job."""

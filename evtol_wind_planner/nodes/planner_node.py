@@ -95,7 +95,7 @@ class PlannerNode(LifecycleNode):
         params = self.service.params
         try:
             config = self._config = load_config(params["aircraft_config"] or None, params["planner_config"] or None)
-            self.service.load_airspace_file(params["airspace_file"])
+            self.service.inputs.load_airspace_file(params["airspace_file"])
         except (ConfigError, AirspaceError) as e:
             self.config_error = str(e)
             if not self.quiet_config_errors:
@@ -147,22 +147,23 @@ class PlannerNode(LifecycleNode):
                                  max_wind_grid_points=prm["max_wind_grid_points"],
                                  max_wind_cloud_points=prm["max_wind_cloud_points"])
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything a malformed cloud provokes: never fatal
-            keep = self.service.reject_wind(_reason(e))
+            keep = self.service.inputs.reject_wind(_reason(e))
             self.get_logger().error(f"wind_field rejected, keeping {keep} (plans WARN until a good one): {_reason(e)}")
             return
-        stale = self.service.set_wind(grid, self._now_s())
+        stale = self.service.inputs.set_wind(grid, self._now_s(), prm["max_wind_age_s"])
         self.get_logger().info(f"wind_field: now {grid.describe()} (applies to requests not yet started)")
         if stale:
             self.get_logger().warning(stale)
 
     def _on_airspace(self, msg: String):
+        inputs = self.service.inputs
         try:
-            self.service.set_topic_airspace(string_to_airspace(msg))
+            inputs.set_topic_airspace(string_to_airspace(msg))
         except Exception as e:  # noqa: BLE001 - AdapterError, a name repeated from the file, anything: never fatal
-            keep = self.service.reject_airspace(_reason(e))
+            keep = inputs.reject_airspace(_reason(e))
             self.get_logger().error(f"airspace rejected, keeping {keep} (plans WARN until a good one): {_reason(e)}")
             return
-        self.get_logger().info(f"airspace: now {self.service.airspace_status().describe()} (requests not yet started)")
+        self.get_logger().info(f"airspace: now {inputs.airspace.describe()} (requests not yet started)")
 
     def _intake(self, mission: Mission, label: str, job: Job) -> bool:
         """Submit ``job`` unless its departure lies too far in the past (then: its report)."""

@@ -32,13 +32,13 @@ def test_the_airspace_entry_names_the_zones_their_source_and_the_last_rejection(
     f.write_text(json.dumps({**DOC, "features": [{**DOC["features"][0], "properties": {"name": "airport",
                                                                                          "radius_m": 500.0}}]}))
     s.update_params({"airspace_file": str(f)})
-    s.set_topic_airspace(Airspace.from_geojson(DOC, "airspace topic"))
+    s.inputs.set_topic_airspace(Airspace.from_geojson(DOC, "airspace topic"))
     entry, v = _entry(s)
     assert entry.level == DiagnosticStatus.OK
     assert entry.message == f"2 zone(s) (1 from airspace_file {f}, 1 from the airspace topic)"
     assert (v["zones"], v["zone names"], v["airspace_file"], v["file zones"], v["topic zones"], v["rejected"]) == \
         ("2", "airport, tfr", str(f), "1", "1", "0")
-    s.reject_airspace("airspace topic: data is empty")
+    s.inputs.reject_airspace("airspace topic: data is empty")
     entry, v = _entry(s)
     assert entry.level == DiagnosticStatus.ERROR
     assert entry.message == (f"last airspace message rejected: airspace topic: data is empty; keeping 2 zone(s) "

@@ -32,7 +32,7 @@ def test_a_good_file_is_loaded_on_set_and_a_malformed_one_refused_with_the_reaso
     good.write_text(json.dumps({"type": "FeatureCollection", "features": [ZONE]}))
     assert node.get_parameter("airspace_file").value == ""
     assert node.set_parameters([Parameter("airspace_file", value=str(good))])[0].successful
-    assert [z.name for z in node.service.airspace_status().zones.zones] == ["airport"]
+    assert [z.name for z in node.service.inputs.airspace.zones.zones] == ["airport"]
     bad = tmp_path / "bad.geojson"
     bad.write_text(json.dumps({"type": "FeatureCollection", "features": [
         {**ZONE, "properties": {"name": "stadium", "radius_m": -3}}]}))
@@ -40,9 +40,9 @@ def test_a_good_file_is_loaded_on_set_and_a_malformed_one_refused_with_the_reaso
     assert not res.successful
     assert res.reason == f"airspace_file: {bad}: features[0] ('stadium'): radius_m -3 must be > 0"
     assert node.get_parameter("airspace_file").value == str(good)
-    assert [z.name for z in node.service.airspace_status().zones.zones] == ["airport"]   # the zones in force stay
+    assert [z.name for z in node.service.inputs.airspace.zones.zones] == ["airport"]   # the zones in force stay
     assert node.set_parameters([Parameter("airspace_file", value="")])[0].successful
-    assert len(node.service.airspace_status().zones) == 0
+    assert len(node.service.inputs.airspace.zones) == 0
 
 
 def test_the_start_up_check_names_the_file(tmp_path):

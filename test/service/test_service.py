@@ -1,4 +1,5 @@
-"""The request queue and its worker (evtol_wind_planner.service) as plain Python: no rclpy, no solver.
+"""The request queue and its worker (evtol_wind_planner.service) as plain Python: no rclpy, no solver. The
+wind and zone rules are unit-tested in test_inputs.py; here, what a job the worker takes gets of them.
 
 The planner is a stand-in function, publishing and reporting append to lists; every rule of the README's
 "ROS 2 interface" queue section is exercised through the public API (submit, queued, configure, ...).
@@ -14,7 +15,7 @@ import pytest
 
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.result import PlanResult
-from evtol_wind_planner.service import Job, PlanService, wind_age
+from evtol_wind_planner.service import Job, PlanService
 from evtol_wind_planner.wind import uniform
 
 PARAMS = {"mode": "wind_optimal", "speed": "fixed", "default_wind": "calm", "queue_size": 2,
@@ -181,17 +182,9 @@ def test_departure_too_far_in_the_past(host):
     assert host.service.departure_failure(_mission("1.0", departure_s=0.0), "start") is None
 
 
-def test_wind_age_from_the_valid_time_or_the_arrival():
-    stamped = StampedWind(1000.0)
-    assert wind_age(stamped, True, 5000.0, 1600.0) == (600.0, "departure time minus the field's valid time")
-    unstamped = StampedWind(None)
-    assert wind_age(unstamped, True, 5000.0, 5250.0)[0] == 250.0
-    assert wind_age(stamped, False, 5000.0, 1600.0) == (None, "")   # embedded default: no age
-
-
 def test_plan_with_an_old_topic_field_carries_its_age_and_a_stale_warning(host):
     host.start()
-    warning = host.service.set_wind(StampedWind(NOW_S - 7200.0), NOW_S - 10.0)
+    warning = host.service.inputs.set_wind(StampedWind(NOW_S - 7200.0), NOW_S - 10.0, max_wind_age_s=3600.0)
     assert warning == "stale wind: wind_field@x is 7190.0 s old (valid time vs now; max_wind_age_s 3600 s)"
     host.service.submit(Job(_mission("1.000000000"), "topic"))
     host.wait_reports(1)
@@ -209,14 +202,35 @@ def test_plan_with_an_old_topic_field_carries_its_age_and_a_stale_warning(host):
 def test_default_wind_follows_the_parameter_until_a_field_arrives(host):
     host.service.update_params({"default_wind": "dfw"})
     assert host.service.status().wind.name == "dfw"
-    assert host.service.reject_wind("bad cloud") == host.service.status().wind.describe()
+    assert host.service.inputs.reject_wind("bad cloud") == host.service.status().wind.describe()
     s = host.service.status()
     assert s.winds_rejected == 1 and s.wind_error == "last wind_field rejected: bad cloud"
     field = uniform(0.0, 0.0, name="wind_field")
-    assert host.service.set_wind(field, NOW_S) is None        # no valid time: 0 s old on arrival
+    assert host.service.inputs.set_wind(field, NOW_S) is None        # no valid time: 0 s old on arrival
     host.service.update_params({"default_wind": "ny"})
     s = host.service.status()
     assert s.wind is field and s.wind_error == "" and s.wind_received_s == NOW_S
+
+
+def test_jobs_take_the_inputs_the_service_was_given_and_the_status_shows_them():
+    from evtol_wind_planner.inputs import PlanInputs
+
+    inputs = PlanInputs("calm")
+    h = Host()
+    h.service = PlanService(PARAMS, publish=h.publish, report=h.report, now_s=lambda: NOW_S, inputs=inputs)
+    assert h.service.inputs is inputs
+    h.start()
+    inputs.set_wind(uniform(0.0, 7.0, name="wind_field"), NOW_S)
+    inputs.reject_wind("bad cloud")
+    h.service.submit(Job(_mission("1.000000000"), "topic"))
+    h.wait_reports(1)
+    r = h.reported[0]
+    assert r.wind_source == "wind_field (uniform W_N=0 m/s, W_E=7 m/s)" and r.details["wind_rejected"] == "bad cloud"
+    assert r.details["wind_age_s"] == pytest.approx(0.0)
+    s = h.service.status()
+    assert (s.wind.name, s.wind_from_topic, s.wind_received_s, s.winds_rejected) == ("wind_field", True, NOW_S, 1)
+    assert s.wind_error == "last wind_field rejected: bad cloud" and s.airspace == inputs.airspace
+    h.service.stop()
 
 
 def test_a_solver_exception_and_a_publish_failure_become_reports():
@@ -334,7 +348,7 @@ def test_while_the_last_wind_field_is_rejected_every_plan_names_it_and_a_good_fi
     h.service.submit(Job(_mission("1.000000000"), "topic"))
     h.wait_reports(1)
     assert h.reported[0].details.get("warnings") is None and "wind_rejected" not in h.reported[0].details
-    assert h.service.reject_wind(MISSING) == CALM
+    assert h.service.inputs.reject_wind(MISSING) == CALM
     for k in (2, 3):
         h.service.submit(Job(_mission(f"{k}.000000000"), "topic"))
     h.wait_reports(3)
@@ -346,13 +360,13 @@ def test_while_the_last_wind_field_is_rejected_every_plan_names_it_and_a_good_fi
     assert failed.status == "INFEASIBLE" and failed.message == f"no; WARN {warning}"
     assert h.service.status().wind_error == f"last wind_field rejected: {MISSING}"   # /diagnostics: ERROR
     good = uniform(0.0, 3.0, name="wind_field")
-    h.service.set_wind(good, NOW_S)
+    h.service.inputs.set_wind(good, NOW_S)
     h.service.submit(Job(_mission("4.000000000"), "topic"))
     h.wait_reports(4)
     clean = h.reported[3]
     assert clean.status == "OK" and "warnings" not in clean.details and "wind_rejected" not in clean.details
     assert "WARN" not in clean.message and h.service.status().wind_error == ""
-    h.service.reject_wind("data: 6720 bytes, expected 6760")   # now the kept field is the good topic field
+    h.service.inputs.reject_wind("data: 6720 bytes, expected 6760")   # now the kept field is the good topic field
     h.service.submit(Job(_mission("5.000000000"), "service"))
     h.wait_reports(5)
     assert h.reported[4].details["warnings"] == [
@@ -374,7 +388,7 @@ def test_a_rejection_during_a_solve_changes_the_next_request_not_the_one_in_flig
     h.start()
     h.service.submit(Job(_mission("1.000000000"), "topic"))
     assert entered.wait(10)
-    h.service.reject_wind("bad cloud")                 # arrives while request 1 is being solved
+    h.service.inputs.reject_wind("bad cloud")                 # arrives while request 1 is being solved
     h.service.submit(Job(_mission("2.000000000"), "topic"))
     entered.clear()
     release.set()
@@ -385,7 +399,7 @@ def test_a_rejection_during_a_solve_changes_the_next_request_not_the_one_in_flig
     release.clear()
     h.service.submit(Job(_mission("3.000000000"), "topic"))
     assert entered.wait(10)
-    h.service.set_wind(uniform(1.0, 0.0, name="wind_field"), NOW_S)
+    h.service.inputs.set_wind(uniform(1.0, 0.0, name="wind_field"), NOW_S)
     h.service.submit(Job(_mission("4.000000000"), "topic"))
     release.set()
     h.wait_reports(4)
@@ -403,7 +417,7 @@ def test_a_plan_that_cannot_be_published_keeps_its_warnings():
     h = Host()
     h.service = PlanService(PARAMS, publish=bad_publish, report=h.report, now_s=lambda: NOW_S)
     h.start()
-    h.service.reject_wind("bad cloud")
+    h.service.inputs.reject_wind("bad cloud")
     h.service.submit(Job(_mission("1.000000000"), "topic"))
     h.wait_reports(1)
     r = h.reported[0]

@@ -1,0 +1,265 @@
+"""The wind field and the keep-out zones a plan is made with, without ROS: plain Python, testable as such.
+
+:class:`PlanInputs` keeps what the next job takes: thread-safe, updated by the node's callbacks and read by
+the :class:`~evtol_wind_planner.service.PlanService` worker. :class:`InputSnapshot` is what one job took, read
+in one piece (:meth:`PlanInputs.snapshot`) when the worker TAKES the job: an update (a field, a rejection, a
+zone set) that arrives during a solve changes the next job, not the one in flight, whose report describes the
+field and the zones it was really planned with. The rules, all here and nowhere else (the queue's are in
+:mod:`~evtol_wind_planner.service`):
+
+* **wind**: the last field accepted from the ``wind_field`` topic (:meth:`PlanInputs.set_wind`), else the
+  embedded default - the paper's field named by the ``default_wind`` parameter, which it follows until a
+  field came from the topic (:meth:`PlanInputs.set_default_wind`);
+* **wind age**: a plan made with a field from the topic carries ``details["wind_age_s"]`` (:func:`wind_age`),
+  and a 'stale wind' warning (level WARN) beyond ``max_wind_age_s`` (0 = no limit)
+  (:meth:`InputSnapshot.with_wind_age`);
+* **rejected wind**: while the LAST ``wind_field`` received was rejected (:meth:`PlanInputs.reject_wind`;
+  cleared by the next good one), jobs are still planned - and topic plans published - in the kept field
+  (the last good one, else the embedded default): a field that is known and was good beats no plan at all,
+  and the consumer decides. Every result of such a job, whatever its status, carries
+  ``details["wind_rejected"]`` (the reason) and the warning ``"last wind_field rejected (<reason>); planned
+  in <kept field>"`` (level at least WARN) (:meth:`InputSnapshot.noted`). Requests refused before the worker
+  took them were not planned in any field and carry no such note;
+* **airspace**: the zones in force are the UNION of two sets: the ``airspace_file`` parameter's
+  (:meth:`PlanInputs.load_airspace_file`: the standing zones configured with the node, e.g. airports) and
+  the ``airspace`` topic's (:meth:`PlanInputs.set_topic_airspace`: the ones that change at run time, e.g.
+  TFRs; an empty collection clears them, never the file's). A union because the two sources are owned by
+  different people: a run-time publisher that restarts or clears its set must not lift the standing zones,
+  and an extra zone errs on the safe side. Names must be unique across both (an update repeating a name of
+  the other set is rejected with the reason). A job is always given an
+  :class:`~evtol_wind_planner.airspace.Airspace` - an empty one when there are none - so that every plan
+  report carries ``zones_considered``;
+* **rejected airspace**: a rejected update (:meth:`PlanInputs.reject_airspace`, or a file that does not
+  load) keeps the zones in force; while the LAST ``airspace`` message stands rejected, every job the worker
+  takes carries ``details["airspace_rejected"]`` and the warning ``"last airspace message rejected
+  (<reason>); planned with <zones in force>"`` (level at least WARN), as for the wind;
+* **warm-up**: :meth:`InputSnapshot.embedded` - the embedded default, no zones, no notes (a zone on the
+  warm-up route must not fail ``configure``).
+
+Locks: :class:`PlanInputs` has its own; a caller holding another lock (the service's) may take it, never
+the reverse (no callback runs under it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import threading
+from dataclasses import dataclass
+
+from .airspace import Airspace, AirspaceError
+from .mission import Mission
+from .result import PlanResult
+from .wind import paper_wind
+
+__all__ = ["PlanInputs", "InputSnapshot", "WindStatus", "AirspaceStatus", "wind_age", "wind_rejected_warning",
+           "airspace_rejected_warning"]
+
+
+def wind_age(wind, from_topic: bool, received_s: float, at_s: float) -> tuple[float | None, str]:
+    """How old a wind field is at time ``at_s`` (a departure, or now; s): ``at_s`` minus its valid time, or
+    the time since it arrived when it has no stamp; (None, "") for an embedded default."""
+    if not from_topic:
+        return None, ""
+    valid = getattr(wind, "valid_time_s", None)
+    if valid:
+        return at_s - valid, "departure time minus the field's valid time"
+    return at_s - received_s, "time since it arrived (the field has no valid time)"
+
+
+def wind_rejected_warning(reason: str, kept) -> str:
+    """The warning on a plan made while the last ``wind_field`` was rejected for ``reason``; ``kept`` is the
+    field it was planned in."""
+    return f"last wind_field rejected ({reason}); planned in {kept.describe()}"
+
+
+def airspace_rejected_warning(reason: str, kept: str) -> str:
+    """The warning on a plan made while the last ``airspace`` message was rejected for ``reason``; ``kept``
+    describes the zones it was planned with."""
+    return f"last airspace message rejected ({reason}); planned with {kept}"
+
+
+@dataclass(frozen=True)
+class WindStatus:
+    """The wind field new jobs take and where it came from (module docstring, "wind")."""
+
+    field: object                      # the WindField
+    from_topic: bool                   # False: the embedded default
+    received_s: float                  # the caller's clock when it arrived (nan: embedded default)
+    rejected: str                      # why the LAST wind_field was rejected ("" after a good one)
+    rejections: int                    # wind_field messages rejected since the start
+
+
+@dataclass(frozen=True)
+class AirspaceStatus:
+    """The zones in force (module docstring, "airspace") and where they came from."""
+
+    zones: Airspace                    # what the next job plans with: the file's zones, then the topic's
+    file: str                          # the airspace_file they were read from ("" = none)
+    file_zones: int
+    topic_zones: int
+    from_topic: bool                   # an airspace message was accepted since the start
+    error: str                         # why the LAST airspace message was rejected ("" after a good one)
+    rejected: int                      # airspace messages and airspace_file values rejected
+    last_rejection: str                # the latest of them, with its source ("" = none yet)
+
+    def describe(self) -> str:
+        where = [f"{self.file_zones} from airspace_file {self.file}" if self.file else "",
+                 f"{self.topic_zones} from the airspace topic" if self.from_topic else ""]
+        where = ", ".join(w for w in where if w)
+        return f"{len(self.zones)} zone(s)" + (f" ({where})" if where else " (no airspace_file, no airspace message)")
+
+
+@dataclass(frozen=True)
+class InputSnapshot:
+    """What one job is planned with: the wind and the zones in force when the worker took it, with their
+    rejection states (read together, :meth:`PlanInputs.snapshot`)."""
+
+    wind: WindStatus
+    airspace: AirspaceStatus
+
+    @classmethod
+    def embedded(cls, default_wind: str) -> "InputSnapshot":
+        """The warm-up's: the embedded default field ``default_wind``, no zones, nothing rejected."""
+        return cls(WindStatus(paper_wind(default_wind), False, math.nan, "", 0),
+                   AirspaceStatus(Airspace(), "", 0, 0, False, "", 0, ""))
+
+    @property
+    def field(self):
+        """The WindField to plan in."""
+        return self.wind.field
+
+    @property
+    def zones(self) -> Airspace:
+        """The zones in force, to plan around (empty when there are none)."""
+        return self.airspace.zones
+
+    def noted(self, result: PlanResult) -> PlanResult:
+        """``result`` with the caveats of what the job took: the 'last wind_field rejected' and the 'last
+        airspace message rejected' warnings and details, when those stood rejected (module docstring)."""
+        if self.wind.rejected:
+            result = result.with_warning(wind_rejected_warning(self.wind.rejected, self.wind.field),
+                                         wind_rejected=self.wind.rejected)
+        if self.airspace.error:
+            result = result.with_warning(
+                airspace_rejected_warning(self.airspace.error, f"{len(self.zones)} zone(s) in force"),
+                airspace_rejected=self.airspace.error)
+        return result
+
+    def with_wind_age(self, result: PlanResult, mission: Mission, now_s: float, max_wind_age_s: float) -> PlanResult:
+        """``result`` with ``wind_age_s`` (and a 'stale wind' warning: level WARN, beyond ``max_wind_age_s``
+        > 0) when the wind came from the topic. Age: the departure time minus the field's valid time; for a
+        field without a stamp, the time since it arrived, at the later of ``now_s`` and the departure."""
+        w = self.wind
+        stamped = bool(getattr(w.field, "valid_time_s", None))
+        at = mission.departure_time_s if stamped else max(mission.departure_time_s, now_s)
+        age, basis = wind_age(w.field, w.from_topic, w.received_s, at)
+        if age is None:
+            return result
+        result = dataclasses.replace(result, details={**result.details, "wind_age_s": age})
+        if max_wind_age_s > 0 and age > max_wind_age_s:
+            return result.with_warning(f"stale wind: {w.field.describe()} is {age:.1f} s old ({basis}); "
+                                       f"max_wind_age_s {max_wind_age_s:g} s")
+        return result
+
+
+class PlanInputs:
+    """The wind and the zones the next job takes, with their rejection states (module docstring);
+    thread-safe."""
+
+    def __init__(self, default_wind: str):
+        self._lock = threading.Lock()
+        self._default = default_wind
+        self._wind = WindStatus(paper_wind(default_wind), False, math.nan, "", 0)
+        # zones: the file's and the topic's set, and their union in force
+        self._sets = {"file": Airspace(source="airspace_file"), "topic": Airspace(source="airspace topic")}
+        self._airspace = AirspaceStatus(Airspace(), "", 0, 0, False, "", 0, "")
+
+    # -- wind ---------------------------------------------------------------------------------------
+    @property
+    def wind(self) -> WindStatus:
+        with self._lock:
+            return self._wind
+
+    def set_default_wind(self, name: str) -> None:
+        """The ``default_wind`` parameter changed: the embedded default follows it until a field came from
+        the topic."""
+        with self._lock:
+            if name != self._default and not self._wind.from_topic:
+                self._wind = dataclasses.replace(self._wind, field=paper_wind(name))
+            self._default = name
+
+    def set_wind(self, wind, received_s: float, max_wind_age_s: float = 0.0) -> str | None:
+        """A field from the topic, arrived at ``received_s`` (epoch s): jobs the worker has not taken yet plan
+        with it; a standing rejection is cleared. Returns a 'stale wind' warning when it is already older
+        than ``max_wind_age_s`` (> 0) on arrival."""
+        with self._lock:
+            self._wind = WindStatus(wind, True, received_s, "", self._wind.rejections)
+        age, _ = wind_age(wind, True, received_s, received_s)
+        if max_wind_age_s > 0 and age > max_wind_age_s:
+            return (f"stale wind: {wind.describe()} is {age:.1f} s old (valid time vs now; max_wind_age_s "
+                    f"{max_wind_age_s:g} s)")
+        return None
+
+    def reject_wind(self, reason: str) -> str:
+        """A rejected field: counted, the current one kept; returns the kept field's description. Until the
+        next good field, jobs the worker takes carry the 'last wind_field rejected' warning."""
+        with self._lock:
+            self._wind = dataclasses.replace(self._wind, rejected=reason, rejections=self._wind.rejections + 1)
+            return self._wind.field.describe()
+
+    # -- airspace -----------------------------------------------------------------------------------
+    @property
+    def airspace(self) -> AirspaceStatus:
+        with self._lock:
+            return self._airspace
+
+    def load_airspace_file(self, path: str) -> Airspace:
+        """Read ``path`` ("" = no file) as the file's zones (jobs not yet taken plan with them); returns the
+        zones in force. Raises :class:`AirspaceError` (the file does not load, or repeats a topic zone's
+        name), counted as a rejection; the zones in force are then unchanged."""
+        try:
+            zones = Airspace.load(path) if path else Airspace(source="airspace_file")
+            return self._set_zones("file", zones, path)
+        except AirspaceError as e:
+            self._note_rejection(f"airspace_file {path!r}: {e}")
+            raise
+
+    def set_topic_airspace(self, zones: Airspace) -> Airspace:
+        """An accepted ``airspace`` message: its zones replace the topic's set (an empty one clears it) and
+        clear a standing rejection; returns the zones in force. Raises :class:`AirspaceError` when a name
+        repeats one of the file's zones (then nothing changes: call :meth:`reject_airspace`)."""
+        return self._set_zones("topic", zones)
+
+    def reject_airspace(self, reason: str) -> str:
+        """A rejected ``airspace`` message: the zones in force stay, jobs the worker takes carry the 'last
+        airspace message rejected' warning until the next good one; returns the kept zones' description."""
+        self._note_rejection(f"airspace message: {reason}", error=reason)
+        return self.airspace.describe()
+
+    def _set_zones(self, which: str, zones: Airspace, path: str = "") -> Airspace:
+        with self._lock:
+            sets = {**self._sets, which: zones}
+            a = self._airspace
+            file = path if which == "file" else a.file
+            # the union in force; Airspace raises AirspaceError naming a zone name both sets use
+            union = Airspace(sets["file"].zones + sets["topic"].zones,
+                             source=f"airspace_file {file!r} + airspace topic" if file else "airspace topic")
+            self._sets = sets
+            self._airspace = dataclasses.replace(
+                a, zones=union, file=file, file_zones=len(sets["file"]), topic_zones=len(sets["topic"]),
+                **({} if which == "file" else {"from_topic": True, "error": ""}))
+            return union
+
+    def _note_rejection(self, text: str, error: str | None = None) -> None:
+        with self._lock:
+            a = self._airspace
+            self._airspace = dataclasses.replace(a, rejected=a.rejected + 1, last_rejection=text,
+                                                 **({} if error is None else {"error": error}))
+
+    # -- what a job takes ---------------------------------------------------------------------------
+    def snapshot(self) -> InputSnapshot:
+        """The wind and the zones in force with their rejection states, read together (what the worker
+        gives the job it takes)."""
+        with self._lock:
+            return InputSnapshot(self._wind, self._airspace)
