@@ -10,6 +10,14 @@ Threads: the executor (a SingleThreadedExecutor: rclpy's multi-threaded one adde
 README "Architecture of the shell") runs subscriptions, services and timers; the service's ONE worker thread
 runs every solve and calls back ``_publish_plan`` and ``_report``. A ``~/get_plan`` callback is a coroutine
 that awaits the worker's answer, so it blocks no other callback.
+
+Seams (public, for tests and embedders): the constructor's ``outputs(topic, publisher)`` stands between the
+node and each of its publishers (:data:`OUTPUTS`; default: the publisher itself) and ``planner(config)``
+builds the planning function on the worker thread (default: :class:`~evtol_wind_planner.planner.Planner`);
+the subscription and service callbacks are the public methods :meth:`PlannerNode.on_mission_request`,
+:meth:`~PlannerNode.on_wind_field`, :meth:`~PlannerNode.on_airspace` and :meth:`~PlannerNode.on_get_plan`,
+which a test may call in-process exactly as the executor does, and :meth:`~PlannerNode.publish_diagnostics`
+is the 1 s timer's.
 """
 
 from __future__ import annotations
@@ -17,6 +25,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path
@@ -31,11 +40,11 @@ from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 
 from evtol_wind_planner.airspace import AirspaceError
-from evtol_wind_planner.config import ConfigError, load_config
+from evtol_wind_planner.config import Config, ConfigError, load_config
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.paper import routes
 from evtol_wind_planner.result import PlanResult
-from evtol_wind_planner.service import Job, PlanService
+from evtol_wind_planner.service import Job, PlanFn, PlanService
 from msg_adapters import GEODETIC_FRAME, AdapterError
 from msg_adapters.airspace import string_to_airspace
 from msg_adapters.markers import plan_markers
@@ -50,14 +59,33 @@ from .process import StartupError, on_stop, run_node
 from .qos import LATCHED, REQUEST_BUFFER
 
 
+# the topics the node publishes on (the keys ``outputs`` is called with)
+OUTPUTS = ("~/path", "~/path_geodetic", "~/enu_origin", "~/markers", "~/plan_report", "/diagnostics")
+
+
 def _reason(e: Exception) -> str:
     return str(e) if isinstance(e, (AdapterError, AirspaceError)) else f"{type(e).__name__}: {e}"
 
 
+def core_planner(config: Config) -> PlanFn:
+    """The default ``planner`` of :class:`PlannerNode`: the core Planner's ``plan``, built on the calling
+    (worker) thread, which then owns its solvers."""
+    from evtol_wind_planner.planner import Planner
+    return Planner(config).plan
+
+
 class PlannerNode(LifecycleNode):
-    def __init__(self, node_name: str = "wind_optimal_planner", mode: str = "wind_optimal", **kwargs):
+    def __init__(self, node_name: str = "wind_optimal_planner", mode: str = "wind_optimal", *,
+                 outputs: Callable[[str, Any], Any] | None = None,
+                 planner: Callable[[Config], PlanFn] = core_planner, **kwargs):
+        """``outputs(topic, publisher)`` returns what the node publishes ``topic``'s messages through (an
+        object with ``publish(msg)``; called once per topic of :data:`OUTPUTS` at construction; default: the
+        rclpy publisher itself). ``planner(config)`` returns the ``plan(mission, wind, mode, speed,
+        **options)`` function the worker calls (built on the worker thread at configure). ``kwargs`` go to
+        rclpy's Node (``context``, ``parameter_overrides``, ...)."""
         super().__init__(node_name, **kwargs)
         self._config = None
+        self._planner = planner
         self._pub_lock = threading.Lock()
         self.paths_published = 0             # plans put out on ~/path (diagnostics and tests)
         self.config_error = ""               # why the last configure failed (main prints it at start-up)
@@ -67,19 +95,22 @@ class PlannerNode(LifecycleNode):
                                    running=lambda: self.context.ok(), name=self.get_name())
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        self._path_pub = self.create_publisher(Path, "~/path", LATCHED)
-        self._geo_pub = self.create_publisher(Path, "~/path_geodetic", LATCHED)
-        self._origin_pub = self.create_publisher(NavSatFix, "~/enu_origin", LATCHED)
-        self._marker_pub = self.create_publisher(MarkerArray, "~/markers", LATCHED)
-        self._report_pub = self.create_publisher(DiagnosticArray, "~/plan_report", REQUEST_BUFFER)
-        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(PointCloud2, "wind_field", self._on_wind, LATCHED)
-        self.create_subscription(String, "airspace", self._on_airspace, LATCHED)
-        self.create_subscription(Path, "mission_request", self._on_mission, REQUEST_BUFFER)
+        def output(msg_type, topic, qos):
+            pub = self.create_publisher(msg_type, topic, qos)
+            return outputs(topic, pub) if outputs is not None else pub
+        self._path_pub = output(Path, "~/path", LATCHED)
+        self._geo_pub = output(Path, "~/path_geodetic", LATCHED)
+        self._origin_pub = output(NavSatFix, "~/enu_origin", LATCHED)
+        self._marker_pub = output(MarkerArray, "~/markers", LATCHED)
+        self._report_pub = output(DiagnosticArray, "~/plan_report", REQUEST_BUFFER)
+        self._diag_pub = output(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(PointCloud2, "wind_field", self.on_wind_field, LATCHED)
+        self.create_subscription(String, "airspace", self.on_airspace, LATCHED)
+        self.create_subscription(Path, "mission_request", self.on_mission_request, REQUEST_BUFFER)
         # its own group: a coroutine holds its callback group until it returns, and in the node's default
         # (mutually exclusive) group a pending ~/get_plan would hold back every other callback
-        self.create_service(GetPlan, "~/get_plan", self._on_get_plan, callback_group=ReentrantCallbackGroup())
-        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_service(GetPlan, "~/get_plan", self.on_get_plan, callback_group=ReentrantCallbackGroup())
+        self.create_timer(1.0, self.publish_diagnostics)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         reason = next(filter(None, (parameters.check(p.name, p.value) for p in params)), "")
@@ -102,14 +133,11 @@ class PlannerNode(LifecycleNode):
                 self.get_logger().error(f"configure: {e}")
             return TransitionCallbackReturn.FAILURE
 
-        def make_planner():
-            from evtol_wind_planner.planner import Planner  # built on the worker thread: it owns the solver
-            planner = Planner(config)
-            return lambda *args, **kw: planner.plan(*args, **kw)   # looked up per call (tests patch Planner.plan)
-
         r = routes("ny")[0]  # warm-up: build the NLP for the embedded wind kind
         warmup = Mission.from_degrees(r.origin_deg, r.destination_deg, request_id="warmup")
-        ok, self.config_error, result = self.service.configure(make_planner, warmup, timeout_s=300.0)
+        # the planner is built on the worker thread: it owns the solvers
+        ok, self.config_error, result = self.service.configure(lambda: self._planner(config), warmup,
+                                                               timeout_s=300.0)
         if not ok:
             if self.context.ok():   # else a signal stopped the process during the warm-up: nothing went wrong
                 self.get_logger().error(f"configure: {self.config_error}")
@@ -135,11 +163,14 @@ class PlannerNode(LifecycleNode):
         self.service.shutdown()
         return TransitionCallbackReturn.SUCCESS
 
-    # -- inputs (executor threads) ------------------------------------------------------------------
+    # -- inputs (executor threads; public: a test may call them in-process as the executor does) ------
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_wind(self, msg: PointCloud2):
+    def on_wind_field(self, msg: PointCloud2) -> None:
+        """The ``wind_field`` subscription: a good cloud becomes the field jobs not yet taken plan in; a bad
+        one is rejected with the reason, the kept field stays (:mod:`evtol_wind_planner.inputs`, "rejected
+        wind")."""
         try:
             stamp = msg.header.stamp
             prm = self.service.params   # size bounds: the whole cloud before unpacking, then the horizontal grid
@@ -155,7 +186,9 @@ class PlannerNode(LifecycleNode):
         if stale:
             self.get_logger().warning(stale)
 
-    def _on_airspace(self, msg: String):
+    def on_airspace(self, msg: String) -> None:
+        """The ``airspace`` subscription: the topic's zone set, or a rejection with the reason (the zones in
+        force stay; :mod:`evtol_wind_planner.inputs`, "airspace")."""
         inputs = self.service.inputs
         try:
             inputs.set_topic_airspace(string_to_airspace(msg))
@@ -174,7 +207,9 @@ class PlannerNode(LifecycleNode):
         self.service.submit(job)
         return True
 
-    def _on_mission(self, msg: Path):
+    def on_mission_request(self, msg: Path) -> None:
+        """The ``mission_request`` subscription: queue the mission, or report why not (INVALID_MISSION,
+        DEPARTURE_IN_PAST, and the service's intake rules); exactly one report per request."""
         try:
             mission = path_to_mission(msg, self._now_s(), self.service.params.get("profile", "cruise"))
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed Path provokes
@@ -183,7 +218,10 @@ class PlannerNode(LifecycleNode):
             return
         self._intake(mission, "poses[0]", Job(mission, "topic"))
 
-    async def _on_get_plan(self, request, response):
+    async def on_get_plan(self, request: GetPlan.Request, response: GetPlan.Response) -> GetPlan.Response:
+        """The ``~/get_plan`` service (a coroutine: it awaits the worker's answer, the executor wakes it;
+        drive it with ``send(None)`` in-process): the plan's geodetic path, empty on any failure, which is
+        reported on ``~/plan_report``; never published on the plan topics."""
         response.plan = Path(header=Header(frame_id=GEODETIC_FRAME))
         try:
             mission = get_plan_to_mission(request.start, request.goal, self._now_s(),
@@ -239,7 +277,8 @@ class PlannerNode(LifecycleNode):
         with self._pub_lock:
             self._report_pub.publish(report_array([result_to_status(result, self.get_name())], self._now_s()))
 
-    def _publish_diagnostics(self):
+    def publish_diagnostics(self) -> None:
+        """Publish the ``/diagnostics`` entries now (the 1 s timer's callback)."""
         self._diag_pub.publish(report_array(service_diagnostics(self.service.status(), self.get_name()),
                                             self._now_s()))
 

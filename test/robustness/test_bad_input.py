@@ -34,31 +34,12 @@ def rid():
     return f"{next(_next)}.000000000"
 
 
-PLAN_TOPICS = {"~/path": "_path_pub", "~/path_geodetic": "_geo_pub", "~/enu_origin": "_origin_pub",
-               "~/markers": "_marker_pub"}
+PLAN_TOPICS = ("~/path", "~/path_geodetic", "~/enu_origin", "~/markers")
 
 
-class PublishRecorder:
-    """Stands in for one of the node's publishers: keeps every message (or CDR bytes), then publishes it."""
-
-    def __init__(self, pub):
-        self.pub, self.msgs = pub, []
-
-    def publish(self, msg):
-        self.msgs.append(msg)
-        self.pub.publish(msg)
-
-    def __getattr__(self, name):
-        return getattr(self.pub, name)
-
-
-def record_publications(live, monkeypatch) -> dict:
-    """Every message the node publishes on its plan topics from now on (topic -> PublishRecorder)."""
-    recorders = {}
-    for topic, attr in PLAN_TOPICS.items():
-        recorders[topic] = PublishRecorder(getattr(live.node, attr))
-        monkeypatch.setattr(live.node, attr, recorders[topic])
-    return recorders
+def record_publications(live) -> dict:
+    """Every message the node publishes on its plan topics from now on (topic -> ``.msgs``)."""
+    return live.published(PLAN_TOPICS)
 
 
 # -- mission requests --------------------------------------------------------------------------------
@@ -117,11 +98,11 @@ MISSION_CASES = {
 
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("case", list(MISSION_CASES))
-def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, monkeypatch, case):
+def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, case):
     mutate, status, patterns = MISSION_CASES[case]
     r = rid()
-    published = record_publications(live, monkeypatch)
-    live.node._on_mission(mutate(ny_path(r)))
+    published = record_publications(live)
+    live.node.on_mission_request(mutate(ny_path(r)))
     rep = live.wait_report(r)
     v = status_values(rep)
     assert v["status"] == status, rep.message
@@ -136,11 +117,11 @@ def test_malformed_mission_gets_one_error_report_naming_field_and_value(live, mo
 
 
 @pytest.mark.timeout(300)
-def test_departures_within_the_tolerance_and_in_the_future_are_planned(live, monkeypatch):
-    published = record_publications(live, monkeypatch)
+def test_departures_within_the_tolerance_and_in_the_future_are_planned(live):
+    published = record_publications(live)
     for k, t in enumerate((now_s() - 10.0, now_s() + 3600.0, 0.0)):
         r = rid()
-        live.node._on_mission(_stamp(ny_path(r), t) if t else ny_path(r))
+        live.node.on_mission_request(_stamp(ny_path(r), t) if t else ny_path(r))
         rep = live.wait_report(r)
         assert status_values(rep)["status"] == "OK" and rep.level == OK, rep.message
         live.wait_idle()
@@ -157,7 +138,7 @@ def test_malformed_get_plan_is_answered_empty_with_a_report(live):
     req.start.pose.position.y = 123.0
     r = rid()
     req.goal.header.stamp = s_to_time(float(r.split(".")[0]))
-    coro = live.node._on_get_plan(req, GetPlan.Response())  # an async service callback
+    coro = live.node.on_get_plan(req, GetPlan.Response())  # an async service callback
     with pytest.raises(StopIteration) as done:  # a malformed request is answered without awaiting the worker
         coro.send(None)
     resp = done.value.value
@@ -168,17 +149,17 @@ def test_malformed_get_plan_is_answered_empty_with_a_report(live):
 
 
 @pytest.mark.timeout(120)
-def test_a_good_get_plan_is_answered_but_never_published(live, monkeypatch):
+def test_a_good_get_plan_is_answered_but_never_published(live):
     """~/get_plan answers only its caller: an OK plan, nothing on the plan topics."""
     import time
 
-    published = record_publications(live, monkeypatch)
+    published = record_publications(live)
     req = GetPlan.Request()
     p = ny_path("0.000000000")
     req.start, req.goal = p.poses[0], p.poses[-1]
     r = rid()
     req.goal.header.stamp = s_to_time(float(r.split(".")[0]))
-    coro = live.node._on_get_plan(req, GetPlan.Response())  # drive the coroutine as an executor would
+    coro = live.node.on_get_plan(req, GetPlan.Response())  # drive the coroutine as an executor would
     deadline = time.monotonic() + 100.0
     with pytest.raises(StopIteration) as done:
         while time.monotonic() < deadline:
@@ -290,7 +271,7 @@ WIND_CASES = {
 @pytest.mark.timeout(300)
 def test_malformed_wind_fields_are_rejected_with_the_reason_and_the_last_good_field_is_kept(live):
     good = grid_to_cloud(_grid(valid=now_s()))
-    live.node._on_wind(good)
+    live.node.on_wind_field(good)
     kept = live.node.service.status().wind
     assert kept.name.startswith("wind_field@")
     d = live.diagnostics()["wind field"]
@@ -298,7 +279,7 @@ def test_malformed_wind_fields_are_rejected_with_the_reason_and_the_last_good_fi
     n0 = live.node.service.status().winds_rejected
     for k, (make, patterns) in enumerate(WIND_CASES.items()):
         name, (build, pats) = make, patterns
-        live.node._on_wind(build())
+        live.node.on_wind_field(build())
         assert live.node.service.status().wind is kept, name                     # the last good field stays in use
         assert live.node.service.status().winds_rejected == n0 + k + 1, name
         d = live.diagnostics()["wind field"]
@@ -309,29 +290,29 @@ def test_malformed_wind_fields_are_rejected_with_the_reason_and_the_last_good_fi
         assert {kv.key: kv.value for kv in d.values}["wind source"] == kept.describe()
     # ... and the node keeps serving with it, each report WARN and naming the last rejection (issue 10)
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     rep = live.wait_report(r)
     v = status_values(rep)
     assert v["status"] == "OK" and v["wind_source"] == kept.describe(), rep.message
     last = live.node.service.status().wind_error.removeprefix("last wind_field rejected: ")
     assert rep.level == WARN and v["wind_rejected"] == last
     assert rep.message.endswith(f"; WARN last wind_field rejected ({last}); planned in {kept.describe()}")
-    live.node._on_wind(good)                                    # a good field clears the error
+    live.node.on_wind_field(good)                                    # a good field clears the error
     assert live.diagnostics()["wind field"].level == OK
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     rep = live.wait_report(r)
     assert rep.level == OK and status_values(rep)["wind_rejected"] == "", rep.message
 
 
 @pytest.mark.timeout(300)
 def test_grid_not_covering_the_mission_names_the_end_point_outside(live):
-    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    live.node.on_wind_field(grid_to_cloud(_grid(valid=now_s())))
     for which, k in (("destination", -1), ("origin", 0)):
         r = rid()
         p = ny_path(r)
         p.poses[k].pose.position.x += 1.0 if which == "destination" else -1.0   # ~84 km: outside the 60 km half-side
-        live.node._on_mission(p)
+        live.node.on_mission_request(p)
         rep = live.wait_report(r)
         v = status_values(rep)
         assert v["status"] == "WIND_COVERAGE" and rep.level == ERROR, rep.message
@@ -344,9 +325,9 @@ def test_grid_not_covering_the_mission_names_the_end_point_outside(live):
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("wind_east", [50.41, 60.0])
 def test_wind_at_or_above_the_airspeed_bound_is_infeasible_before_solving(live, wind_east):
-    live.node._on_wind(grid_to_cloud(_grid(wn=0.0, we=wind_east, valid=now_s())))
+    live.node.on_wind_field(grid_to_cloud(_grid(wn=0.0, we=wind_east, valid=now_s())))
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     rep = live.wait_report(r)
     v = status_values(rep)
     assert v["status"] == "WIND_INFEASIBLE" and rep.level == ERROR, rep.message
@@ -358,13 +339,13 @@ def test_wind_at_or_above_the_airspeed_bound_is_infeasible_before_solving(live, 
 @pytest.mark.timeout(300)
 def test_a_stale_wind_field_gives_a_warn_report_saying_how_old(live):
     t = now_s()
-    live.node._on_wind(grid_to_cloud(_grid(valid=t - 7200.0)))
+    live.node.on_wind_field(grid_to_cloud(_grid(valid=t - 7200.0)))
     d = live.diagnostics()["wind field"]
     assert d.level == WARN and "stale wind" in d.message, d.message
     age_diag = float({kv.key: kv.value for kv in d.values}["wind age (s)"])
     assert 7200.0 <= age_diag < 7200.0 + 600
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     rep = live.wait_report(r)
     v = status_values(rep)
     assert v["status"] == "OK" and rep.level == WARN, rep.message       # planned, but flagged
@@ -372,16 +353,16 @@ def test_a_stale_wind_field_gives_a_warn_report_saying_how_old(live):
     assert re.search(r"WARN stale wind: wind_field@\d+\.\d+ .* is 72\d\d\.\d s old .* max_wind_age_s 3600 s",
                      rep.message), rep.message
     # a fresh field: level OK again, a small age
-    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    live.node.on_wind_field(grid_to_cloud(_grid(valid=now_s())))
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     rep = live.wait_report(r)
     v = status_values(rep)
     assert v["status"] == "OK" and rep.level == OK and 0 <= v["wind_age_s"] < 600 and "stale" not in rep.message
     # an unstamped field: its age is the time since it arrived
-    live.node._on_wind(grid_to_cloud(_grid()))
+    live.node.on_wind_field(grid_to_cloud(_grid()))
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     v = status_values(live.wait_report(r))
     assert v["status"] == "OK" and 0 <= v["wind_age_s"] < 600
 
@@ -389,65 +370,51 @@ def test_a_stale_wind_field_gives_a_warn_report_saying_how_old(live):
 # -- solver outcomes: the last iterate is never published ----------------------------------------------
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("status", ["INFEASIBLE", "MAX_ITERATIONS", "TIMEOUT", "SOLVER_ERROR", "RESIM_MISS"])
-def test_a_failed_solve_with_a_last_iterate_is_reported_and_never_published(live, monkeypatch, status):
+def test_a_failed_solve_with_a_last_iterate_is_reported_and_never_published(live, status):
     import dataclasses
 
-    from evtol_wind_planner.planner import Planner
-    from robust_helpers import Recorder
-
-    real = Planner.plan
-
-    # the node passes airspace= (an empty one here), and Planner.plan with an airspace re-enters plan
-    # (positionally) for the zone-free solve: the stand-in takes what plan takes
-    def failing(self, mission, wind, mode="wind_optimal", speed="fixed", *a, **kw):
-        r = real(self, mission, wind, mode, speed, *a, **kw)
+    def failing(real, *a, **kw):
+        r = real(*a, **kw)
         assert r.trajectory is not None                    # a full "last iterate" comes with the failure
         return dataclasses.replace(r, status=status, message=f"injected {status} (last iterate attached)")
-    monkeypatch.setattr(Planner, "plan", failing)
-    paths = Recorder(live.node._geo_pub, live.cv)
-    monkeypatch.setattr(live.node, "_geo_pub", paths)
-    enu = Recorder(live.node._path_pub, live.cv)
-    monkeypatch.setattr(live.node, "_path_pub", enu)
-    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    published = live.published(("~/path_geodetic", "~/path"))
+    live.node.on_wind_field(grid_to_cloud(_grid(valid=now_s())))
     r = rid()
-    live.node._on_mission(ny_path(r))
-    rep = live.wait_report(r)
+    with live.planning_with(failing):
+        live.node.on_mission_request(ny_path(r))
+        rep = live.wait_report(r)
+        live.wait_idle()
     v = status_values(rep)
     assert v["status"] == status and rep.level == ERROR and rep.message == f"{status}: injected {status} (last iterate attached)"
-    live.wait_idle()
-    assert paths.msgs == [] and enu.msgs == []            # nothing on ~/path_geodetic or ~/path
-    monkeypatch.undo()
+    assert [p.msgs for p in published.values()] == [[], []]    # nothing on ~/path_geodetic or ~/path
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     assert status_values(live.wait_report(r))["status"] == "OK"
 
 
 @pytest.mark.timeout(300)
-def test_an_exception_inside_a_solve_is_a_solver_error_and_the_worker_survives(live, monkeypatch):
-    from evtol_wind_planner.planner import Planner
-
-    def boom(self, *a, **kw):
+def test_an_exception_inside_a_solve_is_a_solver_error_and_the_worker_survives(live):
+    def boom(real, *a, **kw):
         raise FloatingPointError("injected failure inside the solve")
-    monkeypatch.setattr(Planner, "plan", boom)
     r = rid()
-    live.node._on_mission(ny_path(r))
-    rep = live.wait_report(r)
+    with live.planning_with(boom):
+        live.node.on_mission_request(ny_path(r))
+        rep = live.wait_report(r)
     assert status_values(rep)["status"] == "SOLVER_ERROR" and rep.level == ERROR
     assert rep.message == "SOLVER_ERROR: FloatingPointError: injected failure inside the solve"
-    monkeypatch.undo()
     r = rid()
-    live.node._on_mission(ny_path(r))
+    live.node.on_mission_request(ny_path(r))
     assert status_values(live.wait_report(r))["status"] == "OK"
 
 
 @pytest.mark.timeout(120)
 def test_a_wind_grid_larger_than_max_wind_grid_points_is_rejected(live):
-    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    live.node.on_wind_field(grid_to_cloud(_grid(valid=now_s())))
     kept = live.node.service.status().wind
     big = _grid(extent=2_020_000.0)                   # 10 km spacing over 2020 km: 203 x 203 points
     m = grid_to_cloud(big)
     assert 203 * 203 > 40401
-    live.node._on_wind(m)
+    live.node.on_wind_field(m)
     assert live.node.service.status().wind is kept
     d = live.diagnostics()["wind field"]
     assert d.level == ERROR
@@ -469,7 +436,7 @@ def test_a_201_by_201_cloud_of_6_epochs_is_served_by_the_default_limits(live):
     """The forecasts issue's cloud: 242406 points in all, 40401 horizontally - within both default bounds."""
     m = _forecast_cloud(6)
     assert m.height * m.width == 6 * 201 * 201
-    live.node._on_wind(m)
+    live.node.on_wind_field(m)
     w = live.node.service.status().wind
     assert isinstance(w, GridWind) and w.shape == (6, 201, 201)
     assert live.diagnostics()["wind field"].level != ERROR
@@ -477,7 +444,7 @@ def test_a_201_by_201_cloud_of_6_epochs_is_served_by_the_default_limits(live):
 
 @pytest.mark.timeout(120)
 def test_a_cloud_larger_than_max_wind_cloud_points_is_rejected_before_unpacking(live, monkeypatch):
-    live.node._on_wind(grid_to_cloud(_grid(valid=now_s())))
+    live.node.on_wind_field(grid_to_cloud(_grid(valid=now_s())))
     kept = live.node.service.status().wind
     m = _forecast_cloud(25)                         # 201 x 201 x 25 = 1010025 > 969624 = 201 x 201 x 24
     n = 25 * 201 * 201
@@ -487,7 +454,7 @@ def test_a_cloud_larger_than_max_wind_cloud_points_is_rejected_before_unpacking(
     def never(*a, **kw):
         raise AssertionError("unpacked although the cloud is too large")
     monkeypatch.setattr(wc, "unpack_points", never)   # the bound is checked before any point is read
-    live.node._on_wind(m)
+    live.node.on_wind_field(m)
     assert live.node.service.status().wind is kept
     d = live.diagnostics()["wind field"]
     assert d.level == ERROR

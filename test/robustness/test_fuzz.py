@@ -42,9 +42,9 @@ def test_8000_malformed_messages_in_process():
             if k % 2 == 0:
                 sec = 1_000_000 + k
                 ids.append(f"{sec}.000000000")
-                live.node._on_mission(fuzz.mission(rng, sec))
+                live.node.on_mission_request(fuzz.mission(rng, sec))
             else:
-                live.node._on_wind(fuzz.cloud(rng))
+                live.node.on_wind_field(fuzz.cloud(rng))
                 n_clouds += 1
         sent_s = time.monotonic() - t0
         for rid in ids:
@@ -59,8 +59,8 @@ def test_8000_malformed_messages_in_process():
               f"accepted {n_clouds - live.node.service.status().winds_rejected}")
         assert live.node.service.status().winds_rejected > n_clouds * 0.5
         # still serving: a good field and a good request
-        live.node._on_wind(fuzz.good_cloud())
-        live.node._on_mission(ny_path("9999999.000000000"))
+        live.node.on_wind_field(fuzz.good_cloud())
+        live.node.on_mission_request(ny_path("9999999.000000000"))
         rep = live.wait_report("9999999.000000000")
         assert status_values(rep)["status"] == "OK", rep.message
     finally:

@@ -1,7 +1,8 @@
 """A pending ~/get_plan must not hold back the node's other callbacks (subscriptions, lifecycle and
 parameter services): its coroutine keeps its callback group busy until it returns, so it has a group of
 its own. In-process: the planner node and a client node on one SingleThreadedExecutor, the worker held
-inside the service's solve until the test lets it go."""
+inside the service's solve (a stand-in in front of the core planner, through the node's ``planner=``) until
+the test lets it go; its reports recorded through ``outputs=``."""
 
 import threading
 
@@ -15,7 +16,6 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from evtol_wind_planner.mission import Mission
-from evtol_wind_planner.planner import Planner
 from msg_adapters.mission import mission_to_path
 from msg_adapters.stamps import stamp_from_request_id
 from robust_helpers import ALT, Recorder, domain_for
@@ -24,27 +24,34 @@ HELD = "777.000000000"
 
 
 @pytest.mark.timeout(180)
-def test_other_callbacks_run_while_get_plan_waits_for_the_worker(monkeypatch):
+def test_other_callbacks_run_while_get_plan_waits_for_the_worker():
     entered, release = threading.Event(), threading.Event()
-    original = Planner.plan
+    from evtol_wind_planner.nodes.planner_node import PlannerNode, core_planner
 
-    def held_plan(self, mission, *a, **kw):
-        if mission.request_id == HELD:
-            entered.set()
-            release.wait(timeout=120)
-        return original(self, mission, *a, **kw)
+    def held_planner(config):
+        real = core_planner(config)
 
-    monkeypatch.setattr(Planner, "plan", held_plan)
+        def plan(mission, *a, **kw):
+            if mission.request_id == HELD:
+                entered.set()
+                release.wait(timeout=120)
+            return real(mission, *a, **kw)
+        return plan
+
+    cv = threading.Condition()
+    recorders = {}
+
+    def record(topic, pub):
+        recorders[topic] = Recorder(pub, cv)
+        return recorders[topic]
+
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain_for("get_plan_concurrency"))
-    from evtol_wind_planner.nodes.planner_node import PlannerNode
-
     node = PlannerNode("gp_planner", "wind_optimal", context=ctx,
                        parameter_overrides=[Parameter("autostart", value=False),
-                                            Parameter("max_departure_lag_s", value=0.0)])
-    cv = threading.Condition()
-    reports = Recorder(node._report_pub, cv)
-    node._report_pub = reports
+                                            Parameter("max_departure_lag_s", value=0.0)],
+                       outputs=record, planner=held_planner)
+    reports = recorders["~/plan_report"]
     client = rclpy.create_node("gp_client", context=ctx)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
