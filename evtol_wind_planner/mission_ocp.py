@@ -49,7 +49,7 @@ import numpy as np
 
 from . import geodesy
 from .atmosphere import STANDARD_GRAVITY_MPS2, density_expression
-from .config import Config
+from .config import Config, ConfigError
 from .airspace import CIRCLE_PARAMS, PIECE_PARAMS
 from .height_blend import phase_wind, wind_block_size, wind_rate_mps2
 from .ocp import ACCEL_REF_MPS2, P, P_REF_W, earth_centred, great_circle_rows, mission_parameters, zone_rows
@@ -57,10 +57,15 @@ from .power import (CASADI, NLP_FLIGHT_NEWTON_STEPS, force_power_W, heading_fram
                     hover_induced_velocity_mps, vrs_descent_margin_mps)
 from .result import PHASES
 from .solver import Z_BOUNDS, NlpSolver, RawSolution, ipopt_options
-from .transcription import HermiteSimpson
+from .transcription import make_scheme
 from .wind import WindField
 
 PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_hover")
+# the schemes the seven-phase NLP is transcribed with. Radau (degree 3) was measured and refused: on four of the
+# paper's routes it ended at MAX_ITERATIONS (2), SOLVER_ERROR (1) or RESIM_MISS (1) where Hermite-Simpson plans all
+# eight cases, and its OK plans cost 0.2 % less to 20 % more (dfw-crosswind fixed: 240.7 vs 200.4 MJ)
+FULL_MISSION_SCHEMES = ("hermite_simpson",)
+RADAU_NOTE = "Radau was measured and refused for the whole mission (docs/decisions.md)"
 CRUISE = PHASES.index("cruise")
 ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone rows (the others hover or climb
 #   vertically over a pad)
@@ -212,7 +217,7 @@ class PhaseOcp:
 class PhaseLayout:
     name: str
     ocp: PhaseOcp
-    scheme: HermiteSimpson
+    scheme: object       # transcription.HermiteSimpson or RadauCollocation
     offset: int          # first index of the phase's variables in the global w
     nw: int
     tr: object           # Transcribed (indices local to the phase)
@@ -228,6 +233,9 @@ class MissionNlp:
                  knots: tuple[int, int] = (2, 2), zone_slots: tuple[int, int] = (0, 0)):
         """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`; ``zone_slots``:
         keep-out zone slots (circles, polygon pieces) in the transitions and the cruise."""
+        if config.planner.transcription.scheme not in FULL_MISSION_SCHEMES:
+            raise ConfigError(f"transcription.scheme: {config.planner.transcription.scheme!r} is not supported by "
+                              f"profile: full (one of {list(FULL_MISSION_SCHEMES)}); {RADAU_NOTE}")
         self.mode, self.speed, self.config = mode, speed, config
         fm = config.planner.full_mission
         segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
@@ -241,8 +249,9 @@ class MissionNlp:
             ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1],
                            zone_slots)
             # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
-            clus = config.planner.transcription.end_clustering if name == "cruise" and speed == "free" else 0.0
-            scheme = HermiteSimpson(segs[name], clus)
+            tc = config.planner.transcription
+            clus = tc.end_clustering if name == "cruise" and speed == "free" else 0.0
+            scheme = make_scheme(tc.scheme, segs[name], tc.radau_degree, clus)
             tr = scheme.transcribe(ocp)
             nw = tr.w.shape[0]
             self.phases.append(PhaseLayout(name, ocp, scheme, off, nw, tr))
@@ -267,10 +276,11 @@ class MissionNlp:
         self.speed_cap_rows = []     # rows of g that cap the transitions' |v_h| at V_ref with speed=fixed
         for k, ph in enumerate(self.phases):
             if speed == "fixed" and ph.name in ("transition_climb", "descent"):
-                rows = row + _path_rows(ph, SPEED_ROW)
+                rows, samples = ph.scheme.path_rows(NX, ph.ocp.ng, SPEED_ROW)
                 # not at the sample shared with the cruise: its |v_h| = V_ref row holds there, and a cap on the
                 # same sample made a degenerate pair of active rows IPOPT stalled on
-                self.speed_cap_rows.append(rows[:-1] if ph.name == "transition_climb" else rows[1:])
+                shared = ph.tr.sample_s.size - 1 if ph.name == "transition_climb" else 0
+                self.speed_cap_rows.append(row + rows[samples != shared])
             row += ph.tr.g.shape[0] + (NX if k > 0 else 0)
             wk = w[ph.offset:ph.offset + ph.nw]
             pk = ca.vertcat(*[t_start if i == P["t0"] else t_refs[k] if i == P["t_ref"] else head[i]
@@ -530,15 +540,6 @@ class MissionNlp:
             trim = heading_frame_trim(d["Fn"], d["Fe"], d["Fu"], d["psi"])
             d["thrust"], d["pitch"], d["roll"] = trim.thrust_N, trim.pitch_rad, trim.roll_rad
         return out
-
-
-def _path_rows(ph: PhaseLayout, r: int) -> np.ndarray:
-    """Rows (local to the phase's g) of path row r at each sample, in time order (Hermite-Simpson's layout:
-    per interval the defects, the path rows at its start node and at its midpoint; the last node's at the end)."""
-    nx, ng, N = ph.ocp.nx, ph.ocp.ng, ph.scheme.N
-    block = 2 * nx + 2 * ng
-    per_interval = np.arange(N)[:, None] * block + 2 * nx + np.array([0, ng])[None, :] + r
-    return np.concatenate([per_interval.ravel(), [N * block + r]])
 
 
 def _heading_and_trim(d: dict) -> dict:

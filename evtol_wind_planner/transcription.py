@@ -67,6 +67,14 @@ class HermiteSimpson:
         """Sample indices of each interval (node, midpoint, node)."""
         return [np.arange(2 * i, 2 * i + 3) for i in range(self.N)]
 
+    def path_rows(self, nx: int, ng: int, r: int) -> tuple[np.ndarray, np.ndarray]:
+        """(rows of g, sample indices) of path row ``r`` in :meth:`transcribe`'s layout: per interval the
+        defects (2 nx), the path rows at its start node and at its midpoint (ng each); the last node's at the
+        end. Every sample has the row."""
+        block = 2 * nx + 2 * ng
+        rows = np.arange(self.N)[:, None] * block + 2 * nx + np.array([0, ng])[None, :] + r
+        return np.concatenate([rows.ravel(), [self.N * block + r]]), np.arange(2 * self.N + 1)
+
     def transcribe(self, ocp) -> Transcribed:
         N, nx, nu = self.N, ocp.nx, ocp.nu
         n_pts = 2 * N + 1
@@ -154,6 +162,14 @@ class RadauCollocation:
     def sample_groups(self) -> list[np.ndarray]:
         """Sample indices of each interval (its start and its d Radau points)."""
         return [np.arange(i * self.d, (i + 1) * self.d + 1) for i in range(self.N)]
+
+    def path_rows(self, nx: int, ng: int, r: int) -> tuple[np.ndarray, np.ndarray]:
+        """(rows of g, sample indices) of path row ``r`` in :meth:`transcribe`'s layout: per interval the d
+        collocation defects (nx each), then the path rows of its d Radau points (ng each). The first sample
+        (s = 0, not a collocation point) has none."""
+        block = self.d * (nx + ng)
+        rows = np.arange(self.N)[:, None] * block + self.d * nx + np.arange(self.d)[None, :] * ng + r
+        return rows.ravel(), np.arange(1, self.N * self.d + 1)
 
     def transcribe(self, ocp) -> Transcribed:
         N, d, nx, nu = self.N, self.d, ocp.nx, ocp.nu

@@ -31,7 +31,7 @@ from .. import geodesy
 from ..baseline import fly_great_circle
 from ..config import Config
 from ..height_blend import HeightBlend, blend_heights
-from ..mission_ocp import CRUISE, PHASES, MissionNlp
+from ..mission_ocp import CRUISE, FULL_MISSION_SCHEMES, PHASES, RADAU_NOTE, MissionNlp
 from ..ocp import P, P_REF_W
 from ..result import PlanResult, Summary, Trajectory, track_length_m
 from ..simulate import MissionResimulator, resim_verdict
@@ -75,6 +75,10 @@ class FullMissionProfile(Profile):
         if request.mode == "baseline":
             return fail("INVALID_MISSION", "mode: 'baseline' has no full-mission profile; use wind_optimal or "
                                            "great_circle")
+        scheme = self.config.planner.transcription.scheme
+        if scheme not in FULL_MISSION_SCHEMES:
+            return fail("INVALID_MISSION", f"transcription.scheme: {scheme!r} is not supported by profile: full (one "
+                                           f"of {list(FULL_MISSION_SCHEMES)}); {RADAU_NOTE}")
         altitude = self.altitude(request)
         if altitude not in ALTITUDES:
             return fail("INVALID_MISSION", f"altitude: {altitude!r} unknown; choose one of {list(ALTITUDES)}")

@@ -384,3 +384,13 @@ def test_wind_rate_terms_in_the_full_mission(planner, rate_terms):
                   for prof in ("full", "cruise")}
         assert change["cruise"] < -1e-3
         assert change["full"] == pytest.approx(change["cruise"], rel=0.05)
+
+
+def test_the_whole_mission_refuses_a_scheme_it_does_not_transcribe(mission):
+    # transcription.scheme: radau was silently flown with Hermite-Simpson; now it is refused by name (the cruise
+    # profile keeps Radau: docs/decisions.md)
+    cfg = load_config()
+    radau = cfg.with_planner(transcription=dataclasses.replace(cfg.planner.transcription, scheme="radau"))
+    r = Planner(radau).plan(mission, calm(), profile="full")
+    assert r.status == "INVALID_MISSION" and "transcription.scheme: 'radau'" in r.message
+    assert Planner(radau).plan(mission, calm()).ok          # the cruise plans with it
