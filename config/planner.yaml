@@ -5,6 +5,10 @@ transcription:
   segments: 16                      # mesh intervals; energy within 1e-6 of a 4x finer mesh on the paper's routes
   radau_degree: 3                   # collocation points per interval when scheme = radau
   end_clustering: 0.5               # speed=free: 0 uniform mesh .. 1 cosine-clustered toward both ends
+  start_intervals: 8                # a plan from a state in flight: this many more intervals on ...
+  start_fraction: 0.05              #   ... the first 5 % of the flight (the turn from the state's heading:
+                                    #   90 deg off the route missed by 492 m in the re-simulation at 16 uniform
+                                    #   intervals, 23 m at 64, 6 m at 128)
 limits:
   min_airspeed_mps: 15.0            # speed=free lower bound
   max_airspeed_mps: 95.0            # speed=free upper bound; P_max binds first (about 89 m/s in calm air)
@@ -109,3 +113,11 @@ battery:                            # battery.py; the paper gives no battery: AL
   reserve_policy: best_endurance_minutes   # best_endurance_minutes | hover_minutes | energy_fraction
   reserve_minutes: 20.0             # minutes of flight at best-endurance (or hover) power (cf. 14 CFR 91.151 day VFR: 30 min airplanes, 20 min rotorcraft 91.151(b))
   reserve_fraction: 0.2             # energy_fraction: reserve = this fraction of the usable energy
+arrival:                            # required times of arrival (planner.py) and the arrival curve (arrival.py)
+  time_weight: 100.0                # weight of t_f / t_ref in the fastest plan's objective (the earliest arrival;
+                                    #   the energy term is ~2, so the time dominates and P_max / V_max bind)
+  min_ground_speed_mps: 2.0         # the latest arrival: min_airspeed_mps, or into a stronger wind the airspeed
+                                    #   that still makes this much ground speed
+  exact_within_s: 1.0               # an exact arrival time (no window) is met within this, either side
+  curve_points: 9                   # arrival-window: arrival times across [earliest, latest]
+  battery_bisections: 6             # the battery-bound latest arrival: bisections of the arrival time

@@ -1,4 +1,4 @@
-"""Command line: ``evtol-wind-planner plan | wind-analyze | study | reproduce``.
+"""Command line: ``evtol-wind-planner plan | arrival-window | wind-analyze | study | reproduce``.
 
 Bad arguments give one line on stderr naming the argument, and exit code 2.
 """
@@ -14,8 +14,9 @@ import sys
 
 from .airspace import Airspace, AirspaceError
 from .config import ConfigError, load_config
-from .mission import MODES, SPEEDS, Mission, MissionError
+from .mission import MODES, SPEEDS, Mission, MissionError, StartState
 from .studies.cli import add_subcommands
+from .times import iso_utc, parse_iso_s
 from .wind import WIND_NAMES, WindError, paper_wind, uniform
 
 
@@ -75,13 +76,43 @@ def parse_wind(text: str):
                                      f"or the path of a GRIB2/NetCDF file")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="evtol-wind-planner", description=__doc__.splitlines()[0])
-    ap.add_argument("--config", metavar="FILE", help="planner settings YAML (default: the installed config/planner.yaml)")
-    ap.add_argument("--aircraft", metavar="FILE", help="aircraft YAML (default: the installed config/aircraft.yaml)")
-    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+def parse_time(text: str, name: str) -> float:
+    """UNIX seconds, or an ISO 8601 UTC time (``2026-12-17T14:05:00Z``)."""
+    try:
+        v = float(text)
+    except ValueError:
+        try:
+            return parse_iso_s(text, name)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{name}: {text!r} is not finite")
+    return v
 
-    p = sub.add_parser("plan", help="plan one mission and print its summary")
+
+def _add_in_flight(p, arrival: bool = True) -> None:
+    """The in-flight arguments (issue 19): a start state at --origin, and (``plan``) an arrival slot."""
+    g = p.add_argument_group("in flight", "plan from a state at --origin (any --start-* given)"
+                             + (" and/or to an arrival slot" if arrival else ""))
+    g.add_argument("--start-heading", type=float, metavar="DEG", help="true heading of the state, deg from north")
+    g.add_argument("--start-airspeed", type=float, metavar="MPS", help="horizontal airspeed of the state (m/s)")
+    g.add_argument("--start-altitude", type=float, metavar="M", help="altitude of the state, m MSL (default: the "
+                                                                     "cruise altitude)")
+    g.add_argument("--start-climb-rate", type=float, default=0.0, metavar="MPS", help="vertical rate, m/s up")
+    g.add_argument("--start-time", type=lambda s: parse_time(s, "--start-time"), metavar="T",
+                   help="the state's time: UNIX s or ISO 8601 UTC (default: --departure)")
+    g.add_argument("--start-soc", type=float, metavar="X", help="state of charge 0-1 of the state")
+    if not arrival:
+        return
+    g.add_argument("--arrival-time", type=lambda s: parse_time(s, "--arrival-time"), metavar="T",
+                   help="required time of arrival (top of descent for cruise, touchdown for full): UNIX s or ISO "
+                        "8601 UTC; the plan is the energy-optimal one that meets it, airspeed free")
+    g.add_argument("--arrival-window", type=float, default=0.0, metavar="S",
+                   help="+-S seconds about --arrival-time (default 0: within arrival.exact_within_s, 1 s)")
+
+
+def _add_mission(p) -> None:
+    """The route, wind, profile and constraint arguments ``plan`` and ``arrival-window`` share."""
     p.add_argument("--origin", required=True, type=lambda s: parse_latlon(s, "--origin"), metavar="LAT,LON")
     p.add_argument("--destination", required=True, type=lambda s: parse_latlon(s, "--destination"), metavar="LAT,LON")
     p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME|FILE",
@@ -105,9 +136,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--origin-elevation", type=float, default=None, metavar="M", help="origin vertiport, m MSL")
     p.add_argument("--destination-elevation", type=float, default=None, metavar="M",
                    help="destination vertiport, m MSL")
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
     p.add_argument("--airspace", metavar="FILE", help="keep-out zones: a GeoJSON FeatureCollection (README 'Airspace')")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="evtol-wind-planner", description=__doc__.splitlines()[0])
+    ap.add_argument("--config", metavar="FILE", help="planner settings YAML (default: the installed config/planner.yaml)")
+    ap.add_argument("--aircraft", metavar="FILE", help="aircraft YAML (default: the installed config/aircraft.yaml)")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("plan", help="plan one mission and print its summary")
+    _add_mission(p)
+    _add_in_flight(p)
+    p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
+
+    a = sub.add_parser("arrival-window", help="the feasible arrival window and the energy of each arrival time "
+                                              "(a scheduler's input)")
+    _add_mission(a)
+    _add_in_flight(a, arrival=False)
+    a.add_argument("--points", type=int, default=None, metavar="N",
+                   help="arrival times across the window (default: planner.yaml arrival.curve_points, 9)")
+    a.add_argument("--plot", metavar="FILE", help="also draw energy against arrival time (PNG)")
 
     add_subcommands(sub)  # wind-analyze, study, reproduce
     return ap
@@ -135,9 +185,10 @@ def airspace_summary(result) -> dict:
     return out
 
 
-def cmd_plan(args, config) -> int:
+def mission_inputs(args, config):
+    """(mission, wind, airspace, battery, ensemble warning) of the shared mission arguments; the in-flight
+    ones (``plan``) make the mission's start state and arrival window."""
     from .ensemble import EnsembleWind
-    from .planner import Planner
 
     wind, departure, ensemble_warning = args.wind, args.departure, None
     if isinstance(wind, WindFile):
@@ -156,6 +207,36 @@ def cmd_plan(args, config) -> int:
         if not (math.isfinite(args.battery_kWh) and args.battery_kWh > 0):
             raise MissionError(f"--battery-kWh: {args.battery_kWh!r} must be a positive number")
         battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
+    return _in_flight(args, mission, config), wind, airspace, battery, ensemble_warning
+
+
+def _in_flight(args, mission: Mission, config) -> Mission:
+    """The mission from a start state at its origin (any --start-* given) and to an arrival slot."""
+    if getattr(args, "start_heading", None) is not None or getattr(args, "start_airspeed", None) is not None \
+            or getattr(args, "start_time", None) is not None or getattr(args, "start_soc", None) is not None \
+            or getattr(args, "start_altitude", None) is not None:
+        if args.start_heading is None or args.start_airspeed is None:
+            raise MissionError("--start-heading and --start-airspeed: a start state needs both")
+        t = args.start_time if args.start_time is not None else mission.departure_time_s
+        mission = mission.from_state(StartState(
+            mission.origin_lat, mission.origin_lon,
+            args.start_altitude if args.start_altitude is not None else config.aircraft.cruise_altitude_m, t,
+            airspeed_mps=args.start_airspeed, heading_rad=math.radians(args.start_heading),
+            climb_rate_mps=args.start_climb_rate, soc=args.start_soc))
+    if getattr(args, "arrival_time", None) is not None:
+        w = args.arrival_window
+        if not (math.isfinite(w) and w >= 0):
+            raise MissionError(f"--arrival-window: {w!r} must be a number of seconds >= 0")
+        mission = (mission.with_arrival(args.arrival_time - w, args.arrival_time + w) if w > 0 else
+                   mission.with_arrival(args.arrival_time - config.planner.arrival.exact_within_s,
+                                        args.arrival_time + config.planner.arrival.exact_within_s))
+    return mission
+
+
+def cmd_plan(args, config) -> int:
+    from .planner import Planner
+
+    mission, wind, airspace, battery, ensemble_warning = mission_inputs(args, config)
     result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace, profile=args.profile,
                                   altitude=args.altitude, battery=battery)
     if ensemble_warning:
@@ -163,6 +244,9 @@ def cmd_plan(args, config) -> int:
     summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
                 if result.details.get(k)}
+    summary.update(_finite_or_none({k: result.details.get(k) for k in
+                                    ("arrival_time_s", "earliest_arrival_s", "latest_arrival_s")}))
+    summary["start_state"] = result.details.get("start_state")
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
             json.dump(result.trajectory.as_dict(), fh)
@@ -181,6 +265,35 @@ def cmd_plan(args, config) -> int:
                 continue
             print(f"  {k:>14}: {v}")
     return 0 if result.ok else 1
+
+
+def cmd_arrival_window(args, config) -> int:
+    from .arrival import arrival_curve
+    from .planner import Planner
+
+    mission, wind, airspace, battery, ensemble_warning = mission_inputs(args, config)
+    if args.points is not None and args.points < 2:
+        raise MissionError(f"--points: {args.points!r} must be at least 2")
+    curve = arrival_curve(Planner(config), mission, wind, args.mode, args.profile, args.points, airspace,
+                          args.altitude, battery)
+    if ensemble_warning:
+        curve["warnings"] = [ensemble_warning]
+    if args.plot:
+        from .studies.figures import arrival_curve_figure
+
+        arrival_curve_figure(curve, args.plot, f"{args.profile} {args.mode}: energy against arrival time")
+    out = {**_finite_or_none({k: v for k, v in curve.items() if k != "curve"}), "curve": curve["curve"]}
+    if args.json:
+        print(json.dumps(out, default=_json_default))
+    else:
+        print(f"earliest {iso_utc(curve['earliest_arrival_s']) if math.isfinite(curve['earliest_arrival_s']) else '-'}"
+              f", latest {iso_utc(curve['latest_arrival_s']) if math.isfinite(curve['latest_arrival_s']) else '-'}"
+              f" (bound by {curve['latest_bound']})")
+        for c in curve["curve"]:
+            e = "-" if c["energy_MJ"] is None else f"{c['energy_MJ']:9.2f} MJ"
+            soc = "-" if c["soc_at_landing"] is None else f"{100 * c['soc_at_landing']:5.1f} %"
+            print(f"  {iso_utc(c['arrival_time_s'])}  {c['status']:<20} {e}  soc at landing {soc}")
+    return 0 if curve["curve"] and all(c["status"] in ("OK", "OK_RETRIED") for c in curve["curve"]) else 1
 
 
 def forecast_over_route(path: str, origin_deg, destination_deg, config, resolution_km: float):
@@ -207,6 +320,8 @@ def main(argv=None) -> int:
         config = load_config(args.aircraft, args.config)
         if args.command == "plan":
             return cmd_plan(args, config)
+        if args.command == "arrival-window":
+            return cmd_arrival_window(args, config)
         return args.func(args, config)
     except (ConfigError, MissionError, WindError, AirspaceError) as exc:
         print(f"evtol-wind-planner: error: {exc}", file=sys.stderr)

@@ -150,6 +150,8 @@ class TranscriptionConfig:
     segments: int = _spec(lambda v: 4 <= v <= 2000, "an integer in [4, 2000]", default=16)
     radau_degree: int = _spec(lambda v: 1 <= v <= 9, "an integer in [1, 9]", default=3)
     end_clustering: float = _spec(lambda v: 0 <= v <= 1, "in [0, 1]", default=0.5)
+    start_intervals: int = _spec(lambda v: 0 <= v <= 200, "an integer in [0, 200]", default=8)
+    start_fraction: float = _spec(lambda v: 0 < v < 0.5, "in (0, 0.5)", default=0.05)
 
 
 @dataclass(frozen=True)
@@ -295,6 +297,17 @@ class AirspaceConfig:
 
 
 @dataclass(frozen=True)
+class ArrivalConfig:
+    """Required times of arrival (planner.py: the feasible window) and the arrival curve (arrival.py)."""
+
+    time_weight: float = _spec(default=100.0)          # of t_f / t_ref in the objective of the fastest plan
+    min_ground_speed_mps: float = _spec(default=2.0)   # the slowest airspeed still makes this into the strongest wind
+    exact_within_s: float = _spec(default=1.0)         # an exact arrival time: within this either side
+    curve_points: int = _spec(lambda v: 3 <= v <= 101, "an integer in [3, 101]", default=9)
+    battery_bisections: int = _spec(lambda v: 1 <= v <= 20, "an integer in [1, 20]", default=6)
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
@@ -305,10 +318,11 @@ class PlannerConfig:
     wind_window: WindWindowConfig = field(default_factory=WindWindowConfig)
     full_mission: FullMissionConfig = field(default_factory=FullMissionConfig)
     battery: BatteryConfig = field(default_factory=BatteryConfig)
+    arrival: ArrivalConfig = field(default_factory=ArrivalConfig)
 
 
 _NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig,
-                                   AirspaceConfig, WindWindowConfig, FullMissionConfig, BatteryConfig)}
+                                   AirspaceConfig, WindWindowConfig, FullMissionConfig, BatteryConfig, ArrivalConfig)}
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,12 @@
-"""A mission: cruise from the top of climb above the origin to the top of descent above the destination.
+"""A mission: cruise from the top of climb above the origin to the top of descent above the destination -
+or, in flight, from where the aircraft is (:class:`StartState`) - optionally to an arrival slot.
 
 Angles are radians inside; :meth:`Mission.from_degrees` is the edge where degrees come in.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -18,6 +20,47 @@ PROFILES = ("cruise", "full")   # cruise: the paper's top of climb to top of des
 
 class MissionError(ValueError):
     """A mission is malformed; the message names the field, the value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class StartState:
+    """Where the aircraft is: a plan from here instead of from the origin's pad or top of climb.
+
+    Position (rad) and altitude (m MSL) at ``time_s`` (UNIX s); the horizontal air velocity as
+    ``airspeed_mps`` and true ``heading_rad`` (clockwise from north), or as the ground velocity
+    ``ground_velocity_mps`` = (north, east) from which the wind at the point gives the air velocity; the
+    vertical rate (m/s, up); the battery as a state of charge ``soc`` (0-1) or the energy used so far
+    (``energy_used_J``, from the battery's configured initial state of charge). Plain data: the planner checks
+    it against the envelope (:func:`evtol_wind_planner.checks.request_failure`) - a state outside it is a
+    named INVALID_MISSION, never an exception."""
+
+    lat_rad: float
+    lon_rad: float
+    altitude_m: float
+    time_s: float
+    airspeed_mps: float | None = None
+    heading_rad: float | None = None
+    ground_velocity_mps: tuple[float, float] | None = None
+    climb_rate_mps: float = 0.0
+    soc: float | None = None
+    energy_used_J: float | None = None
+
+    def air_velocity_mps(self, wind) -> tuple[float, float]:
+        """(north, east) horizontal air velocity (m/s): from airspeed and heading, else the ground velocity
+        minus ``wind`` (a WindField at this state's height) at the state's point and time."""
+        if self.airspeed_mps is not None and self.heading_rad is not None:
+            return (self.airspeed_mps * math.cos(self.heading_rad), self.airspeed_mps * math.sin(self.heading_rad))
+        wn, we = (float(v) for v in wind.wind_mps(self.lat_rad, self.lon_rad, self.time_s))
+        vn, ve = self.ground_velocity_mps
+        return vn - wn, ve - we
+
+    def as_dict(self) -> dict:
+        """The state at the edge (degrees), for reports."""
+        return {"lat_deg": math.degrees(self.lat_rad), "lon_deg": math.degrees(self.lon_rad),
+                "altitude_m": self.altitude_m, "time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
+                "heading_deg": None if self.heading_rad is None else math.degrees(self.heading_rad),
+                "ground_velocity_mps": None if self.ground_velocity_mps is None else list(self.ground_velocity_mps),
+                "climb_rate_mps": self.climb_rate_mps, "soc": self.soc, "energy_used_J": self.energy_used_J}
 
 
 @dataclass(frozen=True)
@@ -37,6 +80,8 @@ class Mission:
     request_id: str = ""
     origin_elevation_m: float | None = None       # vertiport elevations, m MSL (profile: full; None: 0)
     destination_elevation_m: float | None = None
+    start: StartState | None = None               # in flight: plan from this state (origin = its position)
+    arrival_window_s: tuple[float, float] | None = None   # required time of arrival: [earliest, latest] UNIX s
 
     def __post_init__(self):
         for name in ("origin_lat", "origin_lon", "destination_lat", "destination_lon", "departure_time_s"):
@@ -53,6 +98,10 @@ class Mission:
                 raise MissionError(f"{name}: {math.degrees(v):.6f} deg outside [-180, 180]")
         if self.airspeed_mps is not None and not (math.isfinite(self.airspeed_mps) and self.airspeed_mps > 0):
             raise MissionError(f"airspeed_mps: value {self.airspeed_mps!r} must be a positive number")
+        if self.arrival_window_s is not None:
+            lo, hi = self.arrival_window_s
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                raise MissionError(f"arrival_window_s: {self.arrival_window_s!r} must be finite [earliest, latest]")
         for name in ("origin_elevation_m", "destination_elevation_m"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
@@ -75,6 +124,23 @@ class Mission:
                 raise MissionError(f"{name}: {v!r} deg outside [-{lim}, {lim}]")
         return cls(math.radians(la1), math.radians(lo1), math.radians(la2), math.radians(lo2),
                    float(departure_time_s), airspeed_mps, request_id, origin_elevation_m, destination_elevation_m)
+
+    def from_state(self, state: StartState) -> "Mission":
+        """This mission flown from ``state``: the origin is the state's position, the departure its time.
+        Raises :class:`MissionError` naming the field when the position or time is not a finite number (the
+        rest of the state is checked by the planner: a named INVALID_MISSION)."""
+        for name in ("lat_rad", "lon_rad", "time_s"):
+            v = getattr(state, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise MissionError(f"start state {name}: value {v!r} is not a finite number")
+        return dataclasses.replace(self, origin_lat=state.lat_rad, origin_lon=state.lon_rad,
+                                   departure_time_s=state.time_s, start=state)
+
+    def with_arrival(self, earliest_s: float, latest_s: float | None = None) -> "Mission":
+        """This mission with a required time of arrival: the window [earliest, latest] (UNIX s), or an exact
+        time within 1 s when ``latest_s`` is None."""
+        window = (earliest_s - 1.0, earliest_s + 1.0) if latest_s is None else (earliest_s, latest_s)
+        return dataclasses.replace(self, arrival_window_s=(float(window[0]), float(window[1])))
 
     @property
     def origin_deg(self) -> tuple[float, float]:

@@ -66,7 +66,6 @@ PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_ho
 # eight cases, and its OK plans cost 0.2 % less to 20 % more (dfw-crosswind fixed: 240.7 vs 200.4 MJ)
 FULL_MISSION_SCHEMES = ("hermite_simpson",)
 RADAU_NOTE = "Radau was measured and refused for the whole mission (docs/decisions.md)"
-CRUISE = PHASES.index("cruise")
 ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone rows (the others hover or climb
 #   vertically over a pad)
 BLEND_PHASES = ("transition_climb", "descent")   # their wind: piecewise linear in height, pad to cruise (HeightBlend)
@@ -173,7 +172,7 @@ class PhaseOcp:
         power_W = terms.total_W
         dx = ca.vertcat(tf * lat_dot / L, tf * lon_dot * ca.cos(lat_o) / L, tf * an / V_ref, tf * ae / V_ref,
                         tf * vz / H_REF_M, tf * az / VZ_REF_MPS)
-        dJ = tf * power_W / (P_REF_W * t_ref)
+        dJ = tf * power_W / (P_REF_W * t_ref) + p[P["w_time"]] * z   # energy (+ w_time t_f / t_ref)
         vh = hover_induced_velocity_mps(ac.mass_kg * STANDARD_GRAVITY_MPS2, rho, ac, CASADI)
         v2 = van ** 2 + vae ** 2
         Vh = ca.sqrt(v2 + floor ** 2)            # the horizontal airspeed, smooth in hover
@@ -230,13 +229,22 @@ class MissionNlp:
     """The multiphase NLP for one (mode, speed, wind structure), built once."""
 
     def __init__(self, mode: str, speed: str, wind: WindField, config: Config, max_wall_time_s: float | None = None,
-                 knots: tuple[int, int] = (2, 2), zone_slots: tuple[int, int] = (0, 0)):
+                 knots: tuple[int, int] = (2, 2), zone_slots: tuple[int, int] = (0, 0), phases: tuple = PHASES,
+                 arrival_row: bool = False):
         """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`; ``zone_slots``:
-        keep-out zone slots (circles, polygon pieces) in the transitions and the cruise."""
+        keep-out zone slots (circles, polygon pieces) in the transitions and the cruise; ``phases``: the ones
+        flown, in order - all of :data:`PHASES`, or in flight the rest of them from ``transition_climb`` (to
+        the cruise altitude, climbing or descending) or from ``cruise``; ``arrival_row``: one more row, the
+        mission's duration over the sum of the phases' t_ref, bounded by :meth:`g_bounds`' arrival window."""
         if config.planner.transcription.scheme not in FULL_MISSION_SCHEMES:
             raise ConfigError(f"transcription.scheme: {config.planner.transcription.scheme!r} is not supported by "
                               f"profile: full (one of {list(FULL_MISSION_SCHEMES)}); {RADAU_NOTE}")
+        if tuple(phases) not in (PHASES, PHASES[2:], PHASES[3:]):
+            raise ValueError(f"phases: {phases!r} is not the whole mission nor its rest from transition_climb "
+                             f"or cruise")
         self.mode, self.speed, self.config = mode, speed, config
+        self.names = tuple(phases)
+        self.cruise = self.names.index("cruise")
         fm = config.planner.full_mission
         segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
                 "vertical_climb": fm.vertical_segments, "vertical_descent": fm.vertical_segments,
@@ -245,7 +253,7 @@ class MissionNlp:
         t_build = time.perf_counter()
         self.phases: list[PhaseLayout] = []
         off = 0
-        for name in PHASES:
+        for name in self.names:
             ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1],
                            zone_slots)
             # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
@@ -257,7 +265,7 @@ class MissionNlp:
             self.phases.append(PhaseLayout(name, ocp, scheme, off, nw, tr))
             off += nw
         self.nw = off
-        K = len(PHASES)
+        K = len(self.names)
         # global parameters: the mission head (ocp.P), each phase's t_ref, each phase's wind block (a climbing
         # or descending phase's holds two fields and their heights: HeightBlend)
         sizes = [ph.ocp.n_wind for ph in self.phases]
@@ -303,6 +311,13 @@ class MissionNlp:
                 G.append(w[list(prev.idx(prev.tr.last_x))] - w[list(ph.idx(ph.tr.first_x))])
                 lbg.append(np.zeros(NX))
                 ubg.append(np.zeros(NX))
+        self.arrival_row = None
+        if arrival_row:      # the mission's duration, in units of the sum of the phases' t_ref
+            self.arrival_row = row
+            G.append((t_start - head[P["t0"]]) / ca.sum1(t_refs))
+            lbg.append(np.array([-np.inf]))
+            ubg.append(np.array([np.inf]))
+            row += 1
         J = J / ca.sum1(t_refs)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         assert row == self.lbg.size
@@ -319,15 +334,20 @@ class MissionNlp:
         self.build_time_s = time.perf_counter() - t_build
 
     # -- parameters, bounds, guess --------------------------------------------------------------------
-    def parameters(self, mission, winds: list[WindField], t_refs, V_ref, zone_p=None) -> np.ndarray:
-        """``zone_p``: MissionAirspace.nlp_parameters for this NLP's zone slots (None: no slots)."""
-        head = mission_parameters(mission, 1.0, V_ref)
+    def parameters(self, mission, winds: list[WindField], t_refs, V_ref, zone_p=None,
+                   time_weight: float = 0.0) -> np.ndarray:
+        """``zone_p``: MissionAirspace.nlp_parameters for this NLP's zone slots (None: no slots);
+        ``time_weight``: of the mission's duration in the objective (0: energy only)."""
+        head = mission_parameters(mission, 1.0, V_ref, time_weight)
         zp = np.zeros(0) if zone_p is None else np.asarray(zone_p, float)
         if zp.size != self.zone_slice.stop - self.zone_slice.start:
             raise ValueError(f"zone parameters: {zp.size} values for {self.zone_slice.stop - self.zone_slice.start}")
         return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds] + [zp])
 
-    def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs):
+    def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs,
+               start: tuple | None = None):
+        """lbx, ubx of a solve. ``start``: in flight, the first sample's (v_N, v_E air m/s, h m MSL, V_z m/s) -
+        at the mission's origin (the state's position); ``h_o`` is then the state's height."""
         lim, fm = self.config.planner.limits, self.config.planner.full_mission
         lbx, ubx = np.full(self.nw, -np.inf), np.full(self.nw, np.inf)
         xi_d = mission.scale_position(mission.destination_lat, mission.destination_lon)
@@ -377,11 +397,16 @@ class MissionNlp:
                 box(4, h_o / H_REF_M, (h_o + h_vc) / H_REF_M)
                 box(5, 0.0, fm.max_climb_rate_mps / VZ_REF_MPS)
                 pin(last[4], (h_o + h_vc) / H_REF_M)
+            down = start is not None and k == 0 and h_o > h_cruise[1]   # in flight above the cruise: descend to it
             if fm.monotone_altitude and name == "transition_climb":
-                box(5, 0.0, fm.max_climb_rate_mps / VZ_REF_MPS)
+                box(5, *((-fm.max_descent_rate_mps / VZ_REF_MPS, 0.0) if down else (0.0, fm.max_climb_rate_mps / VZ_REF_MPS)))
             elif fm.monotone_altitude and name == "descent":
                 box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, 0.0)
-            if name == "transition_climb":
+            if name == "transition_climb" and start is not None and k == 0:
+                box(4, min(h_o, h_cruise[0]) / H_REF_M, max(h_o, band_hi) / H_REF_M)
+                pin(last[4], h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
+                pin(last[5], 0.0)
+            elif name == "transition_climb":
                 box(4, (h_o + h_vc) / H_REF_M, band_hi / H_REF_M)
                 pin(last[4], h_cruise[0] / H_REF_M, h_cruise[1] / H_REF_M)
                 pin(last[5], 0.0)
@@ -398,6 +423,10 @@ class MissionNlp:
                 box(5, -fm.max_descent_rate_mps / VZ_REF_MPS, 0.0)
                 pin(last[4], h_d / H_REF_M)
                 pin(last[5], 0.0)
+            if start is not None and k == 0:     # in flight: the first sample is the state
+                van, vae, h0, vz0 = start
+                for i, v in enumerate((0.0, 0.0, van / V_ref, vae / V_ref, h0 / H_REF_M, vz0 / VZ_REF_MPS)):
+                    pin(first[i], v)
             # durations
             zi = ph.offset + ph.tr.z_index
             if name in ("takeoff_hover", "landing_hover"):
@@ -409,14 +438,15 @@ class MissionNlp:
                 lbx[zi], ubx[zi] = fm.phase_min_s / t_refs[k], top / t_refs[k]
         return lbx, ubx
 
-    def guess(self, mission, h_o, h_d, h_cruise, V_ref, winds: list[WindField], path=None):
+    def guess(self, mission, h_o, h_d, h_cruise, V_ref, winds: list[WindField], path=None, start=None):
         """A time-consistent kinematic guess (not feasible; IPOPT repairs it), and each phase's t_ref.
 
         Over the pads the air velocity is minus the wind (the position held); the transitions blend it
         linearly into the cruise's air velocity (V_ref along the crabbed course) - a straight line in the
         air-velocity plane, never the 180 deg turn through zero airspeed a heading state would need.
         ``path``: (fractions -> (lat, lon) rad, length m) of a way around keep-out zones (the great circle:
-        None); the cruise's air velocity then follows the path's local course."""
+        None); the cruise's air velocity then follows the path's local course. ``start``: in flight, the
+        state as in :meth:`bounds` - the first phase leaves it, blending into the cruise's air velocity."""
         fm, lim = self.config.planner.full_mission, self.config.planner.limits
         h_vc = fm.vertical_climb_height_m
         # the transitions accelerate over ~0.9 of their longest duration: the optimum usually sits at that bound
@@ -426,7 +456,7 @@ class MissionNlp:
         route = mission.distance_m(h_cruise) if path is None else path[1]
         t_acc = V_ref / a
         d_acc = 0.5 * a * t_acc ** 2
-        wn, we = winds[CRUISE].wind_mps(mission.origin_lat, mission.origin_lon, mission.departure_time_s)
+        wn, we = winds[self.cruise].wind_mps(mission.origin_lat, mission.origin_lon, mission.departure_time_s)
         course = mission.initial_course_rad()
         w_along = float(wn) * math.cos(course) + float(we) * math.sin(course)
         vg = max(V_ref + w_along, 0.3 * V_ref)
@@ -437,6 +467,9 @@ class MissionNlp:
         pads = []
         for la, lo, wf in ((mission.origin_lat, mission.origin_lon, winds[0]),
                            (mission.destination_lat, mission.destination_lon, winds[-1])):
+            if start is not None and wf is winds[0]:      # in flight: the state's air velocity, not a pad's
+                pads.append(np.array(start[:2], float))
+                continue
             pn, pe = (float(np.ravel(c)[0]) for c in wf.wind_mps(la, lo, t_dep))
             pads.append(np.array([-pn, -pe]))
         crab = -math.asin(max(-0.9, min(0.9, (-float(wn) * math.sin(course) + float(we) * math.cos(course)) / V_ref)))
@@ -476,6 +509,8 @@ class MissionNlp:
             "landing_hover": (fm.hover_min_s, lambda s: 1 + 0 * s, lambda s: pad_d + 0 * s[:, None],
                               lambda s: h_d + 0 * s, 0.0),
         }
+        if start is not None:
+            plan.update(self._from_state(plan, start, h_o, h_cruise, route, d_acc, d_cruise, vg, v_along))
         w0 = np.zeros(self.nw)
         t_refs = []
         for ph in self.phases:
@@ -498,21 +533,48 @@ class MissionNlp:
             t_refs.append(dur)
         return w0, np.asarray(t_refs)
 
-    def g_bounds(self, V_ref: float) -> tuple[np.ndarray, np.ndarray]:
-        """(lbg, ubg) for a mission flown at V_ref: with speed=fixed the transitions accelerate to V_ref and
-        decelerate from it, never faster (their rows are (|v_h| / max_airspeed)^2)."""
-        ubg = self.ubg.copy()
-        ubg[self.speed_cap_rows] = (V_ref / self.config.planner.limits.max_airspeed_mps) ** 2
-        return self.lbg, ubg
+    def _from_state(self, plan, start, h0, h_cruise, route, d_acc, d_cruise, vg, v_along) -> dict:
+        """The guess's first phase from a state in flight (:meth:`guess`): the transition from the state's
+        height and air velocity to the cruise's, or the cruise from the state's air velocity."""
+        fm = self.config.planner.full_mission
+        v0 = np.array(start[:2], float)
+        if self.names[0] == "transition_climb":
+            T = min(max(abs(h_cruise - h0) / (0.8 * fm.max_climb_rate_mps), 30.0), fm.transition_max_s)
+            v1 = v_along([d_acc / route])[0]
+            d_tr = 0.5 * (np.hypot(*v0) + np.hypot(*v1)) * T
+            d_cr = max(route - d_tr - d_acc, 0.2 * route)
+            return {"transition_climb": (T, lambda s: d_tr * s / route, lambda s: v0 + (v1 - v0) * s[:, None],
+                                         lambda s: h0 + (h_cruise - h0) * s, (h_cruise - h0) / T),
+                    "cruise": (d_cr / vg, lambda s: (d_tr + d_cr * s) / route,
+                               lambda s: v_along((d_tr + d_cr * s) / route), lambda s: h_cruise + 0 * s, 0.0)}
+        d_cr = max(route - d_acc, 0.2 * route)
 
-    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None, V_ref=None) -> RawSolution:
+        def v_cruise(s):       # from the state's air velocity into the cruise's over the first tenth
+            blend = np.clip(np.asarray(s, float) / 0.1, 0.0, 1.0)[:, None]
+            return v0 + (v_along((d_cr * s) / route) - v0) * blend
+        return {"cruise": (d_cr / vg, lambda s: d_cr * s / route, v_cruise, lambda s: h0 + 0 * s, 0.0)}
+
+    def g_bounds(self, V_ref: float, arrival: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) for a mission flown at V_ref: with speed=fixed the transitions accelerate to V_ref and
+        decelerate from it, never faster (their rows are (|v_h| / max_airspeed)^2); ``arrival`` the window of
+        the mission's duration in units of the sum of the phases' t_ref (the arrival row)."""
+        lbg, ubg = self.lbg, self.ubg.copy()
+        ubg[self.speed_cap_rows] = (V_ref / self.config.planner.limits.max_airspeed_mps) ** 2
+        if arrival is not None:
+            if self.arrival_row is None:
+                raise ValueError("an arrival window needs a MissionNlp built with arrival_row=True")
+            lbg = lbg.copy()
+            lbg[self.arrival_row], ubg[self.arrival_row] = arrival
+        return lbg, ubg
+
+    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None, V_ref=None, arrival=None) -> RawSolution:
         """One solve (warm when both multipliers are given) with the row bounds of :meth:`g_bounds`."""
-        lbg, ubg = self.g_bounds(V_ref) if V_ref is not None else (self.lbg, self.ubg)
+        lbg, ubg = self.g_bounds(V_ref, arrival) if V_ref is not None else (self.lbg, self.ubg)
         return self.solver.solve(p, w0, lbx, ubx, lbg, ubg, lam_x0, lam_g0)
 
     def phase_outputs(self, w, p):
         """Per phase: dict of output arrays at its samples, and the phase's energy (J) by its quadrature."""
-        K = len(PHASES)
+        K = len(self.names)
         head, t_refs = p[:len(P)].copy(), p[len(P):len(P) + K]
         out, t0 = [], head[P["t0"]]
         for k, ph in enumerate(self.phases):
@@ -524,7 +586,7 @@ class MissionNlp:
             o = np.asarray(self.outputs[k](X.T, U.T, z, pk, ph.scheme.sample_s()[None, :]))
             d = {name: o[i] for i, name in enumerate(OUTPUT_NAMES)}
             d.update(_heading_and_trim(d))
-            f = float(self.energy[k](lw, pk))
+            f = float(self.energy[k](lw, pk)) - head[P["w_time"]] * z    # the quadrature of the power alone
             d["energy_J"] = f * P_REF_W * t_refs[k]
             d["duration_s"] = t_refs[k] * z
             d["t0"], d["pk"] = t0, pk

@@ -58,8 +58,9 @@ P_REF_W = 1.0e5          # power scale (the cruise needs ~1.6e5 W)
 
 # parameter vector layout (before the wind's own parameters): origin and destination (rad), the route's
 # central angle L (rad), departure epoch t0 (s), the time and airspeed scales, the unit normal of the
-# route's great-circle plane
-P_FIELDS = ("lat_o", "lon_o", "lat_d", "lon_d", "L", "t0", "t_ref", "V_ref", "n_x", "n_y", "n_z")
+# route's great-circle plane, and the weight of the flight time in the objective (0: energy only; large: the
+# fastest flight - the earliest arrival an arrival window can ask for)
+P_FIELDS = ("lat_o", "lon_o", "lat_d", "lon_d", "L", "t0", "t_ref", "V_ref", "n_x", "n_y", "n_z", "w_time")
 P = {name: i for i, name in enumerate(P_FIELDS)}
 NP_MISSION = len(P_FIELDS)
 
@@ -73,6 +74,7 @@ class OcpSpec:
     wind_key: tuple              # WindField.structure_key()
     wind_rate_terms: bool
     zone_slots: tuple = (0, 0)   # keep-out zone slots (circles, convex polygon pieces), see evtol_wind_planner.airspace
+    in_flight: bool = False      # from a state in flight: the mesh refined at the start
 
 
 def great_circle_rows(lat, lon, vn, ve, p, V_ref, min_along_track_speed_mps):
@@ -149,7 +151,7 @@ class CruiseOcp:
         if self.nx == 4:
             dx.append(tf * q["accel"] / V_ref)
         dx = ca.vertcat(*dx)
-        dJ = tf * power_W / (P_REF_W * t_ref)
+        dJ = tf * power_W / (P_REF_W * t_ref) + p[P["w_time"]] * z   # energy (+ w_time t_f / t_ref)
         g = [power_W / ac.max_power_W, trim.roll_rad / q["lim"].max_bank_rad]
         if self.spec.mode == "great_circle":
             g += list(great_circle_rows(lat, lon, vn, ve, p, V_ref, q["lim"].min_along_track_speed_mps))
@@ -209,18 +211,19 @@ class CruiseOcp:
         return lo, hi
 
     # ------------------------------------------------------------------------------------------------
-    def parameters(self, mission, wind: WindField, t_ref_s: float, V_ref_mps: float) -> np.ndarray:
-        return np.concatenate([mission_parameters(mission, t_ref_s, V_ref_mps), wind.parameter_vector()])
+    def parameters(self, mission, wind: WindField, t_ref_s: float, V_ref_mps: float,
+                   time_weight: float = 0.0) -> np.ndarray:
+        return np.concatenate([mission_parameters(mission, t_ref_s, V_ref_mps, time_weight), wind.parameter_vector()])
 
 
-def mission_parameters(mission, t_ref_s: float, V_ref_mps: float) -> np.ndarray:
+def mission_parameters(mission, t_ref_s: float, V_ref_mps: float, time_weight: float = 0.0) -> np.ndarray:
     """The head of every OCP's parameter vector (:data:`P_FIELDS`): end points, central angle, departure,
-    the time and airspeed scales, the route's great-circle normal."""
+    the time and airspeed scales, the route's great-circle normal, the time weight of the objective."""
     L = mission.central_angle_rad()
     n = geodesy.great_circle_normal(mission.origin_lat, mission.origin_lon, mission.destination_lat,
                                     mission.destination_lon)
     head = [mission.origin_lat, mission.origin_lon, mission.destination_lat, mission.destination_lon, L,
-            mission.departure_time_s, t_ref_s, V_ref_mps, *n]
+            mission.departure_time_s, t_ref_s, V_ref_mps, *n, time_weight]
     return np.asarray(head, float)
 
 

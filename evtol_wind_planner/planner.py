@@ -13,11 +13,12 @@ Not thread-safe by design: one Planner (one CasADi solver thread) per process.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 from . import battery as battery_mod
 from .airspace import Airspace
-from .checks import forecast_span, request_failure
+from .checks import forecast_span, request_failure, route_wind_max, start_failure
 from .config import BatteryConfig, Config, load_config
 from .mission import PROFILES, Mission
 from .profiles import Profile, Request
@@ -26,6 +27,7 @@ from .profiles.full import FullMissionProfile
 from .profiles.routing import Router
 from .profiles.windowing import WindowPolicy
 from .result import PlanResult
+from .times import iso_utc
 from .wind import WindField
 
 __all__ = ["Planner"]
@@ -65,18 +67,108 @@ class Planner:
                                       f"{list(PROFILES)}", mode, speed, wind.describe(), mission.request_id)
         h = self.config.aircraft.cruise_altitude_m
         field = wind.at_altitude(h)
+        asked = speed
+        if mission.arrival_window_s is not None and speed == "fixed" and mode != "baseline":
+            speed = "free"            # a required time of arrival is met with the airspeed free within its limits
         request = Request(mission, wind, mode, speed, warm_start, max_wall_time_s, altitude, started)
-        failure = request_failure(mission, field, mode, speed, self.config) or prof.check(request)
+        failure = (request_failure(mission, field, mode, speed, self.config)
+                   or start_failure(mission, wind, prof.name, self.config) or prof.check(request))
         if failure is not None:
             return failure
-        if airspace is not None and len(airspace) > 0:
-            result = self.router.plan(prof, request, airspace)
-        else:
-            result = prof.plan(request)
-            if airspace is not None:   # an empty set (the node's default): nothing was considered
-                result = dataclasses.replace(result, details={**result.details, "zones_considered": 0})
+        result = self._plan(prof, request, airspace)
         result = forecast_span(result, field, self.config)
-        return self._battery(_levels_note(result, wind, h), prof, battery)
+        result = self._battery(_levels_note(result, wind, h), prof, _with_state(battery, mission, self.config))
+        if asked != speed:
+            result = result.with_warning("speed: fixed became free - a required time of arrival is met with the "
+                                         "airspeed free within the limits")
+        return self._arrival(result, prof, request, airspace, _with_state(battery, mission, self.config))
+
+    def _plan(self, prof: Profile, request: Request, airspace: Airspace | None) -> PlanResult:
+        """The profile's plan, around the zones when there are any."""
+        if airspace is not None and len(airspace) > 0:
+            return self.router.plan(prof, request, airspace)
+        result = prof.plan(request)
+        if airspace is not None:   # an empty set (the node's default): nothing was considered
+            result = dataclasses.replace(result, details={**result.details, "zones_considered": 0})
+        return result
+
+    # -- in flight: the start state, the required time of arrival -------------------------------------------
+    def _arrival(self, result: PlanResult, prof: Profile, request: Request, airspace, battery) -> PlanResult:
+        """The arrival time and the start state in the details; a plan that found no way into its arrival
+        window becomes RTA_INFEASIBLE naming the feasible window (computed only then: it costs solves)."""
+        m = request.mission
+        extra = {"arrival_time_s": float(result.trajectory.t_s[-1]) if result.trajectory is not None else None,
+                 "start_state": m.start.as_dict() if m.start is not None else None}
+        if m.arrival_window_s is None:
+            return dataclasses.replace(result, details={**result.details, **extra})
+        extra["arrival_window_s"] = list(m.arrival_window_s)
+        if result.ok or result.status not in ("INFEASIBLE", "MAX_ITERATIONS", "SOLVER_ERROR", "RESIM_MISS"):
+            return dataclasses.replace(result, details={**result.details, **extra})
+        window = self._feasible_arrival(prof, request, airspace, battery)
+        extra.update(window)
+        earliest, latest = window["earliest_arrival_s"], window["latest_arrival_s"]
+        lo, hi = m.arrival_window_s
+        if math.isfinite(earliest) and (hi < earliest or not math.isfinite(latest) or lo > latest):
+            bound = "none: the battery and its reserve fly no arrival" if not math.isfinite(latest) else \
+                f"{iso_utc(earliest)} .. {iso_utc(latest)}"
+            return PlanResult.failure(
+                "RTA_INFEASIBLE", f"no plan arrives within [{iso_utc(lo)}, {iso_utc(hi)}]: the feasible window is "
+                f"{bound} (the latest bound by {window['latest_bound']})", result.mode, result.speed,
+                result.wind_source, result.request_id, **{**result.details, **extra})
+        return dataclasses.replace(result, details={**result.details, **extra})
+
+    def feasible_arrival(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", profile: str = "cruise",
+                         airspace: Airspace | None = None, altitude: str | None = None,
+                         battery: BatteryConfig | None = None, max_wall_time_s: float | None = None) -> dict:
+        """The arrival window a mission can be flown in: ``earliest_arrival_s`` - the fastest plan within
+        ``limits.max_airspeed_mps`` and P_max (the mission's problem with its flight time weighted in the
+        objective, ``arrival.time_weight``) -, ``latest_arrival_s`` - the slowest the limits allow: flown at
+        ``limits.min_airspeed_mps`` (into a stronger wind the airspeed that still makes
+        ``arrival.min_ground_speed_mps``), or earlier where the battery and its reserve run out (the battery
+        given; the profile's default; a start state's charge) -, ``latest_bound`` (``min_airspeed`` |
+        ``battery``) and ``optimal_arrival_s`` (the energy-optimal free plan's). UNIX s; NaN where a bound
+        cannot be planned."""
+        prof = self.profiles[profile]
+        request = Request(dataclasses.replace(mission, arrival_window_s=None), wind, mode, "free", None,
+                          max_wall_time_s, altitude, time.perf_counter())
+        return self._feasible_arrival(prof, request, airspace, _with_state(battery, mission, self.config))
+
+    def _feasible_arrival(self, prof: Profile, request: Request, airspace, battery: BatteryConfig | None) -> dict:
+        cfg = self.config.planner.arrival
+        m = dataclasses.replace(request.mission, arrival_window_s=None)
+        free = dataclasses.replace(request, mission=m, speed="free", warm_start=None)
+        t0 = m.departure_time_s
+        arrival = lambda r: t0 + r.summary.duration_s if r.ok else float("nan")  # noqa: E731
+        earliest = arrival(self._plan(prof, dataclasses.replace(free, time_weight=cfg.time_weight), airspace))
+        field = request.field.at_altitude(self.config.aircraft.cruise_altitude_m)
+        slowest = max(self.config.planner.limits.min_airspeed_mps, route_wind_max(m, field)[0] + cfg.min_ground_speed_mps)
+        slow = self._plan(prof, dataclasses.replace(free, mission=dataclasses.replace(m, airspeed_mps=slowest),
+                                                    speed="fixed"), airspace)
+        out = {"earliest_arrival_s": earliest, "latest_arrival_s": arrival(slow), "latest_bound": "min_airspeed",
+               "optimal_arrival_s": float("nan")}
+        if battery is None and not prof.battery_by_default:
+            return out
+        usable_J = _usable_energy_J(self.config, battery, self.config.aircraft.cruise_altitude_m)
+        best = self._plan(prof, free, airspace)
+        out["optimal_arrival_s"] = arrival(best)
+        if not best.ok or best.summary.energy_MJ * 1e6 > usable_J:     # no arrival time is within the battery
+            out.update(latest_arrival_s=float("nan"), latest_bound="battery")
+            return out
+        if slow.ok and slow.summary.energy_MJ * 1e6 <= usable_J:
+            return out
+        # the energy grows as the arrival moves later than the optimum: bisect for where it meets the battery
+        lo, hi, prev = out["optimal_arrival_s"], out["latest_arrival_s"], best
+        if not math.isfinite(hi):
+            hi = t0 + 3.0 * best.summary.duration_s
+        for _ in range(cfg.battery_bisections):
+            mid = 0.5 * (lo + hi)
+            r = self._plan(prof, dataclasses.replace(free, mission=m.with_arrival(mid), warm_start=prev), airspace)
+            if r.ok and r.summary.energy_MJ * 1e6 <= usable_J:
+                lo, prev = mid, r
+            else:
+                hi = mid
+        out.update(latest_arrival_s=lo, latest_bound="battery")
+        return out
 
     def _battery(self, result: PlanResult, prof: Profile, battery: BatteryConfig | None) -> PlanResult:
         """The battery's verdict (the profile's default battery when none is given); a full mission's
@@ -91,6 +183,23 @@ class Planner:
             return result
         a = result.details.get("battery") or battery_mod.assess(energy, self.config, battery, h)
         return dataclasses.replace(result, details={**result.details, "mission_summary": {**ms, **a.as_dict()}})
+
+
+def _usable_energy_J(config: Config, battery: BatteryConfig | None, altitude_m: float) -> float:
+    """The energy a plan may use (J): the usable energy at departure less the reserve."""
+    a = battery_mod.assess(0.0, config, battery, altitude_m)
+    return (a.available_kWh - a.reserve_kWh) * battery_mod.J_PER_KWH
+
+
+def _with_state(battery: BatteryConfig | None, mission: Mission, config: Config) -> BatteryConfig | None:
+    """The battery a plan in flight starts with: its state's charge (``soc``, or the configured initial
+    charge less ``energy_used_J``); unchanged without a state or without a charge in it."""
+    s = mission.start
+    if s is None or (s.soc is None and s.energy_used_J is None):
+        return battery
+    b = battery or config.planner.battery
+    soc = s.soc if s.soc is not None else b.initial_soc - s.energy_used_J / battery_mod.J_PER_KWH / b.usable_capacity_kWh
+    return dataclasses.replace(b, initial_soc=float(soc))
 
 
 def _levels_note(result: PlanResult, wind: WindField, h_default_m: float) -> PlanResult:

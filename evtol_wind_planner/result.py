@@ -28,6 +28,8 @@ STATUS_CODES = {
                      "departs or arrives outside a multi-epoch forecast's time span",
     "AIRSPACE_VIOLATION": "the plan's path (cruise: its dense re-simulation; full: its samples in 3-D) enters an "
                           "active keep-out zone (zone and depth named); plan rejected",
+    "RTA_INFEASIBLE": "no plan arrives within the required time of arrival: the report names the feasible window "
+                      "(earliest_arrival_s, latest_arrival_s)",
     "AIRSPACE_CONFLICT": "the great circle (baseline, great_circle modes) crosses an active keep-out zone, or an end "
                          "point lies in one, or no way around exists; no plan",
     # set by the ROS shell (evtol_wind_planner.nodes), never by the core

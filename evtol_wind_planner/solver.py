@@ -116,7 +116,8 @@ class CollocationSolver:
         self.config = config
         self.ocp = CruiseOcp(spec, wind_template, config)
         self.scheme = make_scheme(tc.scheme, tc.segments, tc.radau_degree,
-                                  tc.end_clustering if spec.speed == "free" else 0.0)
+                                  tc.end_clustering if spec.speed == "free" else 0.0,
+                                  (tc.start_intervals, tc.start_fraction) if spec.in_flight else None)
         t_build = time.perf_counter()
         self.tr: Transcribed = self.scheme.transcribe(self.ocp)
         nlp = {"x": self.tr.w, "p": self.tr.p, "f": self.tr.f, "g": self.tr.g}
@@ -162,8 +163,10 @@ class CollocationSolver:
         """States (n_samples, nx), controls (n_samples, nu) at the samples, and z."""
         return w[self.tr.x_index], self.tr.u_samples @ w[self.tr.u_index], float(w[self.tr.z_index])
 
-    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None) -> RawSolution:
-        return self.nlp.solve(p, w0, lbx, ubx, self.tr.lbg, self.tr.ubg, lam_x0, lam_g0)
+    def solve(self, p, w0, lbx, ubx, lam_x0=None, lam_g0=None, lbg=None, ubg=None) -> RawSolution:
+        """One solve; ``lbg``/``ubg`` replace the transcription's row bounds (None: its own)."""
+        return self.nlp.solve(p, w0, lbx, ubx, self.tr.lbg if lbg is None else lbg,
+                              self.tr.ubg if ubg is None else ubg, lam_x0, lam_g0)
 
 
 class SolverCache:

@@ -54,9 +54,9 @@ class HermiteSimpson:
 
     name = "hermite_simpson"
 
-    def __init__(self, segments: int, clustering: float = 0.0):
-        self.N = int(segments)
-        self.edges = mesh_edges(self.N, clustering)
+    def __init__(self, segments: int, clustering: float = 0.0, start: tuple[int, float] | None = None):
+        self.edges = mesh_edges(int(segments), clustering, *(start or (0, 0.0)))
+        self.N = self.edges.size - 1
 
     def sample_s(self) -> np.ndarray:
         e = self.edges
@@ -134,9 +134,10 @@ class HermiteSimpson:
 class RadauCollocation:
     name = "radau"
 
-    def __init__(self, segments: int, degree: int = 3, clustering: float = 0.0):
-        self.N, self.d = int(segments), int(degree)
-        self.edges = mesh_edges(self.N, clustering)
+    def __init__(self, segments: int, degree: int = 3, clustering: float = 0.0, start: tuple[int, float] | None = None):
+        self.d = int(degree)
+        self.edges = mesh_edges(int(segments), clustering, *(start or (0, 0.0)))
+        self.N = self.edges.size - 1
         tau = np.asarray(ca.collocation_points(self.d, "radau"))
         self.tau = np.concatenate([[0.0], tau])
         d = self.d
@@ -227,20 +228,28 @@ def _lagrange(nodes, j) -> np.poly1d:
     return poly
 
 
-def mesh_edges(segments: int, clustering: float) -> np.ndarray:
+def mesh_edges(segments: int, clustering: float, start_intervals: int = 0, start_fraction: float = 0.0) -> np.ndarray:
     """Interval edges on [0, 1]: uniform for ``clustering`` 0, cosine-clustered toward both ends for 1.
 
     Blends s_i = i/N with the Chebyshev-Gauss-Lobatto points (1 - cos(pi i/N))/2. Clustering resolves the
     short speed transients at both ends of a ``speed=free`` plan (the airspeed is pinned there) without
-    refining the long cruise in between.
+    refining the long cruise in between. ``start_intervals`` > 0 puts that many more, uniform intervals on
+    the first ``start_fraction`` of the flight (a plan from a state in flight: the turn from its heading is
+    over in seconds) and the ``segments`` on the rest.
     """
     u = np.linspace(0.0, 1.0, segments + 1)
-    return (1 - clustering) * u + clustering * 0.5 * (1 - np.cos(np.pi * u))
+    e = (1 - clustering) * u + clustering * 0.5 * (1 - np.cos(np.pi * u))
+    if start_intervals <= 0:
+        return e
+    head = np.linspace(0.0, start_fraction, int(start_intervals) + 1)
+    return np.concatenate([head, start_fraction + (1.0 - start_fraction) * e[1:]])
 
 
-def make_scheme(name: str, segments: int, radau_degree: int = 3, clustering: float = 0.0):
+def make_scheme(name: str, segments: int, radau_degree: int = 3, clustering: float = 0.0,
+                start: tuple[int, float] | None = None):
+    """A scheme by name; ``start`` (intervals, fraction): the refinement of :func:`mesh_edges` at the start."""
     if name == "hermite_simpson":
-        return HermiteSimpson(segments, clustering)
+        return HermiteSimpson(segments, clustering, start)
     if name == "radau":
-        return RadauCollocation(segments, radau_degree, clustering)
+        return RadauCollocation(segments, radau_degree, clustering, start)
     raise ValueError(f"transcription scheme {name!r} unknown (hermite_simpson, radau)")

@@ -22,7 +22,7 @@ LAYERS = [
     ("solvers", {"solver", "mission_ocp", "simulate"}),
     ("profile interface", {"profiles", "profiles.windowing"}),
     ("profiles", {"profiles.routing", "profiles.cruise", "profiles.full"}),
-    ("planner", {"planner"}),
+    ("planner", {"planner", "arrival"}),
     ("inputs and data", {"weather", "inputs", "service"}),
     ("studies and CLI", {"studies", "cli"}),
     ("adapters", {"msg_adapters"}),

@@ -21,17 +21,19 @@ zone-free plan (solve, window fit, assembly); ``airspace_track(result, frame)`` 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from ..mission import Mission
-from ..result import PlanResult
+from ..result import PlanResult, Trajectory
 from ..solver import RawSolution
 from ..wind import WindField
 
-__all__ = ["Request", "Route", "Attempt", "Plan", "Profile", "usable_warm_start", "solve_started"]
+__all__ = ["Request", "Route", "Attempt", "Plan", "Profile", "usable_warm_start", "solve_started", "remaining_flight",
+           "inside"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,7 @@ class Request:
     max_wall_time_s: float | None = None
     altitude: str = "fixed"          # fixed | optimal (profile: full)
     started_s: float = 0.0           # time.perf_counter() when the plan began (plan_time_ms)
+    time_weight: float = 0.0         # of the flight time in the objective (0: energy only; large: the fastest)
 
 
 @dataclass(frozen=True)
@@ -166,3 +169,41 @@ def usable_warm_start(warm_start: PlanResult | None, structure: tuple) -> RawSol
     if warm_start is None or not warm_start.ok or warm_start.details.get("structure") != structure:
         return None
     return warm_start.details.get("raw")
+
+
+ARRIVAL_MARGIN_S = 1e-3   # an arrival window is met this far inside its edges (IPOPT meets a bound to ~1e-8)
+
+
+def inside(window_s: tuple[float, float]) -> tuple[float, float]:
+    """An arrival window (UNIX s) as the NLP bounds it: :data:`ARRIVAL_MARGIN_S` inside each edge (an empty
+    window stays the point it is), so that the plan lands in it, not on it within the solver's tolerance."""
+    lo, hi = window_s
+    margin = min(ARRIVAL_MARGIN_S, 0.5 * (hi - lo))
+    return lo + margin, hi - margin
+
+
+def remaining_flight(plan: PlanResult | None, state) -> PlanResult | None:
+    """The receding-horizon shift: an OK cruise plan's flight from ``state``'s time (a
+    :class:`~evtol_wind_planner.mission.StartState`) to its end, its positions moved so that the first is the
+    state's (the offset fading out linearly to the destination) - the guess of a re-plan in flight. None when
+    there is no such plan, or the state's time lies outside it (within 1 s of its end included)."""
+    if plan is None or not plan.ok or plan.trajectory is None or "mission_summary" in plan.details:
+        return None
+    tr = plan.trajectory
+    t = tr.t_s
+    if not (t[0] <= state.time_s < t[-1] - 1.0):
+        return None
+    keep = t > state.time_s
+    tq = np.concatenate([[state.time_s], t[keep]])
+    frac = (tq - tq[0]) / (tq[-1] - tq[0])
+
+    def at(x):
+        return np.interp(tq, t, x)
+    lat, lon = at(tr.lat_rad), at(tr.lon_rad)
+    lat = lat + (state.lat_rad - lat[0]) * (1.0 - frac)
+    lon = lon + (state.lon_rad - lon[0]) * (1.0 - frac)
+    fields = {f.name: getattr(tr, f.name) for f in dataclasses.fields(tr)}
+    moved = {k: (at(v) if isinstance(v, np.ndarray) and v.shape == t.shape else v) for k, v in fields.items()}
+    moved.update(t_s=tq, lat_rad=lat, lon_rad=lon, heading_rad=at(np.unwrap(tr.heading_rad)))
+    summary = dataclasses.replace(plan.summary, duration_s=float(tq[-1] - tq[0]))
+    return dataclasses.replace(plan, trajectory=Trajectory(**moved), summary=summary)

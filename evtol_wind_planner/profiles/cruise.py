@@ -13,6 +13,7 @@ better of the two is returned (status ``OK_RETRIED``). ``baseline`` mode is the 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -26,7 +27,7 @@ from ..simulate import Resimulator, resim_verdict
 from ..solver import RawSolution, SolverCache
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
-from . import Attempt, Plan, Profile, Request, Route, solve_started, usable_warm_start
+from . import Attempt, Plan, Profile, Request, Route, inside, remaining_flight, solve_started, usable_warm_start
 from .windowing import WindowPolicy
 
 __all__ = ["CruiseProfile"]
@@ -120,12 +121,20 @@ class _CruisePlan(Plan):
         m = request.mission
         self.field = profile.field(request)
         self.V_ref = m.airspeed_mps or config.aircraft.cruise_airspeed_mps
+        # in flight (mission.start): the first sample is the state - its heading, and its airspeed (speed=free:
+        # pinned; speed=fixed: the airspeed held); the departure is the state's time (Mission.from_state)
+        self.start_heading = self.start_airspeed = None
+        if m.start is not None:
+            vn, ve = m.start.air_velocity_mps(self.field)
+            self.start_heading, self.start_airspeed = math.atan2(ve, vn), math.hypot(vn, ve)
+            if request.speed == "fixed":
+                self.V_ref = self.start_airspeed
         # the guard's yardstick: the great circle at the held airspeed is feasible for every mode and policy
         self.yardstick = fly_great_circle(m, self.field, config, "fixed")
         self.template = profile.windows.nlp_wind(self.field, m, self.yardstick)   # what the NLP sees
         slots = route.slots if route is not None else (0, 0)
         self.spec = OcpSpec(request.mode, request.speed, self.template.structure_key(),
-                            config.planner.model.include_wind_rate_terms, zone_slots=slots)
+                            config.planner.model.include_wind_rate_terms, zone_slots=slots, in_flight=m.start is not None)
         self.solver = profile.solvers.get(self.spec, self.template, request.max_wall_time_s)
         self.warm = None if route is not None else usable_warm_start(request.warm_start,
                                                                      profile.solvers.structure(self.spec))
@@ -133,12 +142,24 @@ class _CruisePlan(Plan):
         self.retried = False
 
     def guess(self) -> PlanResult:
-        """The great circle at the plan's own speed policy: the cold start (computed once, when needed)."""
+        """The cold start's flight (computed once, when needed): the request's previous plan from the state's
+        time on, when it is in flight and the previous plan covers that time (the receding-horizon shift);
+        else the great circle at the plan's own speed policy."""
         if self._guess_base is None:
-            self._guess_base = self.yardstick if self.request.speed == "fixed" else fly_great_circle(
-                self.request.mission, self.field, self.config, self.request.speed,
-                samples=self.solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05)
+            m = self.request.mission
+            shifted = remaining_flight(self.request.warm_start, m.start) if m.start is not None else None
+            self._guess_base = shifted or (self.yardstick if self.request.speed == "fixed" else fly_great_circle(
+                m, self.field, self.config, self.request.speed,
+                samples=self.solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05))
         return self._guess_base
+
+    def time_scale_s(self, base_duration_s: float) -> float:
+        """t_ref of a cold start: the guess's duration, moved into the arrival window if there is one."""
+        window = self.request.mission.arrival_window_s
+        if window is None:
+            return base_duration_s
+        t0 = self.request.mission.departure_time_s
+        return float(np.clip(base_duration_s, window[0] - t0, window[1] - t0))
 
     def nlp_wind(self, window: tuple[float, float] | None) -> WindField:
         if window is None:
@@ -155,23 +176,23 @@ class _CruisePlan(Plan):
         tail = np.zeros(0) if zone_p is None else np.asarray(zone_p, float)
 
         def run(w0, t_ref, V_ref, lam=()):
-            p = np.concatenate([solver.ocp.parameters(m, wind, t_ref, V_ref), tail])
-            return solver.solve(p, w0, *self._bounds(wind, p), *lam)
+            p = np.concatenate([solver.ocp.parameters(m, wind, t_ref, V_ref, self.request.time_weight), tail])
+            return solver.solve(p, w0, *self._bounds(wind, p), *lam, *self._row_bounds())
 
         def cold():      # the cold start: along the way around its wind-triangle flight, else the great circle
             if self.route is not None:
-                return run(self._guess_along(), self.route.flight["duration_s"], self.V_ref)
+                return run(self._guess_along(), self.time_scale_s(self.route.flight["duration_s"]), self.V_ref)
             base = self.guess()
-            return run(self._guess(base), base.summary.duration_s, self.V_ref)
+            return run(self._guess(base), self.time_scale_s(base.summary.duration_s), self.V_ref)
 
         if guess is not None:          # cold from the caller's decision vector, on the cold start's time scale
             T = self.route.flight["duration_s"] if self.route is not None else self.guess().summary.duration_s
-            raw, start = run(np.asarray(guess, float), T, self.V_ref), "cold (given guess)"
+            raw, start = run(np.asarray(guess, float), self.time_scale_s(T), self.V_ref), "cold (given guess)"
         elif warm is not None:         # a solution of this NLP: t_ref and the airspeed scale stay its own
             w = warm.raw
             raw, start = solve_started(lambda: run(w.w, float(w.p[P["t_ref"]]), float(w.p[P["V_ref"]]),
                                                    (w.lam_x, w.lam_g)), cold, "warm")
-        elif self.warm is not None:    # the request's warm start (same NLP structure)
+        elif self.warm is not None and m.start is None:    # the request's warm start (same NLP, same frame)
             w = self.warm
             raw, start = solve_started(lambda: run(w.w, float(w.p[P["t_ref"]]), self.V_ref, (w.lam_x, w.lam_g)),
                                        cold, "warm_start")
@@ -191,7 +212,11 @@ class _CruisePlan(Plan):
     def guarded(self, attempt: Attempt) -> Attempt:
         """The local-optimum guard (module docstring) on the first solve of a wind_optimal plan."""
         raw, ys = attempt.raw, self.yardstick
-        if not (self.request.mode == "wind_optimal" and raw.status == "OK" and ys.ok
+        m = self.request.mission
+        # the great circle is the yardstick of a free start and a free arrival: from a state's heading or to an
+        # arrival window it is no feasible plan of the same problem
+        if not (self.request.mode == "wind_optimal" and raw.status == "OK" and ys.ok and m.start is None
+                and m.arrival_window_s is None and self.request.time_weight == 0.0
                 and _energy_J(raw) > ys.summary.energy_MJ * 1e6 * (1 + self.config.planner.checks.local_optimum_tolerance)
                 and self.guess().trajectory is not None):
             return attempt
@@ -212,10 +237,60 @@ class _CruisePlan(Plan):
         return attempt
 
     def _bounds(self, wind: WindField, p):
-        return _bounds(self.solver, self.request.mission, wind, p)
+        """lbx, ubx: the solver's end conditions, the grid's extent, the start state, the arrival window."""
+        solver, m = self.solver, self.request.mission
+        lbx, ubx = _bounds(solver, m, wind, p)
+        first = solver.tr.first_x
+        if self.start_heading is not None:
+            lbx[first[2]] = ubx[first[2]] = self.start_heading
+            if solver.ocp.nx == 4:
+                lbx[first[3]] = ubx[first[3]] = self.start_airspeed / float(p[P["V_ref"]])
+        if m.arrival_window_s is not None:     # t0 + t_ref z within [earliest, latest]
+            t_ref, t0 = float(p[P["t_ref"]]), m.departure_time_s
+            lo, hi = inside(m.arrival_window_s)
+            zi = solver.tr.z_index
+            lbx[zi] = max(lbx[zi], (lo - t0) / t_ref)
+            ubx[zi] = min(ubx[zi], (hi - t0) / t_ref)
+        return lbx, ubx
+
+    def _row_bounds(self) -> tuple:
+        """(lbg, ubg) to replace the transcription's, or () for its own: from a start state's heading the great
+        circle's rows (eq. 23) are released at the first sample, where the aircraft may still be turning onto
+        it."""
+        if self.start_heading is None or self.request.mode != "great_circle":
+            return ()
+        solver = self.solver
+        lbg, ubg = solver.tr.lbg.copy(), solver.tr.ubg.copy()
+        for r in (2, 3):                         # the path rows of eq. 23 (ocp.CruiseOcp: after P/P_max, bank)
+            rows, samples = solver.scheme.path_rows(solver.ocp.nx, solver.ocp.ng, r)
+            first = rows[samples == samples.min()]
+            lbg[first], ubg[first] = -np.inf, np.inf
+        return lbg, ubg
 
     def _guess(self, base: PlanResult) -> np.ndarray:
-        return _guess(self.solver, self.request.mission, base, self.V_ref, self.config)
+        w0 = _guess(self.solver, self.request.mission, base, self.V_ref, self.config)
+        return w0 if self.start_heading is None else self._from_state(w0)
+
+    def _from_state(self, w0: np.ndarray) -> np.ndarray:
+        """A guess that leaves the start state: its heading (the guess's branch of it, within pi) and airspeed
+        turned and accelerated into the guess's at the limits' rates."""
+        solver, lim = self.solver, self.config.planner.limits
+        X, U, z = solver.unpack(w0)
+        X, U = X.copy(), U.copy()
+        T = self.time_scale_s(self.guess().summary.duration_s)
+        t = solver.sample_s * T
+        dpsi = float(geodesy.wrap_pi(self.start_heading - X[0, 2]))
+        tau = max(abs(dpsi) / lim.max_turn_rate_radps, 1.0)
+        X[:, 2] = X[:, 2] + dpsi * np.exp(-t / tau)
+        X[:, 2] += self.start_heading - X[0, 2]     # exactly the state's heading (the pinned value)
+        U[:, 0] = np.gradient(X[:, 2], t) / OMEGA_REF_RADPS
+        if solver.ocp.nx == 4:
+            V = X[:, 3] * self.V_ref
+            dV = self.start_airspeed - V[0]
+            V = V + dV * np.exp(-t / max(abs(dV) / lim.max_acceleration_mps2, 1.0))
+            X[:, 3] = V / self.V_ref
+            U[:, 1] = np.gradient(V, t) / ACCEL_REF_MPS2
+        return solver.pack(X, U, z)
 
     def _guess_along(self) -> np.ndarray:
         """Initial guess on the route's flown candidate: its positions and headings at the samples' times,
@@ -249,7 +324,7 @@ class _CruisePlan(Plan):
                           wind_north_mps=o["wn"], wind_east_mps=o["we"], thrust_N=o["thrust"], pitch_rad=o["pitch"],
                           roll_rad=o["roll"], power_induced_W=o["p_induced"], power_parasite_W=o["p_parasite"],
                           power_profile_W=o["p_profile"])
-        energy = _energy_J(raw)
+        energy = _energy_J(raw, z)
         duration = float(o["t"][-1] - o["t"][0])
         h = self.config.aircraft.cruise_altitude_m
         route = m.distance_m(h)
@@ -290,8 +365,10 @@ class _CruisePlan(Plan):
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h), details=details)
 
 
-def _energy_J(raw: RawSolution) -> float:
-    return raw.objective * P_REF_W * raw.p[P["t_ref"]]
+def _energy_J(raw: RawSolution, z: float = 0.0) -> float:
+    """The plan's energy (J) from its objective: the quadrature of the power, the time weight's term
+    (``w_time`` z, z the solution's t_f / t_ref) taken out."""
+    return (raw.objective - raw.p[P["w_time"]] * z) * P_REF_W * raw.p[P["t_ref"]]
 
 
 def _bounds(solver, mission, wind: WindField, p):

@@ -31,13 +31,14 @@ from .. import geodesy
 from ..baseline import fly_great_circle
 from ..config import Config
 from ..height_blend import HeightBlend, blend_heights
-from ..mission_ocp import CRUISE, FULL_MISSION_SCHEMES, PHASES, RADAU_NOTE, MissionNlp
+from ..mission_ocp import FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp
+from ..result import PHASES
 from ..ocp import P, P_REF_W
 from ..result import PlanResult, Summary, Trajectory, track_length_m
 from ..simulate import MissionResimulator, resim_verdict
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
-from . import Attempt, Plan, Profile, Request, Route, solve_started, usable_warm_start
+from . import Attempt, Plan, Profile, Request, Route, inside, solve_started, usable_warm_start
 from .windowing import WindowPolicy
 
 __all__ = ["FullMissionProfile"]
@@ -95,6 +96,24 @@ class FullMissionProfile(Profile):
         """The field at the configured cruise altitude: the checks, the NLP's structure and the report's."""
         return request.field.at_altitude(self.config.aircraft.cruise_altitude_m)
 
+    def phases_from(self, request: Request, band: tuple[float, float]) -> tuple[tuple, tuple | None]:
+        """(the phases flown, the start as (v_N, v_E air m/s, h m MSL, V_z m/s) or None): the whole mission
+        from the ground - no state, or a state at rest (ground speed < 1 m/s) within 1 m of the origin pad -;
+        in flight the rest of it from the cruise (a state within ``full_mission.altitude_tolerance_m`` of the
+        cruise band) or from the transition to the cruise altitude."""
+        s = request.mission.start
+        if s is None:
+            return PHASES, None
+        van, vae = s.air_velocity_mps(request.field.at_altitude(s.altitude_m))
+        wn, we = (float(v) for v in request.field.at_altitude(s.altitude_m).wind_mps(s.lat_rad, s.lon_rad, s.time_s))
+        h_pad = _elevations(request.mission)[0]
+        if abs(s.altitude_m - h_pad) <= 1.0 and float(np.hypot(van + wn, vae + we)) < 1.0:
+            return PHASES, None
+        tol = self.config.planner.full_mission.altitude_tolerance_m
+        if band[0] - tol <= s.altitude_m <= band[1] + tol:
+            return PHASES[3:], (van, vae, s.altitude_m, 0.0)
+        return PHASES[2:], (van, vae, s.altitude_m, s.climb_rate_mps)
+
     def bands(self, request: Request) -> list[tuple[float, float]]:
         """The cruise-altitude candidates: (lo, hi) m MSL each - one fixed altitude, the band (a field
         without levels: the altitude a variable of the NLP), or every level inside it."""
@@ -125,7 +144,7 @@ class FullMissionProfile(Profile):
         if best.ok and result.status != "RESIM_MISS":
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
             m = request.mission
-            self._last[best.context["key"]] = (best.raw, _ends(m), _route_wind(m, best.context["fields"][CRUISE]))
+            self._last[best.context["key"]] = (best.raw, _ends(m), _route_wind(m, best.context["cruise_field"]))
         return result
 
     def prepare(self, request: Request, route: Route | None = None) -> "_FullPlan":
@@ -210,53 +229,73 @@ class _FullPlan(Plan):
         self.V_ref = m.airspeed_mps or config.aircraft.cruise_airspeed_mps
         field = profile.field(request)
         self.field = field
+        self.names, self.start = profile.phases_from(request, band)
+        if self.names == PHASES[3:]:          # in flight at the cruise altitude: it stays there
+            band = self.band = (self.start[2], self.start[2])
+            if request.speed == "fixed":      # ... at the state's airspeed (|v_h| = V_ref holds in the cruise)
+                self.V_ref = float(np.hypot(*self.start[:2]))
         h_c = band[0] if band[0] == band[1] else config.aircraft.cruise_altitude_m
         self.h_c = min(max(h_c, band[0]), band[1])
-        # the climb and the descent fly the field through every level between their pad and the cruise
+        # the height the mission's first phase starts from: the origin pad's, or in flight the state's
+        self.h_first = self.h_o if self.start is None else self.start[2]
+        # the climb and the descent fly the field through every level between their pad (or the state) and the
+        # cruise
         levelled = request.field
-        self.climb_z, self.desc_z = (blend_heights(levelled.levels_m, h, self.h_c) for h in (self.h_o, self.h_d))
+        self.climb_z, self.desc_z = (blend_heights(levelled.levels_m, h, self.h_c) for h in (self.h_first, self.h_d))
         self.at = {z: levelled.at_altitude(z) for z in {*self.climb_z, *self.desc_z}}
         self.fields = self.per_phase(self.at)
         template = profile.windows.nlp_wind(field, m, yardstick) if yardstick is not None else field
         knots = (len(self.climb_z), len(self.desc_z))
         slots = route.slots if route is not None else (0, 0)
         mode, speed = request.mode, request.speed
+        arrival = m.arrival_window_s is not None
         self.key = ("full", mode, speed, template.structure_key(), config.planner, request.max_wall_time_s, knots, slots)
+        if self.names != PHASES or arrival:     # (the whole mission without an arrival window keeps its key)
+            self.key += (self.names, arrival)
         self.nlp = profile.nlp(self.key, lambda: MissionNlp(mode, speed, template, config, request.max_wall_time_s,
-                                                            knots, slots))
+                                                            knots, slots, self.names, arrival))
         self.path = None if route is None else (lambda f, c=route.candidate, fr=route.frame:
                                                 fr.sample_path(c, np.asarray(f, float)), route.candidate.length_m)
 
     def per_phase(self, F: dict) -> list:
-        """Each phase's wind from the fields at the heights ``F``: the pads', the blends', the cruise's."""
+        """Each flown phase's wind from the fields at the heights ``F``: the pads', the blends', the cruise's."""
         h_o, h_d, h_c = self.h_o, self.h_d, self.h_c
-        return [F[h_o], F[h_o], HeightBlend(tuple(F[z] for z in self.climb_z), self.climb_z), F[h_c],
-                HeightBlend(tuple(F[z] for z in self.desc_z), self.desc_z), F[h_d], F[h_d]]
+        every = {"takeoff_hover": lambda: F[h_o], "vertical_climb": lambda: F[h_o],
+                 "transition_climb": lambda: HeightBlend(tuple(F[z] for z in self.climb_z), self.climb_z),
+                 "cruise": lambda: F[h_c], "descent": lambda: HeightBlend(tuple(F[z] for z in self.desc_z), self.desc_z),
+                 "vertical_descent": lambda: F[h_d], "landing_hover": lambda: F[h_d]}
+        return [every[n]() for n in self.names]
 
     def nlp_winds(self, window) -> tuple[list, WindField]:
         """What the NLP sees per phase (a gridded field's route window at each height), and at the cruise."""
         if self.yardstick is None:
-            return self.fields, self.fields[CRUISE]
+            return self.fields, self.fields[self.nlp.cruise]
         base = {z: self.profile.windows.nlp_wind(f, self.request.mission, self.yardstick, window)
                 for z, f in self.at.items()}
         return self.per_phase(base), base[self.h_c]
 
     # -- solves ------------------------------------------------------------------------------------------
     def initial_guess(self) -> np.ndarray:
-        return self.nlp.guess(self.request.mission, self.h_o, self.h_d, self.h_c, self.V_ref, self.fields, self.path)[0]
+        return self.nlp.guess(self.request.mission, self.h_first, self.h_d, self.h_c, self.V_ref, self.fields,
+                              self.path, self.start)[0]
 
     def solve(self, window=None, warm: Attempt | None = None, zone_p=None, guess=None) -> Attempt:
         nlp, m, V_ref, band = self.nlp, self.request.mission, self.V_ref, self.band
         winds, cruise_window = self.nlp_winds(window)
-        w0, t_refs0 = nlp.guess(m, self.h_o, self.h_d, self.h_c, V_ref, self.fields, self.path)
+        w0, t_refs0 = nlp.guess(m, self.h_first, self.h_d, self.h_c, V_ref, self.fields, self.path, self.start)
         start_raw, start = self._start(warm)
         if guess is not None:          # cold from the caller's decision vector (the guess's time scales)
             w0, start_raw, start = np.asarray(guess, float), None, "cold (given guess)"
-        t_refs = t_refs0 if start_raw is None else start_raw.p[len(P):len(P) + len(PHASES)]
+        K = len(self.names)
+        t_refs = t_refs0 if start_raw is None else start_raw.p[len(P):len(P) + K]
+        window_s = m.arrival_window_s
 
         def run(w0, t_refs, lam=()):
-            p = nlp.parameters(m, winds, t_refs, V_ref, zone_p)
-            return nlp.solve(p, w0, *nlp.bounds(m, self.h_o, self.h_d, band, V_ref, t_refs), *lam, V_ref=V_ref)
+            p = nlp.parameters(m, winds, t_refs, V_ref, zone_p, self.request.time_weight)
+            arrival = None if window_s is None else tuple((t - m.departure_time_s) / float(np.sum(t_refs))
+                                                          for t in inside(window_s))
+            return nlp.solve(p, w0, *nlp.bounds(m, self.h_first, self.h_d, band, V_ref, t_refs, self.start), *lam,
+                             V_ref=V_ref, arrival=arrival)
 
         warm_solve = None if start_raw is None else (
             lambda: run(start_raw.w, t_refs, (start_raw.lam_x, start_raw.lam_g)))
@@ -271,9 +310,11 @@ class _FullPlan(Plan):
         def path():
             o = outputs()
             return np.concatenate([d["lat"] for d in o]), np.concatenate([d["lon"] for d in o])
-        context = {"key": self.key, "fields": self.fields, "outputs": outputs,
-                   # incl. the DURATION_PULL term; the phases' t_ref of the solve that counts (raw.p)
-                   "energy_J": raw.objective * P_REF_W * float(np.sum(raw.p[len(P):len(P) + len(PHASES)]))}
+        context = {"key": self.key, "fields": self.fields, "outputs": outputs, "cruise_field": self.fields[nlp.cruise],
+                   # incl. the DURATION_PULL term (a time weight's term taken out); the phases' t_ref of the
+                   # solve that counts (raw.p)
+                   "energy_J": (raw.objective * float(np.sum(raw.p[len(P):len(P) + K]))
+                                - raw.p[P["w_time"]] * _duration_s(nlp, raw)) * P_REF_W}
         return Attempt(raw, cruise_window if isinstance(cruise_window, RouteWindow) else None, path, start, context)
 
     def _start(self, warm: Attempt | None):
@@ -281,13 +322,13 @@ class _FullPlan(Plan):
         window), else the request's warm start or the last near solution (one cruise altitude, no zones)."""
         if warm is not None:
             return warm.raw, "warm (tightened zone margins or a wider wind window)"
-        if self.route is not None or not self.single_band:
+        if self.route is not None or not self.single_band or self.start is not None:
             return None, "cold"
         raw = usable_warm_start(self.request.warm_start, self.key)
         if raw is not None:
             return raw, "warm_start"
         if self.config.planner.full_mission.warm_from_last:
-            raw = self.profile.last_near(self.key, self.request, self.fields[CRUISE])
+            raw = self.profile.last_near(self.key, self.request, self.fields[self.nlp.cruise])
             if raw is not None:
                 return raw, "warm_from_last"
         return None, "cold"
@@ -305,10 +346,12 @@ class _FullPlan(Plan):
                           wind_east_mps=we, thrust_N=cat("thrust"), pitch_rad=cat("pitch"), roll_rad=cat("roll"),
                           power_induced_W=cat("p_induced"), power_parasite_W=cat("p_parasite"),
                           power_profile_W=cat("p_profile"), altitude_m=cat("h"), climb_rate_mps=cat("vz"),
-                          phase_index=np.concatenate([np.full(o["t"].size, k) for k, o in enumerate(outs)]))
+                          phase_index=np.concatenate([np.full(o["t"].size, PHASES.index(n))
+                                                      for n, o in zip(self.names, outs)]))
         energy = float(sum(o["energy_J"] for o in outs))
         duration = float(sum(o["duration_s"] for o in outs))
-        h_cruise = float(outs[CRUISE]["h"][0])
+        cruise = self.nlp.cruise
+        h_cruise = float(outs[cruise]["h"][0])
         route = m.distance_m(h_cruise)
         status, message = raw.status, f"IPOPT: {raw.ipopt_status}"
         miss = e_rel = float("nan")
@@ -321,13 +364,13 @@ class _FullPlan(Plan):
                 message = (f"full mission {mode}/{speed}: {energy / 1e6:.2f} MJ in {duration:.1f} s, cruise at "
                            f"{h_cruise:.1f} m; re-simulation miss {miss:.2f} m")
         phases = [{"name": n, "energy_MJ": float(o["energy_J"]) / 1e6, "duration_s": float(o["duration_s"])}
-                  for n, o in zip(PHASES, outs)]
+                  for n, o in zip(self.names, outs)]
         summary = Summary(energy_MJ=energy / 1e6, duration_s=duration, distance_nm=route / geodesy.METERS_PER_NM,
                           max_power_kW=float(np.max(traj.power_W)) / 1e3, solver_status=status,
                           iterations=raw.iterations, solve_time_ms=raw.solve_time_s * 1e3, resim_miss_m=miss,
                           resim_energy_rel=e_rel)
         mission_summary = {"profile": "full", "mission_energy_MJ": energy / 1e6, "cruise_altitude_m": h_cruise,
-                           "cruise_energy_MJ": float(outs[CRUISE]["energy_J"]) / 1e6, "phases": phases}
+                           "cruise_energy_MJ": float(outs[cruise]["energy_J"]) / 1e6, "phases": phases}
         details = {"raw": raw, "structure": self.key, "mission_summary": mission_summary, "phase_outputs": outs,
                    "plan_time_ms": (time.perf_counter() - self.request.started_s) * 1e3,
                    "ipopt_status": raw.ipopt_status, "start": attempt.start, "build_time_s": self.nlp.build_time_s,
@@ -350,13 +393,19 @@ class _FullPlan(Plan):
             if all(c is not None for c in crops.values()):
                 flown = [f.replace_fields(lambda g: crops[id(g)]) if isinstance(f, HeightBlend) else crops[id(f)]
                          for f in flown]
-                template = flown[CRUISE]
+                template = flown[self.nlp.cruise]
         o0 = outs[0]
         v0 = [o0["van"][0], o0["vae"][0], o0["vz"][0]]
         yf = self.profile.resimulator(self.key, self.nlp, template).run(
-            outs, flown, [m.origin_lat, m.origin_lon, self.h_o, *v0, 0.0])
+            outs, flown, [m.origin_lat, m.origin_lon, self.h_first, *v0, 0.0])
         horiz = float(geodesy.distance_m(yf[0], yf[1], m.destination_lat, m.destination_lon, self.h_d))
         return math.hypot(horiz, yf[2] - self.h_d), (yf[6] * 1e6 - energy_J) / energy_J
+
+
+def _duration_s(nlp: MissionNlp, raw) -> float:
+    """The mission's duration (s) of a solution: the phases' t_ref z."""
+    t_refs = raw.p[len(P):len(P) + len(nlp.names)]
+    return float(sum(t_refs[k] * raw.w[ph.offset + ph.tr.z_index] for k, ph in enumerate(nlp.phases)))
 
 
 def _elevations(mission) -> tuple[float, float]:

@@ -320,3 +320,41 @@ def study_figures(spec, rows, out, wind, data=None, analysis=None) -> None:
         lo = [r[k] for r in rows for k in ("origin_lon", "destination_lon")]
         model_wind_map(wind, square_bbox(la, lo, margin=1.3), out / "wind_field.png", spec.title, t_s,
                        points=set(zip(la, lo)))
+
+
+def arrival_curve_figure(curve: dict, path, title: str = "Energy against arrival time") -> Path:
+    """The arrival curve (:func:`evtol_wind_planner.arrival.arrival_curve`): energy (MJ) against the arrival
+    time in minutes after the earliest, the state of charge at landing on the right axis, the feasible
+    window's ends and the energy-optimal arrival marked."""
+    rows = [c for c in curve["curve"] if c["energy_MJ"] is not None]
+    t0 = curve["earliest_arrival_s"]
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    ok = [c for c in rows if c["status"] in ("OK", "OK_RETRIED")]
+    bad = [c for c in rows if c not in ok]
+    minutes = lambda cs: [(c["arrival_time_s"] - t0) / 60.0 for c in cs]  # noqa: E731
+    ax.plot(minutes(rows), [c["energy_MJ"] for c in rows], "-", color="0.6", zorder=1)
+    ax.plot(minutes(ok), [c["energy_MJ"] for c in ok], "o", color="C0", label="planned (OK)", zorder=2)
+    if bad:
+        ax.plot(minutes(bad), [c["energy_MJ"] for c in bad], "x", color="C3", label="not OK (status)", zorder=2)
+    for key, label, style in (("earliest_arrival_s", "earliest", "--"), ("latest_arrival_s", "latest", "--"),
+                              ("optimal_arrival_s", "energy-optimal", ":")):
+        t = curve.get(key)
+        if t is not None and math.isfinite(t):
+            ax.axvline((t - t0) / 60.0, ls=style, color="0.3", lw=1)
+            ax.text((t - t0) / 60.0, ax.get_ylim()[1], f" {label}", rotation=90, va="top", ha="right", fontsize=8)
+    ax.set_xlabel("arrival time (min after the earliest)")
+    ax.set_ylabel("energy (MJ)")
+    socs = [c for c in rows if c["soc_at_landing"] is not None]
+    if socs:
+        ax2 = ax.twinx()
+        ax2.plot(minutes(socs), [100 * c["soc_at_landing"] for c in socs], "s-", color="C2", ms=3, lw=1,
+                 label="state of charge at landing")
+        ax2.set_ylabel("state of charge at landing (%)", color="C2")
+        ax2.tick_params(axis="y", colors="C2")
+    ax.set_title(title)
+    ax.legend(loc="upper center", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -10,7 +10,8 @@ import pytest
 
 EXE = str(Path(sys.executable).with_name("evtol-wind-planner"))
 KEYS = {"energy_MJ", "duration_s", "distance_nm", "max_power_kW", "solver_status", "iterations", "solve_time_ms",
-        "resim_miss_m", "mode", "speed", "zones_considered", "min_zone_clearance_m"}
+        "resim_miss_m", "mode", "speed", "zones_considered", "min_zone_clearance_m",
+        "arrival_time_s", "earliest_arrival_s", "latest_arrival_s", "start_state"}     # in flight (issue 19)
 
 
 def run(*args, cwd="/"):
@@ -112,3 +113,47 @@ def test_plan_with_malformed_airspace_one_line_exit_2(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "features[0] ('stadium')" in r.stderr and "radius_m -1" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_plan_from_a_state_to_an_arrival_time(tmp_path):
+    # due north 30 nm in calm air from a state heading east at 45 m/s, to arrive 15 min after its time (given in
+    # ISO 8601): the first sample is the state, the arrival within 1 s, the airspeed free (the warning says so)
+    t0 = 1_766_000_000.0
+    import datetime as dt
+    iso = dt.datetime.fromtimestamp(t0 + 900.0, tz=dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    traj = tmp_path / "t.json"
+    r = run("plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--start-heading", "90",
+            "--start-airspeed", "45", "--start-time", str(t0), "--start-soc", "0.9", "--arrival-time", iso,
+            "--json", "--trajectory", str(traj))
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = json.loads(r.stdout)
+    assert abs(out["arrival_time_s"] - (t0 + 900.0)) <= 1.0 and out["speed"] == "free"
+    assert out["start_state"]["heading_deg"] == pytest.approx(90.0) and out["start_state"]["soc"] == 0.9
+    assert any("speed: fixed became free" in w for w in out["warnings"])
+    tr = json.loads(traj.read_text())
+    assert tr["t_s"][0] == t0 and tr["heading_rad"][0] == pytest.approx(np.pi / 2, abs=1e-9)
+    assert tr["airspeed_mps"][0] == pytest.approx(45.0, abs=1e-9)
+
+
+def test_an_unreachable_arrival_is_refused_with_the_window():
+    r = run("plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--arrival-time", "120", "--json")
+    out = json.loads(r.stdout)
+    assert r.returncode == 1 and out["solver_status"] == "RTA_INFEASIBLE"
+    assert 120.0 < out["earliest_arrival_s"] < out["latest_arrival_s"]
+
+
+def test_arrival_window_curve_and_figure(tmp_path):
+    png = tmp_path / "curve.png"
+    r = run("arrival-window", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--json", "--plot", str(png))
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = json.loads(r.stdout)
+    curve = out["curve"]
+    assert len(curve) >= 9 and all(c["status"] == "OK" for c in curve)
+    t = [c["arrival_time_s"] for c in curve]
+    assert out["earliest_arrival_s"] < t[0] < t[-1] < out["latest_arrival_s"] and t == sorted(t)
+    # one minimum: the energy falls to the energy-optimal arrival and rises after it
+    e = np.array([c["energy_MJ"] for c in curve])
+    k = int(np.argmin(e))
+    assert np.all(np.diff(e[:k + 1]) < 0) and np.all(np.diff(e[k:]) > 0)
+    assert abs(t[k] - out["optimal_arrival_s"]) <= (t[1] - t[0])
+    assert png.stat().st_size > 10_000
