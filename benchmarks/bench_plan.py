@@ -159,6 +159,75 @@ def bench_full_mission_warm(config, repeat, rng):
     return times, iters, diff
 
 
+def state_along(result, fraction):
+    """A StartState on a plan's trajectory at ``fraction`` of its samples (its position, time, airspeed and
+    heading; the full mission: altitude, ground velocity and climb rate)."""
+    from evtol_wind_planner.mission import StartState
+
+    tr = result.trajectory
+    k = int(fraction * (tr.t_s.size - 1))
+    if tr.altitude_m is None:
+        return StartState(float(tr.lat_rad[k]), float(tr.lon_rad[k]), 487.68, float(tr.t_s[k]),
+                          airspeed_mps=float(tr.airspeed_mps[k]), heading_rad=float(tr.heading_rad[k]))
+    gv = (float(tr.ground_speed_mps[k] * math.cos(tr.course_rad[k])),
+          float(tr.ground_speed_mps[k] * math.sin(tr.course_rad[k])))
+    return StartState(float(tr.lat_rad[k]), float(tr.lon_rad[k]), float(tr.altitude_m[k]), float(tr.t_s[k]),
+                      ground_velocity_mps=gv, climb_rate_mps=float(tr.climb_rate_mps[k]))
+
+
+def bench_in_flight(planner, repeat, rng):
+    """Issue 19, in-process, on the jittered NY headwind routes (each NLP built before the clock starts):
+    a cruise re-plan from a state one third along the active plan, warm from it (``replan_from_state_ms``,
+    against ``cached_plan_ms``); a plan to an arrival time 5 % after the free optimum's
+    (``rta_plan_ms``, against ``cached_plan_free_ms``); the 9-point arrival curve (``arrival_curve_ms``,
+    against one free plan of the same route)."""
+    from evtol_wind_planner.arrival import arrival_curve
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    missions = jittered_missions(repeat, rng)
+    first = planner.plan(missions[0], ny, "wind_optimal", "fixed")
+    planner.plan(missions[0].from_state(state_along(first, 1 / 3)), ny, "wind_optimal", "fixed", warm_start=first)
+    replan, it_replan, plans = [], [], []
+    for m in missions:
+        active = planner.plan(m, ny, "wind_optimal", "fixed")
+        s = state_along(active, 1 / 3)
+        t = time.perf_counter()
+        r = planner.plan(m.from_state(s), ny, "wind_optimal", "fixed", warm_start=active)
+        replan.append(time.perf_counter() - t)
+        assert r.ok, r.message
+        it_replan.append(r.summary.iterations)
+    free0 = planner.plan(missions[0], ny, "wind_optimal", "free")
+    planner.plan(missions[0].with_arrival(missions[0].departure_time_s + 1.05 * free0.summary.duration_s), ny,
+                 "wind_optimal", "free")
+    rta, it_rta, free_t = [], [], []
+    for m in missions:
+        t = time.perf_counter()
+        f = planner.plan(m, ny, "wind_optimal", "free")
+        free_t.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        r = planner.plan(m.with_arrival(m.departure_time_s + 1.05 * f.summary.duration_s), ny, "wind_optimal", "free")
+        rta.append(time.perf_counter() - t)
+        assert r.ok, r.message
+        it_rta.append(r.summary.iterations)
+        plans.append(r)
+    calm_m = missions[0]
+    from evtol_wind_planner.wind import calm
+
+    arrival_curve(planner, calm_m, calm())       # builds what it needs
+    curve, one = [], []
+    for m in missions[: max(3, repeat // 10)]:
+        t = time.perf_counter()
+        planner.plan(m, calm(), "wind_optimal", "free")
+        one.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        out = arrival_curve(planner, m, calm())
+        curve.append(time.perf_counter() - t)
+        assert all(c["status"] == "OK" for c in out["curve"]), out["curve"]
+    return {"replan": replan, "it_replan": it_replan, "rta": rta, "it_rta": it_rta, "free": free_t,
+            "curve": curve, "one": one}
+
+
 def bench_scaling(config, Ns, repeat):
     from evtol_wind_planner.mission import Mission
     from evtol_wind_planner.planner import Planner
@@ -523,6 +592,16 @@ def main(argv=None) -> int:
     log(f"[profile=full] warm from the last route: {fmt(stats(fw_t))}   iterations median {np.median(fw_it):.0f}   "
         f"full/cruise = {np.median(fw_t) / np.median(fixed[0]):.1f}   max |energy/cold - 1| = {fw_diff:.1e}")
 
+    inf = bench_in_flight(planner, args.repeat, np.random.default_rng(19))
+    log(f"[in flight] re-plan from a state 1/3 along, warm from the active plan: {fmt(stats(inf['replan']))}  "
+        f"iterations median {np.median(inf['it_replan']):.0f}  replan/cached = "
+        f"{np.median(inf['replan']) / np.median(fixed[0]):.2f} (target <= 1)")
+    log(f"[in flight] plan to an arrival time (free speed): {fmt(stats(inf['rta']))}  iterations median "
+        f"{np.median(inf['it_rta']):.0f}  rta/cached free (same run) = {np.median(inf['rta']) / np.median(inf['free']):.2f}"
+        f" (target <= 2)")
+    log(f"[in flight] 9-point arrival curve (calm): {fmt(stats(inf['curve']))}  curve/one plan = "
+        f"{np.median(inf['curve']) / np.median(inf['one']):.1f} (target <= 6)")
+
     # accuracy: energy at the default mesh against a 4x finer one
     m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071))
     e = {}
@@ -631,6 +710,12 @@ def main(argv=None) -> int:
             "mesh_nodes": N,
             # cached plans with keep-out zones next to the same plan without (ms, medians)
             "airspace_plan_ms": {k: v["median"] for k, v in zones.items()},
+            # issue 19, in flight: medians (ms) and the same-run references
+            "replan_from_state_ms": stats(inf["replan"])["median"],
+            "rta_plan_ms": stats(inf["rta"])["median"],
+            "rta_reference_free_plan_ms": stats(inf["free"])["median"],
+            "arrival_curve_ms": stats(inf["curve"])["median"],
+            "arrival_curve_reference_plan_ms": stats(inf["one"])["median"],
         }))
     return 0
 

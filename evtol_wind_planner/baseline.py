@@ -104,6 +104,20 @@ def _best_airspeed(wn, we, course, rho, config: Config, tolerance_mps: float = 1
         step /= REFINE
 
 
+def fastest_airspeed_mps(config: Config, rho_kgpm3: float) -> float:
+    """The fastest level flight within ``limits.max_airspeed_mps`` and P_max (eq. 19): the airspeed where the
+    level-flight power of eq. 16 reaches P_max (it grows with V beyond the best-endurance speed), or V_max."""
+    ac, lim = config.aircraft, config.planner.limits
+    over = lambda V: float(cruise_power_W(V, 0.0, rho_kgpm3, ac, NUMPY)[0].total_W) - ac.max_power_W  # noqa: E731
+    if over(lim.max_airspeed_mps) <= 0:
+        return lim.max_airspeed_mps
+    lo, hi = lim.min_airspeed_mps, lim.max_airspeed_mps
+    for _ in range(60):                     # bisection to ~1e-16 of the range
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if over(mid) <= 0 else (lo, mid)
+    return lo
+
+
 def fly_great_circle(mission: Mission, wind: WindField, config: Config, speed: str = "fixed",
                      samples: int | None = None, speed_tolerance_mps: float = 1e-4) -> PlanResult:
     """The baseline plan (mode ``baseline``) of ``mission`` in ``wind``, at ``samples`` points along the

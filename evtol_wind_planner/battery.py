@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from functools import lru_cache
 
 from scipy.optimize import minimize_scalar
 
@@ -47,7 +48,12 @@ class BatteryAssessment:
 
 def best_endurance(config: Config, altitude_m: float) -> tuple[float, float]:
     """(airspeed m/s, power W) of minimum level-flight power within the airspeed limits."""
-    ac, lim = config.aircraft, config.planner.limits
+    return _best_endurance(config.aircraft, config.planner.limits, float(altitude_m))
+
+
+@lru_cache(maxsize=64)
+def _best_endurance(ac, lim, altitude_m: float) -> tuple[float, float]:
+    """:func:`best_endurance` by its inputs (frozen dataclasses): found once per aircraft, limits and height."""
     rho = density_kgpm3(altitude_m)
     res = minimize_scalar(lambda v: float(cruise_power_W(v, 0.0, rho, ac, NUMPY)[0].total_W),
                           bounds=(lim.min_airspeed_mps, lim.max_airspeed_mps), method="bounded",

@@ -105,6 +105,7 @@ class Planner:
         if result.ok or result.status not in ("INFEASIBLE", "MAX_ITERATIONS", "SOLVER_ERROR", "RESIM_MISS"):
             return dataclasses.replace(result, details={**result.details, **extra})
         window = self._feasible_arrival(prof, request, airspace, battery)
+        window.pop("optimal_plan")
         extra.update(window)
         earliest, latest = window["earliest_arrival_s"], window["latest_arrival_s"]
         lo, hi = m.arrival_window_s
@@ -126,8 +127,8 @@ class Planner:
         ``limits.min_airspeed_mps`` (into a stronger wind the airspeed that still makes
         ``arrival.min_ground_speed_mps``), or earlier where the battery and its reserve run out (the battery
         given; the profile's default; a start state's charge) -, ``latest_bound`` (``min_airspeed`` |
-        ``battery``) and ``optimal_arrival_s`` (the energy-optimal free plan's). UNIX s; NaN where a bound
-        cannot be planned."""
+        ``battery``), ``optimal_arrival_s`` (the energy-optimal free plan's) and ``optimal_plan`` (that plan).
+        UNIX s; NaN where a bound cannot be planned."""
         prof = self.profiles[profile]
         request = Request(dataclasses.replace(mission, arrival_window_s=None), wind, mode, "free", None,
                           max_wall_time_s, altitude, time.perf_counter())
@@ -144,30 +145,33 @@ class Planner:
         slowest = max(self.config.planner.limits.min_airspeed_mps, route_wind_max(m, field)[0] + cfg.min_ground_speed_mps)
         slow = self._plan(prof, dataclasses.replace(free, mission=dataclasses.replace(m, airspeed_mps=slowest),
                                                     speed="fixed"), airspace)
+        best = self._plan(prof, free, airspace)
         out = {"earliest_arrival_s": earliest, "latest_arrival_s": arrival(slow), "latest_bound": "min_airspeed",
-               "optimal_arrival_s": float("nan")}
+               "optimal_arrival_s": arrival(best), "optimal_plan": best}
         if battery is None and not prof.battery_by_default:
             return out
         usable_J = _usable_energy_J(self.config, battery, self.config.aircraft.cruise_altitude_m)
-        best = self._plan(prof, free, airspace)
-        out["optimal_arrival_s"] = arrival(best)
         if not best.ok or best.summary.energy_MJ * 1e6 > usable_J:     # no arrival time is within the battery
             out.update(latest_arrival_s=float("nan"), latest_bound="battery")
             return out
         if slow.ok and slow.summary.energy_MJ * 1e6 <= usable_J:
             return out
-        # the energy grows as the arrival moves later than the optimum: bisect for where it meets the battery
-        lo, hi, prev = out["optimal_arrival_s"], out["latest_arrival_s"], best
-        if not math.isfinite(hi):
-            hi = t0 + 3.0 * best.summary.duration_s
+        # the energy grows as the arrival moves later than the optimum: regula falsi between the optimum and
+        # the slowest flight for where it meets the battery, each step warm from the nearest plan before it
+        (t_ok, e_ok, near), t_bad = (out["optimal_arrival_s"], best.summary.energy_MJ * 1e6, best), \
+            (out["latest_arrival_s"] if slow.ok else t0 + 3.0 * best.summary.duration_s)
+        e_bad = slow.summary.energy_MJ * 1e6 if slow.ok else 2.0 * usable_J
         for _ in range(cfg.battery_bisections):
-            mid = 0.5 * (lo + hi)
-            r = self._plan(prof, dataclasses.replace(free, mission=m.with_arrival(mid), warm_start=prev), airspace)
+            t = t_ok + (usable_J - e_ok) / (e_bad - e_ok) * (t_bad - t_ok)
+            t = min(max(t, t_ok + 0.02 * (t_bad - t_ok)), t_bad - 0.02 * (t_bad - t_ok))
+            r = self._plan(prof, dataclasses.replace(free, mission=m.with_arrival(t), warm_start=near), airspace)
             if r.ok and r.summary.energy_MJ * 1e6 <= usable_J:
-                lo, prev = mid, r
+                t_ok, e_ok, near = t, r.summary.energy_MJ * 1e6, r
+                if usable_J - e_ok < 1e-3 * usable_J:
+                    break
             else:
-                hi = mid
-        out.update(latest_arrival_s=lo, latest_bound="battery")
+                t_bad, e_bad = t, (r.summary.energy_MJ * 1e6 if r.summary else e_bad)
+        out.update(latest_arrival_s=t_ok, latest_bound="battery")
         return out
 
     def _battery(self, result: PlanResult, prof: Profile, battery: BatteryConfig | None) -> PlanResult:

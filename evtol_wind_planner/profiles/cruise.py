@@ -19,7 +19,9 @@ import time
 import numpy as np
 
 from .. import geodesy
-from ..baseline import fly_great_circle
+from ..atmosphere import density_kgpm3
+from ..baseline import fastest_airspeed_mps, fly_great_circle
+from ..battery import best_endurance
 from ..config import Config
 from ..ocp import ACCEL_REF_MPS2, OMEGA_REF_RADPS, P, P_REF_W, OcpSpec
 from ..result import PlanResult, Summary, Trajectory, track_length_m
@@ -140,6 +142,12 @@ class _CruisePlan(Plan):
                                                                      profile.solvers.structure(self.spec))
         self._guess_base = None
         self.retried = False
+        if self.warm is not None and m.arrival_window_s is not None and request.mode == "wind_optimal" \
+                and self._bowed(request.warm_start.summary.duration_s) != self._bowed(
+                    0.5 * sum(m.arrival_window_s) - m.departure_time_s):
+            # a warm start on the other side of the bow (below it straight, above it bowed out, turning at the
+            # best-endurance airspeed) is no start: 61-73 iterations where the cold start takes ~7
+            self.warm = None
 
     def guess(self) -> PlanResult:
         """The cold start's flight (computed once, when needed): the request's previous plan from the state's
@@ -148,10 +156,86 @@ class _CruisePlan(Plan):
         if self._guess_base is None:
             m = self.request.mission
             shifted = remaining_flight(self.request.warm_start, m.start) if m.start is not None else None
+            if shifted is None and self.request.time_weight > 0:    # the fastest flight: flat out along the route
+                fast = fastest_airspeed_mps(self.config, density_kgpm3(self.config.aircraft.cruise_altitude_m))
+                shifted = fly_great_circle(dataclasses.replace(m, airspeed_mps=fast), self.field, self.config, "fixed",
+                                           samples=self.solver.sample_s.size // 2 + 1)
+                shifted = shifted if shifted.trajectory is not None else None
             self._guess_base = shifted or (self.yardstick if self.request.speed == "fixed" else fly_great_circle(
                 m, self.field, self.config, self.request.speed,
                 samples=self.solver.sample_s.size // 2 + 1, speed_tolerance_mps=0.05))
+            self._guess_base = self._in_time(self._guess_base)
         return self._guess_base
+
+    def _in_time(self, base: PlanResult) -> PlanResult:
+        """With an arrival window the guess flies the great circle at the held airspeed that arrives in it
+        (two wind-triangle flights: the ground speed's mean scales the airspeed), else ``base`` itself. An
+        arrival later than the best-endurance airspeed makes along the route is flown, by the energy optimum
+        (``wind_optimal``), at about that airspeed on a longer path: the guess is then a circular arc of the
+        length that takes (IPOPT found the bow from a straight guess in 70-90 iterations, from the arc in ~10)."""
+        m, lim = self.request.mission, self.config.planner.limits
+        if m.arrival_window_s is None or base.trajectory is None:
+            return base
+        V_be = best_endurance(self.config, self.config.aircraft.cruise_altitude_m)[0]
+        for _ in range(2):
+            T = base.summary.duration_s
+            target = self.time_scale_s(T)
+            if abs(target - T) <= 0.01 * T:
+                return base
+            V = float(np.mean(base.trajectory.airspeed_mps))
+            vg = float(np.mean(base.trajectory.ground_speed_mps))
+            if self.request.mode == "wind_optimal" and V + (T / target - 1.0) * vg < V_be:
+                return self._arc(target, V_be + (vg - V))
+            V_new = float(np.clip(V + (T / target - 1.0) * vg, lim.min_airspeed_mps, lim.max_airspeed_mps))
+            flown = fly_great_circle(dataclasses.replace(m, airspeed_mps=V_new), self.field, self.config, "fixed",
+                                     samples=self.solver.sample_s.size // 2 + 1)
+            if flown.trajectory is None:
+                return base
+            base = flown
+        return base
+
+    def _bowed(self, duration_s: float) -> bool:
+        """Whether a flight of ``duration_s`` is flown on a longer path than the route, at about the
+        best-endurance airspeed (:meth:`_in_time`): the route's mean ground speed at that duration is below
+        what that airspeed makes in the great circle's wind."""
+        ys = self.yardstick
+        if ys.trajectory is None:
+            return False
+        tr = ys.trajectory
+        w_along = float(np.mean(tr.ground_speed_mps - tr.airspeed_mps))
+        V_be = best_endurance(self.config, self.config.aircraft.cruise_altitude_m)[0]
+        return ys.summary.duration_s * float(np.mean(tr.ground_speed_mps)) / duration_s < V_be + w_along
+
+    def _arc(self, T: float, ground_speed_mps: float) -> PlanResult:
+        """A guess flown along a circular arc from the origin to the destination, bowed to the left, of the
+        length ``ground_speed_mps`` T, at constant ground speed (a PlanResult with what :func:`_guess` reads)."""
+        m = self.request.mission
+        h = self.config.aircraft.cruise_altitude_m
+        e_d, n_d, _ = geodesy.enu_from_geodetic(m.destination_lat, m.destination_lon, h, m.origin_lat, m.origin_lon, h)
+        c = math.hypot(e_d, n_d)
+        ratio = max(ground_speed_mps * T / c, 1.0 + 1e-9)
+        lo, hi = 1e-9, math.pi - 1e-9            # the half angle theta of the arc: ratio = theta / sin(theta)
+        for _ in range(80):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if mid / math.sin(mid) < ratio else (lo, mid)
+        theta = 0.5 * (lo + hi)
+        R = c / (2 * math.sin(theta))
+        phi = np.linspace(-theta, theta, 129)
+        x, y = 0.5 * c + R * np.sin(phi), R * (np.cos(phi) - math.cos(theta))    # along the chord, to its left
+        ue, un = e_d / c, n_d / c
+        east, north = x * ue - y * un, x * un + y * ue
+        lat, lon, _ = geodesy.geodetic_from_enu(east, north, 0 * east, m.origin_lat, m.origin_lon, h)
+        de, dn = R * np.cos(phi) * ue + R * np.sin(phi) * un, R * np.cos(phi) * un - R * np.sin(phi) * ue
+        heading = np.unwrap(np.arctan2(de, dn))
+        t = m.departure_time_s + T * (phi + theta) / (2 * theta)
+        V = np.full(t.shape, ground_speed_mps)
+        zero = np.zeros_like(t)
+        traj = Trajectory(t_s=t, lat_rad=lat, lon_rad=lon, airspeed_mps=V, heading_rad=heading, course_rad=heading,
+                          ground_speed_mps=V, wind_north_mps=zero, wind_east_mps=zero, thrust_N=zero, pitch_rad=zero,
+                          roll_rad=zero, power_induced_W=zero, power_parasite_W=zero, power_profile_W=zero)
+        summary = Summary(energy_MJ=float("nan"), duration_s=T, distance_nm=float("nan"), max_power_kW=float("nan"),
+                          solver_status="OK", iterations=0, solve_time_ms=0.0, resim_miss_m=float("nan"))
+        return PlanResult("OK", "arc guess", self.request.mode, self.request.speed, self.field.describe(), summary, traj)
 
     def time_scale_s(self, base_duration_s: float) -> float:
         """t_ref of a cold start: the guess's duration, moved into the arrival window if there is one."""
