@@ -107,6 +107,13 @@ full_mission:                       # profile: full (phases.py); the paper plans
   min_cruise_altitude_m: 304.8      # 1000 ft MSL
   max_cruise_altitude_m: 914.4      # 3000 ft MSL
   altitude_tolerance_m: 3.0         # altitude: optimal stops when the bracket is this narrow
+  surfaces: true                    # approach and departure surfaces as hard constraints: within surface_extent_m
+  surface_slope: 8.0                #   of a pad the path stays above a surface rising 1 in surface_slope from the
+  surface_extent_m: 1219.2          #   edge of the pad's FATO (14 CFR 77.23(d)(2): a civil heliport's approach
+                                    #   surface, 8:1 for 4,000 ft; FAA AC 150/5390-2C: the VFR approach/departure
+                                    #   surface, 8:1 from the FATO edge); beyond it, at or above its top
+  fato_radius_m: 15.0               # radius of the final approach and take-off area about the pad (assumption);
+                                    #   surface_slope at least 2 (config.MIN_SURFACE_SLOPE)
 battery:                            # battery.py; the paper gives no battery: ALL ASSUMPTIONS
   usable_capacity_kWh: 150.0        # usable energy at full charge (assumption for a 2940 kg quadrotor)
   initial_soc: 1.0                  # state of charge at departure (0-1)

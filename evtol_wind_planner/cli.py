@@ -14,7 +14,7 @@ import sys
 
 from .airspace import Airspace, AirspaceError
 from .config import ConfigError, load_config
-from .mission import MODES, SPEEDS, Mission, MissionError, StartState
+from .mission import MODES, SPEEDS, Mission, MissionError, PadSettings, StartState
 from .studies.cli import add_subcommands
 from .times import iso_utc, parse_iso_s
 from .wind import WIND_NAMES, WindError, paper_wind, uniform
@@ -133,6 +133,10 @@ def _add_mission(p) -> None:
     p.add_argument("--battery-kWh", dest="battery_kWh", type=float, default=None, metavar="KWH",
                    help="usable battery capacity (kWh) to check the plan against (profile full: default "
                         "planner.yaml battery; cruise: no check unless given)")
+    p.add_argument("--fato-radius", type=float, default=None, metavar="M",
+                   help="profile full: both vertiports' FATO radius (m; default planner.yaml full_mission.fato_radius_m)")
+    p.add_argument("--surface-slope", type=float, default=None, metavar="X",
+                   help="profile full: their approach/departure surfaces' slope, horizontal per vertical (default 8)")
     p.add_argument("--origin-elevation", type=float, default=None, metavar="M", help="origin vertiport, m MSL")
     p.add_argument("--destination-elevation", type=float, default=None, metavar="M",
                    help="destination vertiport, m MSL")
@@ -201,6 +205,9 @@ def mission_inputs(args, config):
     mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0,
                                    origin_elevation_m=args.origin_elevation,
                                    destination_elevation_m=args.destination_elevation)
+    if args.fato_radius is not None or args.surface_slope is not None:
+        pad = PadSettings(fato_radius_m=args.fato_radius, surface_slope=args.surface_slope)
+        mission = dataclasses.replace(mission, origin_pad=pad, destination_pad=pad)
     airspace = Airspace.load(args.airspace) if args.airspace else None
     battery = None
     if args.battery_kWh is not None:

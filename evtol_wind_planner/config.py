@@ -219,6 +219,12 @@ class ModelConfig:
     include_wind_rate_terms: bool = False
 
 
+#: the steepest approach/departure surface (horizontal per vertical) the full profile's rounded surface rows
+#: allow: steeper, the rounding would lift the surface over the pad above the top of the vertical climb
+#: (mission_ocp.SURFACE_CENTRE_M; ICAO Annex 14 Vol II's steepest slope category is 12.5 %, 8:1)
+MIN_SURFACE_SLOPE = 2.0
+
+
 @dataclass(frozen=True)
 class FullMissionConfig:
     """``profile: full`` - the vertiport-to-vertiport mission (mission_ocp.py, profiles/full.py). Values are assumptions unless a
@@ -251,6 +257,11 @@ class FullMissionConfig:
     min_cruise_altitude_m: float = _spec(default=304.8)
     max_cruise_altitude_m: float = _spec(default=914.4)
     altitude_tolerance_m: float = _spec(default=3.0)
+    surfaces: bool = True
+    surface_slope: float = _spec(lambda v: v >= MIN_SURFACE_SLOPE, f">= {MIN_SURFACE_SLOPE:g} (horizontal per vertical)",
+                                  default=8.0)
+    surface_extent_m: float = _spec(default=1219.2)
+    fato_radius_m: float = _spec(_nonnegative, ">= 0", default=15.0)
 
     def validate(self, where: str) -> None:
         if self.hover_min_s > self.hover_max_s:

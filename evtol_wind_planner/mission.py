@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 from . import geodesy
+from .config import MIN_SURFACE_SLOPE
 
 OPTIMISATION_MODES = ("wind_optimal", "great_circle")   # the collocation's modes (the planner nodes serve them)
 MODES = (*OPTIMISATION_MODES, "baseline")                # baseline: the great circle flown by the wind triangle
@@ -20,6 +21,25 @@ PROFILES = ("cruise", "full")   # cruise: the paper's top of climb to top of des
 
 class MissionError(ValueError):
     """A mission is malformed; the message names the field, the value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class PadSettings:
+    """A vertiport's approach/departure surface (``profile: full``; None: ``full_mission``'s setting): the radius
+    of its final approach and take-off area (m), the slope (horizontal per vertical) and extent (m) of the
+    surface rising from the FATO's edge."""
+
+    fato_radius_m: float | None = None
+    surface_slope: float | None = None
+    surface_extent_m: float | None = None
+
+    def __post_init__(self):
+        for name in ("fato_radius_m", "surface_slope", "surface_extent_m"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                                  or v < (MIN_SURFACE_SLOPE if name == "surface_slope" else 0.0)):
+                raise MissionError(f"pad {name}: {v!r} must be a finite number >= "
+                                   f"{MIN_SURFACE_SLOPE if name == 'surface_slope' else 0:g}")
 
 
 @dataclass(frozen=True)
@@ -80,6 +100,8 @@ class Mission:
     request_id: str = ""
     origin_elevation_m: float | None = None       # vertiport elevations, m MSL (profile: full; None: 0)
     destination_elevation_m: float | None = None
+    origin_pad: PadSettings | None = None         # the vertiports' approach/departure surfaces (profile: full)
+    destination_pad: PadSettings | None = None
     start: StartState | None = None               # in flight: plan from this state (origin = its position)
     arrival_window_s: tuple[float, float] | None = None   # required time of arrival: [earliest, latest] UNIX s
 

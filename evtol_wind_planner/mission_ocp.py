@@ -70,6 +70,18 @@ ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone r
 #   vertically over a pad)
 BLEND_PHASES = ("transition_climb", "descent")   # their wind: piecewise linear in height, pad to cruise (HeightBlend)
 H_REF_M = 1000.0      # altitude scale: x[4] = h / H_REF
+SURFACE_PADS = {"transition_climb": 0, "descent": 1}   # the phase that leaves / reaches the pad of each surface
+SURFACE_PARAMS = 6    # per pad: its position in the route frame (xi_n, xi_e), elevation (m), FATO radius (m),
+#   slope (horizontal per vertical) and extent (m); surface_parameters()
+SURFACE_REF_M = 100.0     # scale of a surface row (m)
+SURFACE_CENTRE_M = 5.0    # the distance to the pad rounded at the pad's centre over this (m)
+SURFACE_EDGE_M = 30.0     # the kink at the FATO's edge rounded over ~this (m, horizontal; above the exact surface)
+SURFACE_EXTENT_M = 30.0   # the kink at the extent rounded over ~this (m, horizontal; the cap raised by as much
+#   and the surface lifted by SURFACE_EXTENT_M (sqrt 2 - 1) / 2, so that it never lies below the exact one).
+#   Rounded over 1 m, the kinks took IPOPT 3-10x the iterations of the plan without surfaces (measured on the
+#   paper's full routes: 256-499 against 35-59); these 1.2-2.5x. At the pad's centre the rounded surface is
+#   (rounded max + lift) / slope above the pad: 1.1 m at 8:1, 8.5 m at the steepest slope allowed (2:1),
+#   below the top of the vertical climb where the transition starts
 VZ_REF_MPS = 5.0      # vertical-speed scale
 # IPOPT relaxes every bound by 1e-8 by default; the pad phases' position hold then cannot be met to
 # better than 1e-8 (V_h may dip below 0) and IPOPT stalls at "acceptable". Exact bounds converge.
@@ -88,7 +100,7 @@ class PhaseOcp:
     nx, nu = NX, NU
 
     def __init__(self, name: str, mode: str, speed: str, wind: WindField, config: Config, knots: int = 0,
-                 zone_slots: tuple[int, int] = (0, 0)):
+                 zone_slots: tuple[int, int] = (0, 0), surfaces: bool = False):
         self.name, self.speed = name, speed
         self.config = config
         self.wind_template = wind
@@ -99,7 +111,11 @@ class PhaseOcp:
         self.zone_slots = tuple(zone_slots)
         self.n_zone = zone_slots[0] * CIRCLE_PARAMS + zone_slots[1] * PIECE_PARAMS
         self.zone_rows = self.n_zone > 0 and name in ZONE_PHASES
-        self.np = len(P) + self.n_wind + self.n_zone
+        # the approach/departure surfaces' parameters (both pads) after the zones'; rows in the phase that leaves
+        # the origin's pad and the one that reaches the destination's
+        self.n_surface = 2 * SURFACE_PARAMS if surfaces else 0
+        self.surface_pad = SURFACE_PADS.get(name) if surfaces else None
+        self.np = len(P) + self.n_wind + self.n_zone + self.n_surface
         self.great_circle = mode == "great_circle" and name not in PAD_PHASES
         self.along_track = mode == "great_circle" and name == "cruise"
         lim = config.planner.limits
@@ -143,6 +159,10 @@ class PhaseOcp:
             lbg += [0.0] * n
             ubg += [np.inf] * n
             node += [False] * n
+        if self.surface_pad is not None:   # above the pad's approach/departure surface
+            lbg.append(0.0)
+            ubg.append(np.inf)
+            node.append(False)
         self.path_lbg, self.path_ubg = np.array(lbg), np.array(ubg)
         self.path_node_only = np.array(node)
 
@@ -207,9 +227,75 @@ class PhaseOcp:
             R_zone = geodesy.EARTH_RADIUS_M + self.config.aircraft.cruise_altitude_m
             g += zone_rows(earth_centred(lat, lon), p[len(P) + self.n_wind:], R_zone, R_zone * L,
                            self.config.planner.airspace.smoothing_m, *self.zone_slots)
+        if self.surface_pad is not None:
+            base = len(P) + self.n_wind + self.n_zone + self.surface_pad * SURFACE_PARAMS
+            g.append(surface_margin_m(x[0], x[1], h, L * R, p[base:base + SURFACE_PARAMS],
+                                      ca.cos(lat) / ca.cos(lat_o)) / SURFACE_REF_M)
         out = ca.vertcat(lat, lon, van, vae, h, vz, an, ae, az, wn, we, Fn, Fe, Fu,
                          terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), out
+
+
+def _smooth_max(a, b, w: float):
+    """max(a, b) rounded over ~w (CasADi): the mean plus half the smoothed distance."""
+    return 0.5 * (a + b + ca.sqrt((a - b) ** 2 + w * w))
+
+
+def surface_margin_m(xi_n, xi_e, h_m, route_m, q, east_scale=1.0):
+    """Height (m) above a pad's approach/departure surface of a point at route-frame position (xi_n, xi_e) and
+    altitude h; ``q`` the pad's block (:data:`SURFACE_PARAMS`: xi_n, xi_e, elevation, FATO radius, slope,
+    extent), ``route_m`` the route frame's length scale (m per unit xi), ``east_scale`` cos(lat) / cos(lat_o) at
+    the point. The surface rises 1 in ``slope`` from the FATO's edge to the extent and stays at its top beyond;
+    its kinks rounded (SURFACE_EDGE_M, SURFACE_EXTENT_M). CasADi.
+
+    Never below the exact surface (:func:`surface_margin_exact_m`): the rounded distance and the rounded max
+    lie above their exact values, the rounded min with its cap raised by w = SURFACE_EXTENT_M at most
+    w (sqrt 2 - 1) / 2 below its own, which the lift makes good. So a margin >= 0 here is one >= 0 there, and
+    at most (SURFACE_EDGE_M / 2 + lift) / slope above it (at the FATO's edge; 2 m at 8:1)."""
+    dn, de = route_m * (xi_n - q[0]), route_m * (xi_e - q[1]) * east_scale
+    r = ca.sqrt(dn * dn + de * de + SURFACE_CENTRE_M ** 2)
+    w = SURFACE_EXTENT_M
+    rise = _smooth_max(r - q[3], 0.0, SURFACE_EDGE_M)                          # beyond the FATO's edge
+    rise = -_smooth_max(-rise, -(q[5] - q[3] + w), w) + surface_lift_m()      # no further than the extent
+    return h_m - q[2] - rise / q[4]
+
+
+def surface_lift_m() -> float:
+    """The rounded surface's lift (m, horizontal: divide by the slope for a height) over its cap's rounding."""
+    return 0.5 * SURFACE_EXTENT_M * (math.sqrt(2.0) - 1.0)
+
+
+def pad_surfaces(mission, config: Config) -> list[tuple]:
+    """(lat, lon rad, elevation m, FATO radius m, slope, extent m) of the origin's and the destination's pad:
+    the mission's PadSettings over ``full_mission``'s."""
+    fm = config.planner.full_mission
+    out = []
+    for lat, lon, elev, pad in ((mission.origin_lat, mission.origin_lon, mission.origin_elevation_m, mission.origin_pad),
+                                (mission.destination_lat, mission.destination_lon, mission.destination_elevation_m,
+                                 mission.destination_pad)):
+        pick = lambda name, default: default if pad is None or getattr(pad, name) is None else getattr(pad, name)  # noqa: E731
+        out.append((lat, lon, float(elev or 0.0), pick("fato_radius_m", fm.fato_radius_m),
+                    pick("surface_slope", fm.surface_slope), pick("surface_extent_m", fm.surface_extent_m)))
+    return out
+
+
+def surface_parameters(mission, config: Config, departure: bool = True) -> np.ndarray:
+    """Both pads' blocks (:data:`SURFACE_PARAMS` each) of :meth:`MissionNlp.parameters`; ``departure`` False
+    (in flight: the origin is the state's position, its pad left behind) makes the origin's surface one the
+    path always clears."""
+    blocks = []
+    for k, (lat, lon, elev, fato, slope, extent) in enumerate(pad_surfaces(mission, config)):
+        xi = mission.scale_position(lat, lon)
+        if k == 0 and not departure:
+            elev, extent = -1.0e4, fato          # far below, no rise: satisfied everywhere
+        blocks.append([float(xi[0]), float(xi[1]), elev, fato, slope, max(extent, fato)])
+    return np.asarray(blocks, float).ravel()
+
+
+def surface_margin_exact_m(distance_m, height_above_pad_m, fato_radius_m: float, slope: float, extent_m: float):
+    """:func:`surface_margin_m` without the rounding, numpy: the report's ``min_surface_margin_m``."""
+    rise = np.clip(np.asarray(distance_m, float) - fato_radius_m, 0.0, extent_m - fato_radius_m)
+    return np.asarray(height_above_pad_m, float) - rise / slope
 
 
 @dataclass
@@ -230,12 +316,13 @@ class MissionNlp:
 
     def __init__(self, mode: str, speed: str, wind: WindField, config: Config, max_wall_time_s: float | None = None,
                  knots: tuple[int, int] = (2, 2), zone_slots: tuple[int, int] = (0, 0), phases: tuple = PHASES,
-                 arrival_row: bool = False):
+                 arrival_row: bool = False, surfaces: bool = False):
         """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`; ``zone_slots``:
         keep-out zone slots (circles, polygon pieces) in the transitions and the cruise; ``phases``: the ones
         flown, in order - all of :data:`PHASES`, or in flight the rest of them from ``transition_climb`` (to
         the cruise altitude, climbing or descending) or from ``cruise``; ``arrival_row``: one more row, the
-        mission's duration over the sum of the phases' t_ref, bounded by :meth:`g_bounds`' arrival window."""
+        mission's duration over the sum of the phases' t_ref, bounded by :meth:`g_bounds`' arrival window;
+        ``surfaces``: the rows that keep the departure and the arrival above their pads' surfaces."""
         if config.planner.transcription.scheme not in FULL_MISSION_SCHEMES:
             raise ConfigError(f"transcription.scheme: {config.planner.transcription.scheme!r} is not supported by "
                               f"profile: full (one of {list(FULL_MISSION_SCHEMES)}); {RADAU_NOTE}")
@@ -255,7 +342,7 @@ class MissionNlp:
         off = 0
         for name in self.names:
             ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1],
-                           zone_slots)
+                           zone_slots, surfaces)
             # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
             tc = config.planner.transcription
             clus = tc.end_clustering if name == "cruise" and speed == "free" else 0.0
@@ -273,7 +360,9 @@ class MissionNlp:
         self.wind_slices = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:])]
         n_zone = self.phases[0].ocp.n_zone
         self.zone_slice = slice(int(starts[-1]), int(starts[-1]) + n_zone)     # shared by every phase
-        self.np = int(starts[-1]) + n_zone
+        n_surface = self.phases[0].ocp.n_surface
+        self.surface_slice = slice(self.zone_slice.stop, self.zone_slice.stop + n_surface)   # shared too
+        self.np = self.surface_slice.stop
         w = ca.SX.sym("w", self.nw)
         p = ca.SX.sym("p", self.np)
         head = p[:len(P)]
@@ -293,7 +382,7 @@ class MissionNlp:
             wk = w[ph.offset:ph.offset + ph.nw]
             pk = ca.vertcat(*[t_start if i == P["t0"] else t_refs[k] if i == P["t_ref"] else head[i]
                               for i in range(len(P))],
-                            p[self.wind_slices[k]], p[self.zone_slice])
+                            p[self.wind_slices[k]], p[self.zone_slice], p[self.surface_slice])
             F = ca.Function("phase", [ph.tr.w, ph.tr.p], [ph.tr.f, ph.tr.g])
             f, g = F(wk, pk)
             J = J + f * t_refs[k]
@@ -335,14 +424,19 @@ class MissionNlp:
 
     # -- parameters, bounds, guess --------------------------------------------------------------------
     def parameters(self, mission, winds: list[WindField], t_refs, V_ref, zone_p=None,
-                   time_weight: float = 0.0) -> np.ndarray:
+                   time_weight: float = 0.0, surface_p=None) -> np.ndarray:
         """``zone_p``: MissionAirspace.nlp_parameters for this NLP's zone slots (None: no slots);
-        ``time_weight``: of the mission's duration in the objective (0: energy only)."""
+        ``time_weight``: of the mission's duration in the objective (0: energy only); ``surface_p``: both pads'
+        surface blocks (:func:`surface_parameters`; None: no surfaces)."""
         head = mission_parameters(mission, 1.0, V_ref, time_weight)
         zp = np.zeros(0) if zone_p is None else np.asarray(zone_p, float)
         if zp.size != self.zone_slice.stop - self.zone_slice.start:
             raise ValueError(f"zone parameters: {zp.size} values for {self.zone_slice.stop - self.zone_slice.start}")
-        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds] + [zp])
+        sp = np.zeros(0) if surface_p is None else np.asarray(surface_p, float)
+        if sp.size != self.surface_slice.stop - self.surface_slice.start:
+            raise ValueError(f"surface parameters: {sp.size} values for "
+                             f"{self.surface_slice.stop - self.surface_slice.start}")
+        return np.concatenate([head, np.asarray(t_refs, float)] + [w.parameter_vector() for w in winds] + [zp, sp])
 
     def bounds(self, mission, h_o: float, h_d: float, h_cruise: tuple[float, float], V_ref: float, t_refs,
                start: tuple | None = None):
@@ -581,7 +675,7 @@ class MissionNlp:
             lw = w[ph.offset:ph.offset + ph.nw]
             hk = head.copy()
             hk[P["t0"]], hk[P["t_ref"]] = t0, t_refs[k]
-            pk = np.concatenate([hk, p[self.wind_slices[k]], p[self.zone_slice]])
+            pk = np.concatenate([hk, p[self.wind_slices[k]], p[self.zone_slice], p[self.surface_slice]])
             X, U, z = lw[ph.tr.x_index], ph.tr.u_samples @ lw[ph.tr.u_index], float(lw[ph.tr.z_index])
             o = np.asarray(self.outputs[k](X.T, U.T, z, pk, ph.scheme.sample_s()[None, :]))
             d = {name: o[i] for i, name in enumerate(OUTPUT_NAMES)}

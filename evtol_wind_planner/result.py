@@ -28,6 +28,8 @@ STATUS_CODES = {
                      "departs or arrives outside a multi-epoch forecast's time span",
     "AIRSPACE_VIOLATION": "the plan's path (cruise: its dense re-simulation; full: its samples in 3-D) enters an "
                           "active keep-out zone (zone and depth named); plan rejected",
+    "OBSTACLE_SURFACE": "no whole-mission plan was found that keeps above a vertiport's approach or departure surface "
+                        "(the message names the pad and how far below it the plan without the surfaces flies)",
     "RTA_INFEASIBLE": "no plan arrives within the required time of arrival: the report names the feasible window "
                       "(earliest_arrival_s, latest_arrival_s)",
     "AIRSPACE_CONFLICT": "the great circle (baseline, great_circle modes) crosses an active keep-out zone, or an end "

@@ -39,8 +39,10 @@ AIRSPACE_KEYS = ("zones_considered", "min_zone_clearance_m", "closest_zone", "ai
 # why the last `airspace` message was rejected when the worker took the request (service.py; empty otherwise)
 AIRSPACE_REJECTED_KEY = "airspace_rejected"
 # profile: full only (empty for the cruise; profiles/full.py / battery.py): the whole mission's energy, the cruise
-# altitude flown (m MSL), the battery energy used and the reserve (kWh), the state of charge at landing
-MISSION_KEYS = ("mission_energy_MJ", "cruise_altitude_m", "battery_used_kWh", "reserve_kWh", "soc_at_landing")
+# altitude flown (m MSL), the battery energy used and the reserve (kWh), the state of charge at landing, the least
+# height above a pad's approach/departure surface (m; negative: below) and which pad (origin | destination)
+MISSION_KEYS = ("mission_energy_MJ", "cruise_altitude_m", "battery_used_kWh", "reserve_kWh", "soc_at_landing",
+                "min_surface_margin_m", "min_surface_pad")
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
                "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
@@ -51,7 +53,7 @@ REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s
 # sees was widened (gridded winds)
 FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
-              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS)
+              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS, "min_surface_pad")
 _WARN = ("SUPERSEDED",)
 
 

@@ -22,6 +22,7 @@ itself (a pure-SX crop of its spline where the mission goes).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -31,7 +32,8 @@ from .. import geodesy
 from ..baseline import fly_great_circle
 from ..config import Config
 from ..height_blend import HeightBlend, blend_heights
-from ..mission_ocp import FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp
+from ..mission_ocp import (FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp, pad_surfaces, surface_margin_exact_m,
+                           surface_parameters)
 from ..result import PHASES
 from ..ocp import P, P_REF_W
 from ..result import PlanResult, Summary, Trajectory, track_length_m
@@ -59,6 +61,7 @@ class FullMissionProfile(Profile):
         self._nlps: dict = {}
         self._resims: dict = {}
         self._last: dict = {}        # NLP key -> (raw, end points, route wind) of its last re-simulated solution
+        self._bare = None            # the same profile without the surfaces (OBSTACLE_SURFACE's diagnosis)
 
     def nlp_count(self) -> int:
         return len(self._nlps)
@@ -145,7 +148,25 @@ class FullMissionProfile(Profile):
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
             m = request.mission
             self._last[best.context["key"]] = (best.raw, _ends(m), _route_wind(m, best.context["cruise_field"]))
+        if not result.ok and self.config.planner.full_mission.surfaces:
+            return self._surface_verdict(request, result)
         return result
+
+    def _surface_verdict(self, request: Request, result: PlanResult) -> PlanResult:
+        """A mission that failed with the surfaces is planned without them: if that plan flies, the surfaces
+        made the difference - OBSTACLE_SURFACE naming the pad whose surface it goes below and by how much."""
+        if self._bare is None:
+            fm = dataclasses.replace(self.config.planner.full_mission, surfaces=False)
+            self._bare = FullMissionProfile(self.config.with_planner(full_mission=fm), self.windows)
+        bare = self._bare.plan(request)
+        margin, pad = bare.details.get("min_surface_margin_m"), bare.details.get("min_surface_pad")
+        if not bare.ok or margin is None or margin >= 0:
+            return result
+        return PlanResult.failure(
+            "OBSTACLE_SURFACE", f"no plan found that keeps above the {pad} pad's approach/departure surface "
+            f"({result.status} with the surfaces; without them the mission flies {-margin:.1f} m below it)",
+            request.mode, request.speed, self.field(request).describe(), request.mission.request_id,
+            min_surface_margin_m=margin, min_surface_pad=pad, with_surfaces=result.status)
 
     def prepare(self, request: Request, route: Route | None = None) -> "_FullPlan":
         return _FullPlan(self, request, self.bands(request)[0], self._yardstick(request), route=route,
@@ -252,8 +273,10 @@ class _FullPlan(Plan):
         self.key = ("full", mode, speed, template.structure_key(), config.planner, request.max_wall_time_s, knots, slots)
         if self.names != PHASES or arrival:     # (the whole mission without an arrival window keeps its key)
             self.key += (self.names, arrival)
+        self.surfaces = config.planner.full_mission.surfaces
         self.nlp = profile.nlp(self.key, lambda: MissionNlp(mode, speed, template, config, request.max_wall_time_s,
-                                                            knots, slots, self.names, arrival))
+                                                            knots, slots, self.names, arrival, self.surfaces))
+        self.surface_p = surface_parameters(m, config, departure=self.start is None) if self.surfaces else None
         self.path = None if route is None else (lambda f, c=route.candidate, fr=route.frame:
                                                 fr.sample_path(c, np.asarray(f, float)), route.candidate.length_m)
 
@@ -291,7 +314,7 @@ class _FullPlan(Plan):
         window_s = m.arrival_window_s
 
         def run(w0, t_refs, lam=()):
-            p = nlp.parameters(m, winds, t_refs, V_ref, zone_p, self.request.time_weight)
+            p = nlp.parameters(m, winds, t_refs, V_ref, zone_p, self.request.time_weight, self.surface_p)
             arrival = None if window_s is None else tuple((t - m.departure_time_s) / float(np.sum(t_refs))
                                                           for t in inside(window_s))
             return nlp.solve(p, w0, *nlp.bounds(m, self.h_first, self.h_d, band, V_ref, t_refs, self.start), *lam,
@@ -369,16 +392,38 @@ class _FullPlan(Plan):
                           max_power_kW=float(np.max(traj.power_W)) / 1e3, solver_status=status,
                           iterations=raw.iterations, solve_time_ms=raw.solve_time_s * 1e3, resim_miss_m=miss,
                           resim_energy_rel=e_rel)
+        surface = self._surface_margin(traj)
         mission_summary = {"profile": "full", "mission_energy_MJ": energy / 1e6, "cruise_altitude_m": h_cruise,
-                           "cruise_energy_MJ": float(outs[cruise]["energy_J"]) / 1e6, "phases": phases}
+                           "cruise_energy_MJ": float(outs[cruise]["energy_J"]) / 1e6, "phases": phases, **surface}
         details = {"raw": raw, "structure": self.key, "mission_summary": mission_summary, "phase_outputs": outs,
                    "plan_time_ms": (time.perf_counter() - self.request.started_s) * 1e3,
                    "ipopt_status": raw.ipopt_status, "start": attempt.start, "build_time_s": self.nlp.build_time_s,
                    # every level the climb, the cruise and the descent were interpolated from
-                   "wind_levels_used_m": sorted({z for f in self.at.values() for z in f.levels_used_m()})}
+                   "wind_levels_used_m": sorted({z for f in self.at.values() for z in f.levels_used_m()}),
+                   **surface}
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=self.field.describe(),
                           summary=summary, trajectory=traj, request_id=m.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h_cruise), details=details)
+
+    def _surface_margin(self, traj: Trajectory) -> dict:
+        """``min_surface_margin_m``: the least height (m; negative: below) of the plan's samples over a pad's
+        surface (beyond the FATO's edge - on the FATO the aircraft stands on the pad, margin 0 - and within the
+        extent) above it, exact (the NLP's rows round the surface's kinks above it), and ``min_surface_pad``
+        (origin | destination) - reported whether the surfaces are constraints or not; in flight the origin's
+        pad, left behind, does not count (none near: {})."""
+        best, where = float("inf"), ""
+        for name, (lat, lon, elev, fato, slope, extent) in zip(("origin", "destination"),
+                                                                 pad_surfaces(self.request.mission, self.config)):
+            if name == "origin" and self.start is not None:
+                continue
+            d = geodesy.distance_m(traj.lat_rad, traj.lon_rad, lat, lon, elev)
+            near = (d > fato) & (d <= extent)
+            if not near.any():
+                continue
+            margin = float(np.min(surface_margin_exact_m(d[near], traj.altitude_m[near] - elev, fato, slope, extent)))
+            if margin < best:
+                best, where = margin, name
+        return {"min_surface_margin_m": best, "min_surface_pad": where} if where else {}
 
     def _resimulate(self, outs, traj: Trajectory, energy_J: float) -> tuple[float, float]:
         """(3-D miss at the destination pad m, relative energy difference) of the independent re-simulation:
