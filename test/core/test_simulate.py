@@ -88,7 +88,8 @@ def test_piecewise_lagrange_uses_each_intervals_own_polynomial():
     # the piece of interval i interpolates its own samples: the cubic's Lagrange quadratic on (node, mid, node)
     a, m, b = s[2], s[3], s[4]
     x = 0.5 * (a + m)
-    lag = sum(v * np.prod([(x - o) / (t - o) for o in (a, m, b) if o != t]) for t, v in zip((a, m, b), (a ** 3, m ** 3, b ** 3)))
+    nodes = (a, m, b)
+    lag = sum(t ** 3 * np.prod([(x - o) / (t - o) for o in nodes if o != t]) for t in nodes)
     assert float(piecewise_lagrange(x, values, s, groups)) == pytest.approx(lag, abs=1e-15)
 
 

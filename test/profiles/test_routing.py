@@ -71,7 +71,7 @@ def test_one_circle_two_candidates_and_the_cheaper_wins(config, planner):
     for label, near in (("tfr:left", True), ("tfr:right", False)):
         lo = P * _tangent_arc_m(D_M / 2, e, r, near) / V / 1e6
         hi = P * _tangent_arc_m(D_M / 2, e, r + margin, near) / V / 1e6 * 1.001
-        assert lo < rows[label]["energy_MJ"] < hi, (label, lo, rows[label]["energy_MJ"], hi)   # left 125.55 in (125.47, 125.66)
+        assert lo < rows[label]["energy_MJ"] < hi, (label, lo, hi)     # left: 125.55 in (125.47, 125.66)
     # the plan flies west of the centre (flying north: left), clear of the circle
     tr = res.trajectory
     assert np.all(tr.lon_rad < zone.lon_rad[0])
