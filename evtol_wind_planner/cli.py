@@ -163,6 +163,8 @@ def cmd_plan(args, config) -> int:
     summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
                 if result.details.get(k)}
+    if "altitude_candidates" in result.details:    # altitude: optimal, every altitude tried (NaN: not converged)
+        forecast["altitude_candidates"] = [_finite_or_none(c) for c in result.details["altitude_candidates"]]
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
             json.dump(result.trajectory.as_dict(), fh)
@@ -174,6 +176,11 @@ def cmd_plan(args, config) -> int:
             if k == "airspace_candidates":
                 for c in v:
                     print(f"  {'candidate':>14}: {c['label']}: {c['status']} {c['energy_MJ']} MJ")
+                continue
+            if k == "altitude_candidates":
+                for c in v:
+                    h, e = (("-" if c[k] is None else f"{c[k]:.{n}f}") for k, n in (("altitude_m", 1), ("energy_MJ", 3)))
+                    print(f"  {'altitude':>14}: {h} m: {c['status']} {e} MJ ({c['start']})")
                 continue
             if k == "phases":
                 for ph in v:

@@ -22,6 +22,7 @@ itself (a pure-SX crop of its spline where the mission goes).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -43,6 +44,9 @@ from .windowing import WindowPolicy
 __all__ = ["FullMissionProfile"]
 
 ALTITUDES = ("fixed", "optimal")
+#: altitude: optimal in a field of one level (a forecast read at one height, an analytic field)
+ONE_LEVEL_WARNING = ("altitude: optimal in a field of one level, {field}: the wind is the same at every height, so "
+                     "the cruise altitude was chosen by air density alone (give a forecast with its levels)")
 
 
 class FullMissionProfile(Profile):
@@ -108,20 +112,37 @@ class FullMissionProfile(Profile):
     # -- the zone-free plan ------------------------------------------------------------------------------
     def plan(self, request: Request) -> PlanResult:
         """Every cruise-altitude candidate solved (window fitted) and assembled; the one whose solve converged
-        cheapest wins, and seeds ``warm_from_last`` if it re-simulated."""
+        cheapest wins, and seeds ``warm_from_last`` if it re-simulated. ``altitude: optimal`` reports every
+        candidate (``details["altitude_candidates"]``) and warns when the field has fewer than two levels (the
+        altitude then decided by density alone). Each candidate starts cold: warm from the neighbouring level's
+        solution took 5 % fewer iterations in a gently sheared field and more in a turning one (measured)."""
         bands = self.bands(request)
         yardstick = self._yardstick(request)
         best = result = None
+        tried = []
         for band in bands:
             plan = _FullPlan(self, request, band, yardstick, single_band=len(bands) == 1)
             attempt, report = self.windows.fit(plan.solve(), plan.solve)
             r = self.windows.apply_report(plan.assemble(attempt), report)
+            tried.append(_candidate(band, attempt, r))
             if best is None or (attempt.ok and (not best.ok or attempt.context["energy_J"] < best.context["energy_J"])):
                 best, result = attempt, r
         if best.ok and result.status != "RESIM_MISS":
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
             m = request.mission
             self._last[best.context["key"]] = (best.raw, _ends(m), _route_wind(m, best.context["fields"][CRUISE]))
+        return self._altitude_report(request, result, tried)
+
+    def _altitude_report(self, request: Request, result: PlanResult, tried: list) -> PlanResult:
+        """``altitude: optimal``: the candidates in ``details``, and the one-level warning. Here, not in the
+        planner: this profile is where a field without levels turns the choice into density alone (one NLP,
+        the altitude a variable: :meth:`bands`); the cruise profile has no altitude to choose."""
+        if self.altitude(request) != "optimal":
+            return result
+        result = dataclasses.replace(result, details={**result.details, "altitude_candidates": tried})
+        levels = request.field.levels_m
+        if levels is None or len(levels) < 2:
+            result = result.with_warning(ONE_LEVEL_WARNING.format(field=request.field.describe()))
         return result
 
     def prepare(self, request: Request, route: Route | None = None) -> "_FullPlan":
@@ -353,6 +374,17 @@ class _FullPlan(Plan):
             outs, flown, [m.origin_lat, m.origin_lon, self.h_o, *v0, 0.0])
         horiz = float(geodesy.distance_m(yf[0], yf[1], m.destination_lat, m.destination_lon, self.h_d))
         return math.hypot(horiz, yf[2] - self.h_d), (yf[6] * 1e6 - energy_J) / energy_J
+
+
+def _candidate(band: tuple[float, float], attempt: Attempt, result: PlanResult) -> dict:
+    """One cruise-altitude candidate of ``altitude: optimal``: the altitude flown (m MSL; a band's solved
+    altitude), the band it was free in, its status before the battery's verdict, the mission energy (MJ; NaN
+    when the solve did not converge), IPOPT's iterations and how the solve was started."""
+    ms = result.details.get("mission_summary") or {}
+    return {"altitude_m": float(ms.get("cruise_altitude_m", band[0] if band[0] == band[1] else math.nan)),
+            "band_m": [float(band[0]), float(band[1])], "status": result.status,
+            "energy_MJ": float(result.summary.energy_MJ) if attempt.ok and result.summary else math.nan,
+            "iterations": int(attempt.raw.iterations), "start": attempt.start}
 
 
 def _elevations(mission) -> tuple[float, float]:

@@ -43,6 +43,11 @@ def test_strong_tailwind_aloft_is_worth_the_climb(planner):
     # the climb to 3000 ft costs m g 427 m = 12.3 MJ more; a 15 m/s tailwind at V = 50.41 m/s cuts the cruise
     # time by 15 / 65.41 = 23 %: about 20 % of the mission energy net (measured: see the README)
     assert 0.10 < saving < 0.30
+    # every altitude tried (the band's ends, the field's two levels), each converged; the cheapest is the plan
+    cands = best.details["altitude_candidates"]
+    assert [c["altitude_m"] for c in cands] == pytest.approx([LOW, HIGH]) and {c["status"] for c in cands} == {"OK"}
+    assert min(c["energy_MJ"] for c in cands) == pytest.approx(best.summary.energy_MJ, rel=1e-12)
+    assert not best.warnings and "altitude_candidates" not in fixed.details      # two levels: no warning
 
 
 @pytest.mark.slow
