@@ -86,8 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--destination", required=True, type=lambda s: parse_latlon(s, "--destination"), metavar="LAT,LON")
     p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME|FILE",
                    help=f"{', '.join(WIND_NAMES)}, uniform:WN,WE (m/s), or a GRIB2/NetCDF forecast file (all its "
-                        f"epochs at the cruise altitude, over the route; an ensemble - one file, or a directory "
-                        f"or glob of one file per member - is planned in its member mean, with a warning)")
+                        f"epochs over the route: at the cruise altitude; --profile full: at its levels from the "
+                        f"lower pad to the top of the altitude band and one beyond; an ensemble - one file, or a "
+                        f"directory or glob of one file per member - is planned in its member mean, with a warning)")
     p.add_argument("--wind-resolution-km", type=float, default=10.0, metavar="KM",
                    help="--wind FILE: the regular lat/lon grid the file is resampled to (default 10 km)")
     p.add_argument("--mode", default="wind_optimal", choices=MODES)
@@ -141,7 +142,8 @@ def cmd_plan(args, config) -> int:
 
     wind, departure, ensemble_warning = args.wind, args.departure, None
     if isinstance(wind, WindFile):
-        wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km)
+        wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km,
+                                   _heights_flown_m(args, config))
         if isinstance(wind, EnsembleWind):   # planned in the member mean, said in the result (issue 21 part 1)
             ensemble_warning = ENSEMBLE_MEAN_WARNING.format(n=len(wind))
             wind = wind.nominal("mean")
@@ -190,10 +192,25 @@ def cmd_plan(args, config) -> int:
     return 0 if result.ok else 1
 
 
-def forecast_over_route(path: str, origin_deg, destination_deg, config, resolution_km: float):
+def _heights_flown_m(args, config):
+    """profile full: the (lowest, highest) heights MSL the mission can fly (the lower pad, the top of the
+    altitude band); profile cruise: None (it flies the cruise altitude)."""
+    if args.profile != "full":
+        return None
+    from .profiles.full import heights_flown_m
+
+    return heights_flown_m(config, args.origin_elevation, args.destination_elevation)
+
+
+def forecast_over_route(path: str, origin_deg, destination_deg, config, resolution_km: float, span_m=None):
     """The file's gridded field - every epoch, at the cruise altitude - over the route's bounding box and
     a margin of half the route length (at least 20 km) on every side: a GridWind, or an EnsembleWind of
-    every member for an ensemble (``path`` a file, or a directory / glob of one file per member)."""
+    every member for an ensemble (``path`` a file, or a directory / glob of one file per member).
+
+    ``span_m`` = (lowest, highest) height flown, m MSL (profile full: the lower pad, the top of the altitude
+    band): the file's own levels over it and the next level beyond each end, the cruise altitude among them
+    (read there exactly, as without a span) - so that the climb, the cruise and the descent each fly their own
+    height's wind, and altitude: optimal has a candidate at every level."""
     from .geodesy import EARTH_RADIUS_M
     from .weather.forecast import read_forecast
 
@@ -204,7 +221,7 @@ def forecast_over_route(path: str, origin_deg, destination_deg, config, resoluti
     dlat = math.degrees(pad / EARTH_RADIUS_M)
     dlon = math.degrees(pad / (EARTH_RADIUS_M * math.cos(math.radians(0.5 * (lat0 + lat1)))))
     return read_forecast(path, (lat0 - dlat, lat1 + dlat, lon0 - dlon, lon1 + dlon),
-                         (config.aircraft.cruise_altitude_m,), resolution_km)
+                         (config.aircraft.cruise_altitude_m,), resolution_km, span_m=span_m)
 
 
 def main(argv=None) -> int:

@@ -41,7 +41,7 @@ from ..wind_window import RouteWindow, grid_crop
 from . import Attempt, Plan, Profile, Request, Route, solve_started, usable_warm_start
 from .windowing import WindowPolicy
 
-__all__ = ["FullMissionProfile"]
+__all__ = ["FullMissionProfile", "heights_flown_m"]
 
 ALTITUDES = ("fixed", "optimal")
 #: altitude: optimal in a field of one level (a forecast read at one height, an analytic field)
@@ -385,6 +385,18 @@ def _candidate(band: tuple[float, float], attempt: Attempt, result: PlanResult) 
             "band_m": [float(band[0]), float(band[1])], "status": result.status,
             "energy_MJ": float(result.summary.energy_MJ) if attempt.ok and result.summary else math.nan,
             "iterations": int(attempt.raw.iterations), "start": attempt.start}
+
+
+def heights_flown_m(config: Config, origin_elevation_m: float | None = None,
+                    destination_elevation_m: float | None = None) -> tuple[float, float]:
+    """(lowest, highest) height MSL (m) a full mission between pads at these elevations (None: 0 m) can fly,
+    either altitude mode: the lower pad, and the top of ``altitude: optimal``'s band - or the fixed cruise
+    altitude, or just above the vertical climb when the pads are high (:meth:`FullMissionProfile.bands`),
+    whichever is higher. What ``plan --wind FILE --profile full`` reads a forecast's levels over."""
+    fm = config.planner.full_mission
+    pads = (float(origin_elevation_m or 0.0), float(destination_elevation_m or 0.0))
+    return min(pads), max(fm.max_cruise_altitude_m, config.aircraft.cruise_altitude_m,
+                          max(pads) + fm.vertical_climb_height_m + 1.0)
 
 
 def _elevations(mission) -> tuple[float, float]:

@@ -16,6 +16,7 @@ Units: m/s toward north/east, degrees at the edges (axes), seconds since the UNI
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -435,13 +436,62 @@ def default_levels_m(nw: NativeWind) -> np.ndarray:
     return mean[(mean >= lo) & (mean <= hi)]
 
 
+def native_heights_m(nw: NativeWind) -> np.ndarray:
+    """One height (m MSL, ascending) per native level, inside the range every column and epoch (and member)
+    brackets: the level's mean height, the lowest and the highest levels' moved in to that range's ends (their
+    mean heights are outside it wherever the level's height varies: :func:`default_levels_m` drops them)."""
+    z = (np.broadcast_to(nw.level_values[:, None, None].astype(float), nw.u.shape)
+         if nw.heights_m is None else nw.heights_m)
+    lo, hi = float(np.nanmax(np.nanmin(z, axis=-3))), float(np.nanmin(np.nanmax(z, axis=-3)))
+    if not lo <= hi:
+        return np.zeros(0)
+    mean = np.nanmean(np.moveaxis(z, -3, 0).reshape(z.shape[-3], -1), axis=1)
+    return _merged(np.clip(mean, lo, hi))
+
+
+def levels_over(native_m, lo_m: float, hi_m: float) -> np.ndarray:
+    """The heights of ``native_m`` (m MSL, ascending: :func:`native_heights_m`) inside [``lo_m``, ``hi_m``]
+    and the nearest one beyond each end, where the file has one (``lo_m`` may be -inf, ``hi_m`` inf).
+
+    The margin of one native level each side: a field read this way is linear in height between the file's
+    own levels at every height of [lo_m, hi_m] - the ends included; without the level beyond an end, the wind
+    between the last level inside and that end would be held at the last level (``GridWind.at_altitude``
+    holds beyond its levels). One level is enough (linear interpolation needs the two that bracket)."""
+    z = np.asarray(native_m, float).ravel()
+    below, above = z[z < lo_m], z[z > hi_m]
+    inside = z[(z >= lo_m) & (z <= hi_m)]
+    return np.concatenate([below[-1:], inside, above[:1]])
+
+
+def _merged(heights_m, tol_m: float = 1e-3) -> np.ndarray:
+    """Ascending heights with any within ``tol_m`` of the one before dropped (a millimetre: the same level)."""
+    z = np.sort(np.asarray(heights_m, float).ravel())
+    return z[np.concatenate([[True], np.diff(z) > tol_m])] if z.size else z
+
+
 def finish_levels(nw: NativeWind, region_deg=None, levels_m=None, resolution_km: float = 10.0,
-                  half_size_m: float | None = None) -> WindLevels:
+                  half_size_m: float | None = None, span_m: tuple[float, float] | None = None) -> WindLevels:
     """Every epoch at ``levels_m`` (m MSL; default :func:`default_levels_m` of the cropped grid),
     earth-relative, cropped (no region: ``half_size_m`` about the data's centre, or all of it) and
-    resampled: the :class:`WindLevels` of a :class:`NativeWind`."""
+    resampled: the :class:`WindLevels` of a :class:`NativeWind`.
+
+    ``span_m`` = (lowest, highest) height a flight meets (m MSL; -inf / inf: open): the file's own levels
+    over it and one beyond each end (:func:`levels_over`), together with those of ``levels_m`` that every
+    column brackets (read exactly there, per column: e.g. the cruise altitude); a file with no level of its
+    own inside its columns' common range is read at ``levels_m`` alone (their errors as without a span)."""
     nw_c, region = _crop(nw, region_deg, half_size_m)
     regular_axes(region, resolution_km)
+    if span_m is not None:
+        lo, hi = (float(v) for v in span_m)
+        if math.isnan(lo) or math.isnan(hi) or lo > hi:
+            raise WindError(f"{nw.source}: span_m {span_m!r}: expected (lowest, highest) heights m MSL, lowest "
+                            f"<= highest")
+        native = native_heights_m(nw_c)
+        extra = [] if levels_m is None else [float(z) for z in np.ravel(levels_m)
+                                             if native.size and native[0] <= z <= native[-1]]
+        over = _merged(np.concatenate([levels_over(native, lo, hi), extra]))
+        if over.size:
+            levels_m = over
     alts = default_levels_m(nw_c) if levels_m is None else np.asarray(levels_m, float).ravel()
     if alts.size == 0 or not np.all(np.isfinite(alts)) or np.any(np.diff(alts) <= 0):
         raise WindError(f"{nw.source}: levels_m {levels_m if levels_m is not None else list(alts)}: expected "

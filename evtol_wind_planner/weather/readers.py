@@ -150,15 +150,17 @@ def read_wind(path, region_deg=None, start_s: float | None = None, end_s: float 
 
 def read_wind_levels(path, region_deg=None, levels_m=None, start_s: float | None = None,
                      end_s: float | None = None, resolution_km: float = 10.0,
-                     half_size_m: float | None = None) -> WindLevels:
+                     half_size_m: float | None = None, span_m: tuple[float, float] | None = None) -> WindLevels:
     """Every epoch in [start_s, end_s] of a GRIB2/NetCDF file at the heights ``levels_m`` (m MSL, ascending;
     default: the file's own levels whose mean height lies where every column brackets it), earth-relative,
     on a regular lat/lon grid ``resolution_km`` apart over ``region_deg`` = (lat0, lat1, lon0, lon1) deg
     (default: a square of ``half_size_m`` about the data's centre, or all the data covers). Arrays (time,
     level, lat, lon) in :class:`.data.WindLevels` - (member, time, level, lat, lon) for an ensemble, with
     ``members`` its member numbers; :meth:`~.data.WindLevels.wind` makes it a GridWind (an EnsembleWind).
-    ``path``: a file, or one file per member (:func:`source_paths`)."""
-    return finish_levels(read_native(path, start_s, end_s), region_deg, levels_m, resolution_km, half_size_m)
+    ``path``: a file, or one file per member (:func:`source_paths`). ``span_m``: the file's own levels over
+    (lowest, highest) m MSL and one beyond each end, with ``levels_m`` among them (:func:`.data.finish_levels`)."""
+    return finish_levels(read_native(path, start_s, end_s), region_deg, levels_m, resolution_km, half_size_m,
+                         span_m)
 
 
 def _in_window(t, start_s, end_s) -> bool:
