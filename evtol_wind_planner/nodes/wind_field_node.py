@@ -4,8 +4,10 @@ The field is one of the paper's (``dfw``, ``ny``, ``dfw-simulated``), ``calm`` o
 (``uniform_wind_north_mps``/``uniform_wind_east_mps``), sampled on a square grid (``grid_spacing_m``,
 ``grid_extent_m``, centred on ``center_lat_deg``/``center_lon_deg``; NaN = the field's default centre, see
 :mod:`.wind_grid`) - or, with ``file`` set, a GRIB2/NetCDF forecast: every epoch, at the altitudes
-``levels`` (m MSL), over ``region`` (lat0, lat1, lon0, lon1 deg; NaN = a ``grid_extent_m`` square about the
-centre, the data's centre when ``center_*`` is NaN), resampled every ``grid_spacing_m``, as one 4-D cloud
+``levels`` (m MSL; the default [NaN]: the file's own levels up to ``levels_top_m`` - the top of the altitude
+band - and the next level above, with ``altitude_m`` among them: what a full mission flies; the node knows no
+pad, so every level below), over ``region`` (lat0, lat1, lon0, lon1 deg; NaN = a ``grid_extent_m`` square
+about the centre, the data's centre when ``center_*`` is NaN), resampled every ``grid_spacing_m``, as one 4-D cloud
 (``time`` and ``altitude`` point fields, :mod:`msg_adapters.wind_cloud`); an ensemble file (or ``file`` a
 directory / glob of one file per member) publishes every member, with a ``member`` point field. Latched (reliable, transient local, depth 1), so late joiners get it; republished on
 every accepted parameter change. ``header.stamp`` = ``valid_time_s`` (0: none).
@@ -20,7 +22,7 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
-from evtol_wind_planner.config import load_aircraft
+from evtol_wind_planner.config import load_aircraft, load_config
 from evtol_wind_planner.wind import WindError
 from msg_adapters import AdapterError
 from msg_adapters.wind_cloud import grid_to_cloud
@@ -30,6 +32,8 @@ from .process import run_node
 from .wind_grid import DEFAULT_CENTER_DEG, DEFAULT_EXTENT_M, DEFAULT_SPACING_M, FIELDS, sample_field
 
 CRUISE_ALTITUDE_M = load_aircraft().cruise_altitude_m   # the installed config/aircraft.yaml's (1600 ft)
+# the top of altitude: optimal's band, the installed config/planner.yaml's full_mission.max_cruise_altitude_m
+BAND_TOP_M = load_config().planner.full_mission.max_cruise_altitude_m
 
 PARAMS = {
     "field": ("ny", f"wind field: {' | '.join(FIELDS)}"),
@@ -45,7 +49,10 @@ PARAMS = {
     "file": ("", "a GRIB2/NetCDF forecast file to publish (every epoch and ensemble member; a directory or glob: "
                  "one file per member; empty = the field parameter)"),
     "region": ([math.nan] * 4, "file: lat0, lat1, lon0, lon1 (deg); NaN = a grid_extent_m square about the centre"),
-    "levels": ([CRUISE_ALTITUDE_M], "file: altitudes (m MSL) to publish; more than one gives a multi-level cloud"),
+    "levels": ([math.nan], "file: altitudes (m MSL) to publish; more than one gives a multi-level cloud; [NaN] = "
+                           "the file's own levels up to levels_top_m and the next above, altitude_m among them"),
+    "levels_top_m": (BAND_TOP_M, "file, levels [NaN]: the highest height a plan flies (m MSL; default the top of "
+                                 "planner.yaml's altitude band, full_mission.max_cruise_altitude_m)"),
 }
 
 
@@ -82,8 +89,15 @@ def file_grid(p: dict):
         box = None if math.isnan(la) or math.isnan(lo) else region_around((la, lo), half)
     else:
         box, half = tuple(region), None
-    grid = read_forecast(p["file"], box, [float(z) for z in p["levels"]], p["grid_spacing_m"] / 1000.0,
-                         half_size_m=half if box is None else None, name=p["file"])
+    levels = [float(z) for z in p["levels"]]
+    span = None
+    if len(levels) == 1 and math.isnan(levels[0]):   # the file's own levels (the node knows no pad: all below)
+        top = float(p["levels_top_m"])
+        if not math.isfinite(top):
+            raise WindError(f"levels_top_m: {top!r}; a finite height (m MSL)")
+        levels, span = [float(p["altitude_m"])], (-math.inf, top)
+    grid = read_forecast(p["file"], box, levels, p["grid_spacing_m"] / 1000.0,
+                         half_size_m=half if box is None else None, name=p["file"], span_m=span)
     if grid.lat_deg.size > 201 or grid.lon_deg.size > 201:
         raise WindError(f"grid: {grid.lat_deg.size} x {grid.lon_deg.size} samples; at most 201 per axis "
                         f"(a smaller region or a coarser grid_spacing_m)")

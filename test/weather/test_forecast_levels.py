@@ -12,6 +12,7 @@ ISA density: test/core/independent_flight.py, package-free)."""
 
 import io
 import json
+import math
 import sys
 from contextlib import redirect_stdout
 from pathlib import Path
@@ -21,6 +22,7 @@ import pytest
 
 from evtol_wind_planner.cli import forecast_over_route, main
 from evtol_wind_planner.profiles.full import heights_flown_m
+from evtol_wind_planner.wind import WindError
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
 from independent_flight import G_MPS2, level_power_W  # noqa: E402
@@ -183,6 +185,36 @@ def test_a_wind_that_turns_with_height_gives_the_saving_its_levels_imply(turning
     assert "warnings" not in best                       # a field of several levels
     # every level the phases flew was one of the file's (or the cruise altitude): none held beyond the data
     assert set(np.round(best["wind_levels_used_m"], 3)) <= set(np.round(tried + list(gh), 3))
+
+
+def test_wind_field_node_publishes_the_levels_a_full_mission_flies(turning, decoded, config):
+    pytest.importorskip("rclpy")
+    from evtol_wind_planner.nodes.wind_field_node import PARAMS, build_cloud
+    from msg_adapters.wind_cloud import cloud_to_grid
+
+    p, gh, v = decoded
+    params = {k: val[0] for k, val in PARAMS.items()}
+    assert len(params["levels"]) == 1 and math.isnan(params["levels"][0])          # the default: the file's
+    assert params["levels_top_m"] == config.planner.full_mission.max_cruise_altitude_m
+    params.update(file=turning, region=[40.0, 41.0, -74.7, -73.6])
+    g = cloud_to_grid(build_cloud(params))
+    # the node knows no pad: every level up to the band's top (1000 .. 925 hPa), the first above it
+    # (900 hPa), and altitude_m (the cruise profile's wind, read there as before)
+    top = params["levels_top_m"]
+    want = np.sort([z for z in gh if z <= top] + [z for z in gh if z > top][:1] + [params["altitude_m"]])
+    np.testing.assert_allclose(g.levels_m, want, rtol=0, atol=1e-3)
+    for k, z in enumerate(g.levels_m):
+        assert np.abs(g.wind_north_mps[0, k] - np.interp(z, gh, v)).max() < 1e-5, z
+    # a lower top: the levels up to it and the next above (950 hPa, 570 m MSL, for a top of 500 m)
+    params.update(levels_top_m=500.0)
+    g = cloud_to_grid(build_cloud(params))
+    np.testing.assert_allclose(g.levels_m, np.sort([*gh[:2], params["altitude_m"], gh[2]]), rtol=0, atol=1e-3)
+    # explicit levels are published as given
+    params.update(levels=[300.0, 600.0])
+    np.testing.assert_array_equal(cloud_to_grid(build_cloud(params)).levels_m, [300.0, 600.0])
+    params.update(levels=[math.nan], levels_top_m=math.inf)
+    with pytest.raises(WindError, match="levels_top_m"):
+        build_cloud(params)
 
 
 def test_a_real_files_lowest_level_is_kept_inside_the_heights_every_column_reaches(config):
