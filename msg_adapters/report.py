@@ -41,17 +41,20 @@ AIRSPACE_REJECTED_KEY = "airspace_rejected"
 # profile: full only (empty for the cruise; profiles/full.py / battery.py): the whole mission's energy, the cruise
 # altitude flown (m MSL), the battery energy used and the reserve (kWh), the state of charge at landing
 MISSION_KEYS = ("mission_energy_MJ", "cruise_altitude_m", "battery_used_kWh", "reserve_kWh", "soc_at_landing")
+# profile: full, altitude: optimal only (empty otherwise): every cruise altitude tried, as JSON [{altitude_m,
+# band_m, status, energy_MJ (null: not converged), iterations, start}] (profiles/full.py)
+ALTITUDE_KEY = "altitude_candidates"
 REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s", "distance_nm", "max_power_kW",
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
                "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
                AIRSPACE_REJECTED_KEY, "wind_epochs_used_s", "wind_levels_used_m", "wind_window_widenings",
-               *MISSION_KEYS)
+               *MISSION_KEYS, ALTITUDE_KEY)
 # the forecast a plan used: its epochs (UNIX s) and altitude levels (m MSL), comma-separated ("" = none: an
 # analytic or single-epoch/single-level field); wind_window_widenings: how often the route window the NLP
 # sees was widened (gridded winds)
 FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
-              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS)
+              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS, ALTITUDE_KEY)
 _WARN = ("SUPERSEDED",)
 
 
@@ -86,10 +89,10 @@ def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
               "warnings": len(result.warnings),
               **{k: ",".join(f"{float(v):.17g}" for v in d.get(k) or ()) for k in FORECAST_KEYS},
               "wind_window_widenings": (d.get("wind_window") or {}).get("widenings")}
-    if "airspace_candidates" in result.details:
-        values["airspace_candidates"] = json.dumps(
-            [{k: (float(v) if isinstance(v, float) and math.isfinite(v) else None if isinstance(v, float) else v)
-              for k, v in c.items()} for c in result.details["airspace_candidates"]])
+    finite = lambda v: (float(v) if math.isfinite(v) else None) if isinstance(v, float) else v  # noqa: E731
+    for key in ("airspace_candidates", ALTITUDE_KEY):
+        if key in result.details:
+            values[key] = json.dumps([{k: finite(v) for k, v in c.items()} for c in result.details[key]])
     return DiagnosticStatus(level=report_level(result), name=f"{node_name}: plan",
                             message=f"{result.status}: {result.message}", hardware_id=node_name,
                             values=[KeyValue(key=k, value=_fmt(values.get(k))) for k in REPORT_KEYS])
