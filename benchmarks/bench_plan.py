@@ -116,6 +116,58 @@ def bench_full_mission(planner, repeat, rng):
     return times, iters
 
 
+# the multi-level grid of the altitude benchmark: heights MSL (the lowest at the pads' sea level: the NLP stalls
+# on the kink of a wind held below a lowest level above the pads - README, known limitations) and the shear of
+# the synthetic RAP file (dW_N/dz, dW_E/dz, m/s per km) about eqs. 26-27 at 1600 ft
+ALTITUDE_LEVELS_M = (0.0, 250.0, 500.0, 750.0, 1000.0)
+ALTITUDE_SHEAR_MPS_PER_KM = (4.0, -2.0)
+
+
+def ny_levels_grid(n=57, levels_m=ALTITUDE_LEVELS_M, shear_mps_per_km=ALTITUDE_SHEAR_MPS_PER_KM):
+    """The NY field on an n x n grid (:func:`ny_square_grid`) at ``levels_m``, sheared linearly in height."""
+    from evtol_wind_planner.config import load_aircraft
+    from evtol_wind_planner.wind import GridWind
+
+    g = ny_square_grid(n)
+    dz_km = (np.asarray(levels_m, float) - load_aircraft().cruise_altitude_m)[:, None, None] / 1000.0
+    return GridWind(g.lat_deg, g.lon_deg, g.wind_north_mps[0][None] + shear_mps_per_km[0] * dz_km,
+                    g.wind_east_mps[0][None] + shear_mps_per_km[1] * dz_km, levels_m=levels_m,
+                    name=f"ny-{n}x{n}x{len(levels_m)} levels")
+
+
+def bench_full_mission_altitude(planner, repeat, rng):
+    """profile: full with altitude: optimal next to altitude: fixed on the same jittered routes (the two plans
+    interleaved, every NLP built before the clock starts): in the analytic NY field (no levels: one NLP, the
+    cruise altitude a variable of it) and in :func:`ny_levels_grid` (one solve per level in the band and per
+    band end). Returns {field: (optimal times, fixed times, candidates solved)}."""
+    from evtol_wind_planner.wind import paper_wind
+
+    out = {}
+    for key, wind in (("no_levels", paper_wind("ny")), ("levels", ny_levels_grid())):
+        missions = jittered_missions(repeat, rng)
+        for altitude in ("fixed", "optimal"):                                      # build
+            planner.plan(missions[0], wind, "wind_optimal", "fixed", profile="full", altitude=altitude)
+        to, tf, n = [], [], 0
+        for m in missions:
+            t = time.perf_counter()
+            r = planner.plan(m, wind, "wind_optimal", "fixed", profile="full", altitude="optimal")
+            to.append(time.perf_counter() - t)
+            assert r.summary is not None, r.message          # OK or INSUFFICIENT_ENERGY (the default battery)
+            n = len(r.details["altitude_candidates"])
+            t = time.perf_counter()
+            planner.plan(m, wind, "wind_optimal", "fixed", profile="full", altitude="fixed")
+            tf.append(time.perf_counter() - t)
+        out[key] = (to, tf, n)
+    return out
+
+
+def log_altitude(alt, log):
+    for key, what in (("no_levels", "NY field, no levels"), ("levels", "NY 57x57 grid, 5 levels")):
+        to, tf, n = alt[key]
+        log(f"[profile=full] altitude optimal, {what}: {fmt(stats(to))}   {n} candidates solved   "
+            f"optimal/fixed (same routes) = {np.median(to) / np.median(tf):.2f} (target <= 3)")
+
+
 def bench_full_mission_grid(planner, repeat, rng, n=201):
     """profile: full in the NY field sampled on an n x n grid (the route window in the NLP, a crop of the
     grid's spline in the re-simulation), next to the analytic field on the same routes."""
@@ -463,6 +515,19 @@ def grid_only(planner, args, rng, log) -> int:
     return 0
 
 
+def altitude_only(planner, args, rng, log) -> int:
+    full_t, _ = bench_full_mission(planner, max(5, args.repeat // 3), rng)
+    log(f"[profile=full] cached plan: {fmt(stats(full_t))}")
+    alt = bench_full_mission_altitude(planner, max(3, args.repeat // 6), rng)
+    log_altitude(alt, log)
+    if args.json:
+        print(json.dumps({"full_mission_plan_ms": stats(full_t)["median"],
+                          "full_mission_altitude_optimal_ms": stats(alt["no_levels"][0])["median"],
+                          "full_mission_altitude_optimal_levels_ms": stats(alt["levels"][0])["median"],
+                          "full_mission_levels_plan_ms": stats(alt["levels"][1])["median"]}))
+    return 0
+
+
 def bench_grid_node_latency(repeat):
     """(latencies ms, the planner's report figures) of requests in a 201 x 201 wind_field, or None."""
     try:
@@ -479,11 +544,13 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-study", action="store_true")
     ap.add_argument("--skip-node", action="store_true")
     ap.add_argument("--grid-only", action="store_true", help="only the gridded-wind and cloud figures (issue 10)")
+    ap.add_argument("--altitude-only", action="store_true",
+                    help="only the full profile's fixed plan and altitude: optimal figures (issue 20)")
     args = ap.parse_args(argv)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     firsts = []
-    for _ in range(0 if args.grid_only else 3):
+    for _ in range(0 if args.grid_only or args.altitude_only else 3):
         out = subprocess.run([sys.executable, "-c", FIRST_PLAN_SNIPPET], capture_output=True, text=True, check=True,
                              env={**os.environ, "PYTHONWARNINGS": "ignore"})
         firsts.append(float(out.stdout.strip().splitlines()[-1]))
@@ -501,6 +568,8 @@ def main(argv=None) -> int:
     planner = Planner(config)
     if args.grid_only:
         return grid_only(planner, args, rng, log)
+    if args.altitude_only:
+        return altitude_only(planner, args, rng, log)
     fixed = bench_cached_and_warm(planner, args.repeat, "fixed", rng)
     free = bench_cached_and_warm(planner, args.repeat, "free", rng)
     N = config.planner.transcription.segments
@@ -513,6 +582,8 @@ def main(argv=None) -> int:
     full_t, full_it = bench_full_mission(planner, max(5, args.repeat // 3), rng)
     log(f"[profile=full] cached plan: {fmt(stats(full_t))}   iterations median {np.median(full_it):.0f}   "
         f"full/cruise = {np.median(full_t) / np.median(fixed[0]):.1f}")
+    alt = bench_full_mission_altitude(planner, max(3, args.repeat // 6), rng)
+    log_altitude(alt, log)
     fg_t, fa_t, fg_it = bench_full_mission_grid(planner, max(3, args.repeat // 6), rng)
     log(f"[profile=full] 201x201 grid, cached plan: {fmt(stats(fg_t))}   iterations median {np.median(fg_it):.0f}   "
         f"grid/analytic (same routes) = {np.median(fg_t) / np.median(fa_t):.2f}")
@@ -605,6 +676,11 @@ def main(argv=None) -> int:
             "first_plan_s": float(np.median(firsts)),
             "cached_plan_ms": stats(fixed[0])["median"],
             "full_mission_plan_ms": stats(full_t)["median"],
+            # altitude: optimal (issue 20): in the same field as full_mission_plan_ms (no levels), and in the
+            # 5-level grid with its own fixed-altitude plan (ms, medians; same routes)
+            "full_mission_altitude_optimal_ms": stats(alt["no_levels"][0])["median"],
+            "full_mission_altitude_optimal_levels_ms": stats(alt["levels"][0])["median"],
+            "full_mission_levels_plan_ms": stats(alt["levels"][1])["median"],
             "full_mission_warm_ms": stats(fw_t)["median"],
             "full_mission_grid201_plan_ms": stats(fg_t)["median"],
             "full_mission_zones_1_plan_ms": stats(fz_t)["median"],
