@@ -109,3 +109,12 @@ battery:                            # battery.py; the paper gives no battery: AL
   reserve_policy: best_endurance_minutes   # best_endurance_minutes | hover_minutes | energy_fraction
   reserve_minutes: 20.0             # minutes of flight at best-endurance (or hover) power (cf. 14 CFR 91.151 day VFR: 30 min airplanes, 20 min rotorcraft 91.151(b))
   reserve_fraction: 0.2             # energy_fraction: reserve = this fraction of the usable energy
+ensemble:                           # an ensemble forecast (odds.py, reflight.py): planned in one field, flown in every member
+  nominal: mean                     # the field planned in: mean (of the members) | control | a member index, quoted ("3")
+  risk: p95                         # the battery verdict on: mean | p95 (the 95 % value at risk over the members) | worst
+  plan: nominal                     # nominal (plan in the nominal field) | robust (plan in the mean and in every member,
+                                    #   fly each in every member, keep the one of lowest risk: N + 1 solves)
+  track_subdivisions: 4             # the cruise flown in this many steps per interval of the plan's samples (the
+                                    #   plan re-flown in its own field: within 1e-5 of its energy at 4; measured)
+  time_tolerance_s: 1.0e-3          # a multi-epoch field: the times at the samples iterated to this (s)
+  max_power_excess: 0.01            # a member needing more than P_max (1 + this) somewhere cannot fly the plan

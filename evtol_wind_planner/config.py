@@ -29,6 +29,7 @@ __all__ = [
     "BatteryConfig",
     "AirspaceConfig",
     "WindWindowConfig",
+    "EnsembleConfig",
     "PlannerConfig",
     "Config",
     "config_dir",
@@ -295,6 +296,51 @@ class AirspaceConfig:
 
 
 @dataclass(frozen=True)
+class EnsembleConfig:
+    """An ensemble forecast (odds.py, reflight.py): the field a plan is made in, the risk its battery verdict is
+    taken on, and how its path is flown in every member. ``nominal``: mean | control | a member index (as a
+    string, e.g. "3")."""
+
+    nominal: str = "mean"
+    risk: str = field(default="p95", metadata={"choices": ("mean", "p95", "worst")})
+    plan: str = field(default="nominal", metadata={"choices": ("nominal", "robust")})
+    track_subdivisions: int = _spec(lambda v: 1 <= v <= 64, "an integer in [1, 64]", default=4)
+    time_tolerance_s: float = _spec(default=1e-3)
+    max_power_excess: float = _spec(_nonnegative, ">= 0", default=0.01)
+
+    def validate(self, where: str) -> None:
+        self.nominal_choice(f"{where}.nominal" if where else "nominal")
+
+    def nominal_choice(self, key: str = "ensemble.nominal") -> "str | int":
+        """``"mean"``, ``"control"`` or a member index (int >= 0); raises ConfigError naming ``key``."""
+        text = str(self.nominal).strip()
+        if text in ("mean", "control"):
+            return text
+        if text.isdigit():
+            return int(text)
+        raise ConfigError(f"{key}: value {self.nominal!r} not allowed; must be 'mean', 'control' or a member "
+                          f"index (an integer >= 0, e.g. '3')")
+
+    def with_choices(self, **choices) -> "EnsembleConfig":
+        """This section with ``nominal``, ``risk`` and ``plan`` replaced (None: kept), each validated (a
+        ConfigError names the key and the value)."""
+        given = {k: v for k, v in choices.items() if v is not None}
+        unknown = sorted(set(given) - {"nominal", "risk", "plan"})
+        if unknown:
+            raise ConfigError(f"ensemble: unknown choice(s) {unknown}; allowed: nominal, risk, plan")
+        if "nominal" in given:
+            given["nominal"] = str(given["nominal"])
+        fields = {f.name: f for f in dataclasses.fields(self)}
+        for k in ("risk", "plan"):
+            if k in given and given[k] not in fields[k].metadata["choices"]:
+                raise ConfigError(f"ensemble.{k}: value {given[k]!r} not allowed; choose one of "
+                                  f"{list(fields[k].metadata['choices'])}")
+        out = dataclasses.replace(self, **given)
+        out.validate("ensemble")
+        return out
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
@@ -305,10 +351,12 @@ class PlannerConfig:
     wind_window: WindWindowConfig = field(default_factory=WindWindowConfig)
     full_mission: FullMissionConfig = field(default_factory=FullMissionConfig)
     battery: BatteryConfig = field(default_factory=BatteryConfig)
+    ensemble: EnsembleConfig = field(default_factory=EnsembleConfig)
 
 
 _NESTED = {c.__name__: c for c in (TranscriptionConfig, LimitsConfig, IpoptConfig, ChecksConfig, ModelConfig,
-                                   AirspaceConfig, WindWindowConfig, FullMissionConfig, BatteryConfig)}
+                                   AirspaceConfig, WindWindowConfig, FullMissionConfig, BatteryConfig,
+                                   EnsembleConfig)}
 
 
 @dataclass(frozen=True)
