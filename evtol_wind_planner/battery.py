@@ -28,6 +28,16 @@ from .result import PlanResult
 J_PER_KWH = 3.6e6
 
 
+class _Deferred:
+    def __repr__(self) -> str:
+        return "battery.DEFERRED"
+
+
+#: ``Planner.plan(..., battery=DEFERRED)``: no battery verdict now - the caller takes it (an ensemble's, on its
+#: risk measure: odds.py)
+DEFERRED = _Deferred()
+
+
 @dataclass(frozen=True)
 class BatteryAssessment:
     used_kWh: float

@@ -4,8 +4,10 @@ A plan is, for every profile: the checks of the request (:mod:`.checks`; explici
 exceptions) -> the wind at the cruise altitude -> the profile's plan (:mod:`.profiles`: ``cruise``, the
 paper's problem, or ``full``, vertiport to vertiport), through the keep-out zones when there are any
 (:class:`.profiles.routing.Router`) -> the forecast's span -> the battery's verdict (:mod:`.battery`).
-``plan`` never calls itself; every loop around a solve (window widening, zone candidates, margin tightening)
-is written once in :mod:`.profiles` and serves both profiles.
+An ensemble forecast (:mod:`.odds`) is planned in its nominal field (or in each robust candidate: each a
+plan of one field, through ``plan``, its battery verdict deferred) -> the plan flown in every member -> the
+battery's verdict on the risk measure. Every loop around a solve (window widening, zone candidates, margin
+tightening) is written once in :mod:`.profiles` and serves both profiles.
 
 Not thread-safe by design: one Planner (one CasADi solver thread) per process.
 """
@@ -19,7 +21,9 @@ from . import battery as battery_mod
 from .airspace import Airspace
 from .checks import forecast_span, request_failure
 from .config import BatteryConfig, Config, load_config
+from .ensemble import EnsembleWind
 from .mission import PROFILES, Mission
+from .odds import plan_ensemble
 from .profiles import Profile, Request
 from .profiles.cruise import CruiseProfile
 from .profiles.full import FullMissionProfile
@@ -48,7 +52,8 @@ class Planner:
     def plan(self, mission: Mission, wind: WindField, mode: str = "wind_optimal", speed: str = "fixed",
              warm_start: PlanResult | None = None, max_wall_time_s: float | None = None,
              airspace: Airspace | None = None, profile: str = "cruise", altitude: str | None = None,
-             battery: BatteryConfig | None = None) -> PlanResult:
+             battery: BatteryConfig | None = None,
+             ensemble=None) -> PlanResult:
         """Plan ``mission`` in ``wind``.
 
         ``mode`` wind_optimal | great_circle | baseline (cruise only); ``speed`` fixed | free; ``warm_start`` a
@@ -57,7 +62,14 @@ class Planner:
         :mod:`.profiles.routing`); ``profile`` cruise | full; ``altitude`` fixed | optimal (full only; None:
         ``full_mission.altitude``); ``battery`` the battery to check the plan against (full: the configured
         one when None; cruise: no check when None). A multi-level forecast is flown at each height's level
-        (the cruise at the cruise altitude)."""
+        (the cruise at the cruise altitude).
+
+        An :class:`~.ensemble.EnsembleWind` ``wind`` (issue 21, :mod:`.odds`): the same request is planned in its
+        nominal field (``ensemble.plan: robust``: in the mean and in every member), the plan flown in every member
+        and the battery's verdict taken on the risk measure; ``ensemble`` overrides planner.yaml's choices (a
+        mapping of ``nominal``, ``risk``, ``plan``, or an EnsembleConfig)."""
+        if isinstance(wind, EnsembleWind):   # each candidate is planned here in one field, the verdict deferred
+            return plan_ensemble(self, wind, {k: v for k, v in locals().items() if k not in ("self", "wind")})
         started = time.perf_counter()
         prof = self.profiles.get(profile)
         if prof is None:
@@ -81,7 +93,7 @@ class Planner:
     def _battery(self, result: PlanResult, prof: Profile, battery: BatteryConfig | None) -> PlanResult:
         """The battery's verdict (the profile's default battery when none is given); a full mission's
         assessment in its ``mission_summary`` whatever the status."""
-        if battery is None and not prof.battery_by_default:
+        if battery is battery_mod.DEFERRED or (battery is None and not prof.battery_by_default):
             return result
         ms = result.details.get("mission_summary")
         h = ms["cruise_altitude_m"] if ms else None
