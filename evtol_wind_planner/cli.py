@@ -15,6 +15,7 @@ import sys
 from .airspace import Airspace, AirspaceError
 from .config import ConfigError, load_config
 from .mission import MODES, SPEEDS, Mission, MissionError
+from .odds import ENSEMBLE_PLANS, RISKS, report_values, settings
 from .studies.cli import add_subcommands
 from .wind import WIND_NAMES, WindError, paper_wind, uniform
 
@@ -44,10 +45,6 @@ def parse_latlon(text: str, name: str) -> tuple[float, float]:
 class WindFile(str):
     """A ``--wind`` argument naming a GRIB2/NetCDF file (or a directory / glob of one file per ensemble
     member): read once the route is known (its region)."""
-
-
-#: the warning of a plan in an ensemble's member mean (issue 21 part 1; the per-member evaluation comes later)
-ENSEMBLE_MEAN_WARNING = "ensemble of {n} members: planned in the member mean; the per-member evaluation is not built yet"
 
 
 def _is_wind_source(text: str) -> bool:
@@ -87,7 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wind", default="calm", type=parse_wind, metavar="NAME|FILE",
                    help=f"{', '.join(WIND_NAMES)}, uniform:WN,WE (m/s), or a GRIB2/NetCDF forecast file (all its "
                         f"epochs at the cruise altitude, over the route; an ensemble - one file, or a directory "
-                        f"or glob of one file per member - is planned in its member mean, with a warning)")
+                        f"or glob of one file per member - is planned in its nominal field and flown in every "
+                        f"member: --ensemble-*)")
     p.add_argument("--wind-resolution-km", type=float, default=10.0, metavar="KM",
                    help="--wind FILE: the regular lat/lon grid the file is resampled to (default 10 km)")
     p.add_argument("--mode", default="wind_optimal", choices=MODES)
@@ -105,6 +103,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--origin-elevation", type=float, default=None, metavar="M", help="origin vertiport, m MSL")
     p.add_argument("--destination-elevation", type=float, default=None, metavar="M",
                    help="destination vertiport, m MSL")
+    p.add_argument("--ensemble-nominal", metavar="mean|control|N", default=None,
+                   help="an ensemble --wind: the field planned in - the member mean, the control or member index N "
+                        "(default: planner.yaml ensemble.nominal)")
+    p.add_argument("--ensemble-risk", default=None, choices=RISKS,
+                   help="an ensemble --wind: the battery's verdict on the members' mean, 95 %% value at risk or worst "
+                        "energy (default: planner.yaml ensemble.risk)")
+    p.add_argument("--ensemble-plan", default=None, choices=ENSEMBLE_PLANS,
+                   help="an ensemble --wind: plan in the nominal field, or robust - in the mean and in every member, "
+                        "keeping the plan of lowest risk (default: planner.yaml ensemble.plan)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--trajectory", metavar="FILE", help="also write the time series as JSON")
     p.add_argument("--airspace", metavar="FILE", help="keep-out zones: a GeoJSON FeatureCollection (README 'Airspace')")
@@ -139,14 +146,15 @@ def cmd_plan(args, config) -> int:
     from .ensemble import EnsembleWind
     from .planner import Planner
 
-    wind, departure, ensemble_warning = args.wind, args.departure, None
+    wind, departure = args.wind, args.departure
     if isinstance(wind, WindFile):
         wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km)
-        if isinstance(wind, EnsembleWind):   # planned in the member mean, said in the result (issue 21 part 1)
-            ensemble_warning = ENSEMBLE_MEAN_WARNING.format(n=len(wind))
-            wind = wind.nominal("mean")
         if departure is None:
             departure = float(wind.epochs_s[0]) if wind.epochs_s is not None else 0.0
+    choices = {"nominal": args.ensemble_nominal, "risk": args.ensemble_risk, "plan": args.ensemble_plan}
+    ensemble = settings(config, choices)   # a bad choice: ConfigError naming the flag's key
+    if isinstance(wind, EnsembleWind):
+        wind.nominal(ensemble.nominal_choice())   # an index beyond the members: WindError naming it
     mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0,
                                    origin_elevation_m=args.origin_elevation,
                                    destination_elevation_m=args.destination_elevation)
@@ -157,23 +165,31 @@ def cmd_plan(args, config) -> int:
             raise MissionError(f"--battery-kWh: {args.battery_kWh!r} must be a positive number")
         battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
     result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace, profile=args.profile,
-                                  altitude=args.altitude, battery=battery)
-    if ensemble_warning:
-        result = result.with_warning(ensemble_warning)
+                                  altitude=args.altitude, battery=battery, ensemble=ensemble)
     summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
                 if result.details.get(k)}
+    odds = report_values(result)
+    candidates = odds.pop("ensemble_candidates", None)
+    odds = _finite_or_none(odds)
+    if candidates is not None:
+        odds["ensemble_candidates"] = candidates
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
             json.dump(result.trajectory.as_dict(), fh)
     if args.json:
-        print(json.dumps({**summary, **forecast}, default=_json_default))
+        print(json.dumps({**summary, **forecast, **odds}, default=_json_default))
     else:
         print(f"{result.status}: {result.message}")
-        for k, v in {**summary, **forecast}.items():
+        for k, v in {**summary, **forecast, **odds}.items():
             if k == "airspace_candidates":
                 for c in v:
                     print(f"  {'candidate':>14}: {c['label']}: {c['status']} {c['energy_MJ']} MJ")
+                continue
+            if k == "ensemble_candidates":
+                for c in v:
+                    print(f"  {'candidate':>14}: {c['candidate']}: {c['status']} mean {c['energy_mean_MJ']} MJ, "
+                          f"p95 {c['energy_p95_MJ']} MJ, max {c['energy_max_MJ']} MJ")
                 continue
             if k == "phases":
                 for ph in v:

@@ -1,6 +1,6 @@
 """Ensembles in (issue 21 part 1): GRIB2 members (one file, or one file per member) and NetCDF member /
-realization dimensions read into an EnsembleWind; ``plan --wind ENSEMBLE`` plans in the member mean with a
-warning; wind_field_node publishes every member.
+realization dimensions read into an EnsembleWind; ``plan --wind ENSEMBLE`` plans in the member mean and flies
+the plan in every member (part 2: the odds); wind_field_node publishes every member.
 
 Files are written here (:mod:`ensemble_files`, eccodes and xarray) in the ECMWF ENS / NCEP GEFS layouts.
 Truth: (1) the same files decoded independently (cfgrib's ``number`` dimension via xarray, eccodes message
@@ -350,24 +350,103 @@ def test_sources_that_name_no_file(tmp_path):
 
 
 # -- plan --wind ENSEMBLE and the wind_field node --------------------------------------------------------
-def test_plan_in_a_uniform_ensemble_plans_in_the_mean_and_warns(tmp_path):
-    """Members with uniform north winds of +5, -10, -5, 0, +10 m/s (control +5): the route due north flies in
-    the member mean (0 m/s), d / V - not the control's d / (V + 5) - and says so."""
+@pytest.fixture(scope="module")
+def uniform_grib(tmp_path_factory):
+    """Members with uniform north winds of +5 (the control), -10, -5, 0, +10 m/s: their mean is calm."""
     shape = (3, 3, LAT.size, LON.size)
     gh = np.broadcast_to(E.isa_height_m(np.array(LEVELS_HPA))[None, :, None, None], shape)
     members = {n: {"u": np.zeros(shape), "v": np.full(shape, w), "gh": gh}
                for n, w in zip(NUMBERS, (5.0, -10.0, -5.0, 0.0, 10.0))}
-    path = E.write_grib_ensemble(tmp_path / "uniform.grib2", LAT, LON, BASE, STEPS_H, LEVELS_HPA, members)[0]
+    return E.write_grib_ensemble(tmp_path_factory.mktemp("uniform") / "uniform.grib2", LAT, LON, BASE, STEPS_H,
+                                 LEVELS_HPA, members)[0]
+
+
+def _plan_json(path, *extra):
     r = subprocess.run([EXE, "plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--wind", path,
-                        "--json"], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
-    assert out["solver_status"] == "OK"
-    assert out["warnings"] == ["ensemble of 5 members: planned in the member mean; the per-member evaluation is "
-                               "not built yet"]
+                        "--mode", "great_circle", "--json", *extra], capture_output=True, text=True, timeout=300)
+    assert r.returncode in (0, 1), r.stderr
+    return r.returncode, json.loads(r.stdout)
+
+
+def test_plan_in_a_uniform_ensemble_gives_every_members_odds(uniform_grib):
+    """The route due north flies in the member mean (calm: d / V), then in every member: d / (V + W_N) and
+    P(V) d / (V + W_N) each (P by momentum theory, test/core/independent_flight.py), so the keys follow by hand:
+    N = 5 makes the p95 (the ceil(4.75) = 5th) and the CVaR the largest; the state of charge of the p95
+    energy against planner.yaml's 150 kWh battery."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+    from independent_flight import level_power_W
+
+    from evtol_wind_planner.atmosphere import density_kgpm3
+    from evtol_wind_planner.config import load_config
+
+    ac = load_config().aircraft
+    rc, out = _plan_json(uniform_grib)
+    assert rc == 0 and out["solver_status"] == "OK" and "warnings" not in out
+    V = ac.cruise_airspeed_mps
     d_m = 0.5 * np.pi / 180 * (6371008.8 + Z_REF)     # the meridian arc at the cruise altitude
-    assert out["duration_s"] == pytest.approx(d_m / 50.41, rel=1e-6)
-    assert out["duration_s"] - d_m / (50.41 + 5.0) > 99.0      # the control's plan would be 99.5 s shorter
+    assert out["duration_s"] == pytest.approx(d_m / V, rel=1e-6)
+    P = float(level_power_W(ac, density_kgpm3(Z_REF), np.array([V]))[0])
+    T = np.array([d_m / (V + w) for w in (5.0, -10.0, -5.0, 0.0, 10.0)])
+    E_MJ = P * T / 1e6
+    assert out["ensemble_members"] == 5 and out["ensemble_members_failed"] == 0
+    assert out["energy_mean_MJ"] == pytest.approx(E_MJ.mean(), rel=1e-6)
+    for k in ("energy_p95_MJ", "energy_max_MJ", "energy_cvar95_MJ", "energy_risk_MJ"):
+        assert out[k] == pytest.approx(E_MJ.max(), rel=1e-6), k
+    assert out["duration_p95_s"] == pytest.approx(T.max(), rel=1e-6)
+    assert out["soc_at_landing_p05"] == pytest.approx(1 - E_MJ.max() / 3.6 / 150.0, rel=1e-6)
+    assert out["reserve_held_members"] == 5
+    assert out["ensemble_nominal"] == "mean" and out["ensemble_risk"] == "p95" and out["ensemble_plan"] == "nominal"
+    assert abs(out["reflight_energy_rel"]) < 1e-8
+
+
+def test_a_battery_between_the_mean_and_the_worst_member_flips_the_verdict(uniform_grib):
+    """--battery-kWh between the mean member's need + reserve and the worst's: OK under --ensemble-risk mean,
+    INSUFFICIENT_ENERGY (exit 1) under worst. Reserve (planner.yaml): 20 min at the best-endurance power,
+    the minimum of the level-flight power over the airspeed limits (bounded search here)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
+    from independent_flight import level_power_W
+    from scipy.optimize import minimize_scalar
+
+    from evtol_wind_planner.atmosphere import density_kgpm3
+    from evtol_wind_planner.config import load_config
+
+    cfg = load_config()
+    ac, lim = cfg.aircraft, cfg.planner.limits
+    rho, V = density_kgpm3(Z_REF), ac.cruise_airspeed_mps
+    d_m = 0.5 * np.pi / 180 * (6371008.8 + Z_REF)
+    P = float(level_power_W(ac, rho, np.array([V]))[0])
+    E_kWh = np.array([P * d_m / (V + w) for w in (5.0, -10.0, -5.0, 0.0, 10.0)]) / 3.6e6
+    best = minimize_scalar(lambda v: float(level_power_W(ac, rho, np.array([v]))[0]),
+                           bounds=(lim.min_airspeed_mps, lim.max_airspeed_mps), method="bounded",
+                           options={"xatol": 1e-8})
+    reserve_kWh = best.fun * 20 * 60 / 3.6e6
+    battery = 0.5 * (E_kWh.mean() + E_kWh.max()) + reserve_kWh
+    rc, out = _plan_json(uniform_grib, "--battery-kWh", f"{battery:.6f}", "--ensemble-risk", "mean")
+    assert rc == 0 and out["solver_status"] == "OK"
+    failing = int(np.sum(E_kWh + reserve_kWh > battery))
+    assert failing == 1 and out["reserve_held_members"] == 4
+    assert out["warnings"] == [f"1 of 5 ensemble members land below the reserve (short by up to "
+                               f"{E_kWh.max() + reserve_kWh - battery:.2f} kWh; ensemble.risk mean)"]
+    rc, out = _plan_json(uniform_grib, "--battery-kWh", f"{battery:.6f}", "--ensemble-risk", "worst")
+    assert rc == 1 and out["solver_status"] == "INSUFFICIENT_ENERGY"
+    assert out["energy_risk_MJ"] == pytest.approx(E_kWh.max() * 3.6, rel=1e-6)
+
+
+def test_plan_ensemble_flags(uniform_grib):
+    """--ensemble-nominal control plans in member 0 (+5 m/s: d / (V + 5)); --ensemble-plan robust lists the
+    mean and every member as candidates; a bad choice or an index beyond the members is one line, exit 2."""
+    d_m = 0.5 * np.pi / 180 * (6371008.8 + Z_REF)
+    rc, out = _plan_json(uniform_grib, "--ensemble-nominal", "control")
+    assert rc == 0 and out["duration_s"] == pytest.approx(d_m / (50.41 + 5.0), rel=1e-6)
+    assert out["ensemble_nominal"] == "control (member 0)"
+    rc, out = _plan_json(uniform_grib, "--ensemble-plan", "robust")
+    assert rc == 0 and [c["candidate"] for c in out["ensemble_candidates"]] == ["mean"] + [f"member {n}" for n in NUMBERS]
+    for args, pattern in ((("--ensemble-nominal", "median"), "ensemble.nominal: value 'median' not allowed"),
+                          (("--ensemble-nominal", "5"), "member index 5 out of range: 5 members"),
+                          (("--ensemble-risk", "p99"), "argument --ensemble-risk: invalid choice: 'p99'")):
+        r = subprocess.run([EXE, "plan", "--origin", "40.0,-74.0", "--destination", "40.5,-74.0", "--wind",
+                            uniform_grib, *args], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 2 and pattern in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
 def test_wind_field_node_publishes_every_member(grib):
