@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 from .airspace import Airspace
+from .ensemble import EnsembleWind
 from .inputs import AirspaceStatus, InputSnapshot, PlanInputs, wind_age
 from .mission import Mission
 from .result import TIMING_KEYS, PlanResult
@@ -111,6 +112,13 @@ class ServiceStatus:
     def wind_stale(self) -> bool:
         limit, age = self.params["max_wind_age_s"], self.wind_age_s
         return limit > 0 and age is not None and age > limit
+
+
+def _ensemble_choices(wind, params: Mapping) -> dict:
+    """An ensemble wind's keyword for the planner (issue 21): the ensemble_* parameters; {} for one field."""
+    if not isinstance(wind, EnsembleWind):
+        return {}
+    return {"ensemble": {k: params.get(f"ensemble_{k}") for k in ("nominal", "risk", "plan")}}
 
 
 class PlanService:
@@ -338,7 +346,8 @@ class PlanService:
                     raise RuntimeError(broken)
                 result = plan(job.mission, wind, params["mode"], params["speed"],
                               max_wall_time_s=params["solve_time_limit_s"], airspace=zones,
-                              **({"profile": "full"} if params.get("profile") == "full" else {}))
+                              **({"profile": "full"} if params.get("profile") == "full" else {}),
+                              **_ensemble_choices(wind, params))
                 if job.kind != "warmup":
                     result = taken.with_wind_age(result, job.mission, self._now_s(), params["max_wind_age_s"])
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server

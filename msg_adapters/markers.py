@@ -20,6 +20,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from evtol_wind_planner import geodesy
 from evtol_wind_planner.airspace import Airspace
+from evtol_wind_planner.ensemble import EnsembleWind
 from evtol_wind_planner.wind import GridWind, WindField
 
 from .errors import ENU_FRAME
@@ -28,6 +29,8 @@ from .stamps import s_to_time
 
 
 def _wind_samples(wind: WindField, lat_rad: np.ndarray, lon_rad: np.ndarray, t_s: float):
+    if isinstance(wind, EnsembleWind):   # an ensemble forecast: its member mean
+        wind = wind.mean()
     if isinstance(wind, GridWind):
         la, lo = np.meshgrid(np.radians(wind.lat_deg), np.radians(wind.lon_deg), indexing="ij")
         return la.ravel(), lo.ravel(), wind.wind_north_mps[0].ravel(), wind.wind_east_mps[0].ravel()

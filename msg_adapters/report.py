@@ -26,6 +26,7 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 
+from evtol_wind_planner.odds import ENSEMBLE_KEYS, report_values
 from evtol_wind_planner.result import STATUS_CODES, TIMING_KEYS, PlanResult
 from evtol_wind_planner.service import AirspaceStatus, ServiceStatus
 
@@ -45,13 +46,18 @@ REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
                "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
                AIRSPACE_REJECTED_KEY, "wind_epochs_used_s", "wind_levels_used_m", "wind_window_widenings",
-               *MISSION_KEYS)
+               *MISSION_KEYS, *ENSEMBLE_KEYS, "ensemble_candidates")
+# an ensemble wind_field (issue 21, evtol_wind_planner.odds): the members the plan was flown in, its energy
+# distribution (MJ; inf where members that cannot fly the track decide), the verdict's risk measure, and for
+# ensemble_plan robust the candidates as JSON [{candidate, status, energy_mean_MJ, energy_p95_MJ, energy_max_MJ,
+# members_failed}]; empty for a single field
 # the forecast a plan used: its epochs (UNIX s) and altitude levels (m MSL), comma-separated ("" = none: an
 # analytic or single-epoch/single-level field); wind_window_widenings: how often the route window the NLP
 # sees was widened (gridded winds)
 FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
-              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS)
+              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS, "ensemble_nominal",
+              "ensemble_risk", "ensemble_plan", "ensemble_candidates")
 _WARN = ("SUPERSEDED",)
 
 
@@ -86,6 +92,9 @@ def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
               "warnings": len(result.warnings),
               **{k: ",".join(f"{float(v):.17g}" for v in d.get(k) or ()) for k in FORECAST_KEYS},
               "wind_window_widenings": (d.get("wind_window") or {}).get("widenings")}
+    values.update(report_values(result))
+    if "ensemble_candidates" in values:
+        values["ensemble_candidates"] = json.dumps(values["ensemble_candidates"])
     if "airspace_candidates" in result.details:
         values["airspace_candidates"] = json.dumps(
             [{k: (float(v) if isinstance(v, float) and math.isfinite(v) else None if isinstance(v, float) else v)

@@ -19,8 +19,9 @@ from typing import Callable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from evtol_wind_planner.airspace import Airspace, AirspaceError
-from evtol_wind_planner.config import ConfigError, load_aircraft, load_planner
+from evtol_wind_planner.config import ConfigError, EnsembleConfig, load_aircraft, load_planner
 from evtol_wind_planner.mission import OPTIMISATION_MODES, PROFILES, SPEEDS
+from evtol_wind_planner.odds import ENSEMBLE_PLANS, RISKS
 from evtol_wind_planner.wind import WIND_NAMES
 
 __all__ = ["PLANNER_MODES", "SPEEDS", "DEFAULT_WINDS", "Param", "PARAMS", "spec", "check", "declare",
@@ -94,6 +95,14 @@ def _config_file(name: str, loader: Callable, error: type = ConfigError) -> Call
     return reason
 
 
+def _nominal(v):
+    try:
+        EnsembleConfig().with_choices(nominal=v)
+    except ConfigError as e:
+        return f"ensemble_nominal: {e}".replace("ensemble.nominal: value ", "")
+    return None
+
+
 YEAR_S = 31_536_000.0
 
 PARAMS: tuple[Param, ...] = (
@@ -137,6 +146,14 @@ PARAMS: tuple[Param, ...] = (
                                "Read at configure and on every set (a file that does not load is refused with "
                                "the reason, the zones in force stay); planned with the airspace topic's zones "
                                "(the union)", _config_file("airspace_file", Airspace.load, AirspaceError)),
+    Param("ensemble_nominal", "mean", "an ensemble wind_field (a cloud with a member field): the field planned in - "
+                                      "mean (the member mean) | control | a member index, e.g. \"3\" (issue 21)",
+          _nominal),
+    Param("ensemble_risk", "p95", "an ensemble wind_field: the battery's verdict on the members' mean | p95 (95 % "
+                                  "value at risk) | worst energy", _one_of("ensemble_risk", RISKS)),
+    Param("ensemble_plan", "nominal", "an ensemble wind_field: nominal (plan in ensemble_nominal) | robust (plan in "
+                                      "the mean and in every member, keep the plan of lowest risk: N + 1 solves)",
+          _one_of("ensemble_plan", ENSEMBLE_PLANS)),
     Param("autostart", True, "walk the lifecycle to active at start-up (configure + activate)", read_only=True),
 )
 _BY_NAME = {p.name: p for p in PARAMS}

@@ -50,6 +50,12 @@ def test_parameter_validation_reasons(node):
     ("max_wind_grid_points", 3, "max_wind_grid_points: 3 outside [4, 1000000]"),
     ("max_wind_cloud_points", 10_000_001, "max_wind_cloud_points: 10000001 outside [4, 10000000]"),
     ("default_wind", "mars", "default_wind: 'mars' unknown; one of ['calm', 'dfw', 'ny', 'dfw-simulated']"),
+    ("ensemble_nominal", "median", "ensemble_nominal: 'median' not allowed; must be 'mean', 'control' or a member "
+                                   "index (an integer >= 0, e.g. '3')"),
+    ("ensemble_nominal", "-1", "ensemble_nominal: '-1' not allowed; must be 'mean', 'control' or a member index "
+                               "(an integer >= 0, e.g. '3')"),
+    ("ensemble_risk", "p99", "ensemble_risk: 'p99' unknown; one of ['mean', 'p95', 'worst']"),
+    ("ensemble_plan", "best", "ensemble_plan: 'best' unknown; one of ['nominal', 'robust']"),
 ])
 def test_check_names_the_parameter_and_the_value(name, value, reason):
     assert parameters.check(name, value) == reason
@@ -58,7 +64,9 @@ def test_check_names_the_parameter_and_the_value(name, value, reason):
 @pytest.mark.parametrize("name,value", [("queue_size", 1), ("queue_size", 1000), ("max_request_age_s", 0.0),
                                         ("max_request_age_s", 86400.0), ("solve_time_limit_s", 3600.0),
                                         ("max_wind_age_s", 31_536_000.0), ("mode", "great_circle"),
-                                        ("planner_config", ""), ("not_ours", object())])
+                                        ("planner_config", ""), ("ensemble_nominal", "control"),
+                                        ("ensemble_nominal", "30"), ("ensemble_risk", "worst"),
+                                        ("ensemble_plan", "robust"), ("not_ours", object())])
 def test_check_accepts_the_bounds(name, value):
     assert parameters.check(name, value) is None
 
