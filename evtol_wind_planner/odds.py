@@ -35,6 +35,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import weakref
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -106,6 +107,7 @@ class Odds:
     capacity_J: float
     flights: Flights
     reflight_energy_rel: float = float("nan")   # the plan flown in the field it was made in, vs its energy
+    reference: Flights | None = None            # that flight (one member: the field planned in)
 
     @property
     def members(self) -> int:
@@ -153,18 +155,27 @@ def odds_of(result: PlanResult, ens: EnsembleWind, config: Config, battery: Batt
     ms = result.details.get("mission_summary") or {}
     h = ms.get("cruise_altitude_m", config.aircraft.cruise_altitude_m)
     track = Track.from_plan(result, config)
-    fields = ens if planned_in is None else EnsembleWind((*ens.members, planned_in), (*ens.numbers, max(ens.numbers) + 1),
-                                                          name=ens.name)
-    f = fly(track, fields, config)
-    rel = float("nan")
+    f = fly(track, ens, config)
+    rel, ref = float("nan"), None
     if planned_in is not None:
-        rel = float(f.energy_J[-1] / track.planned_energy_J - 1.0)
-        f = Flights(track, f.t_s[:-1], f.air_mps[:, :-1], f.power_W[:-1], f.energy_cum_J[:-1], f.s_m, f.failure[:-1])
+        ref = fly(track, _alone(planned_in), config)
+        rel = float(ref.energy_J[0] / track.planned_energy_J - 1.0)
     capacity = b.usable_capacity_kWh * J_PER_KWH
     available = capacity * b.initial_soc
     E = f.energy_J
     return Odds(ens.numbers, E, f.duration_s, np.where(np.isfinite(E), (available - E) / capacity, -np.inf),
-                battery_mod.reserve_J(config, b, h), available, capacity, f, rel)
+                battery_mod.reserve_J(config, b, h), available, capacity, f, rel, ref)
+
+
+_ALONE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _alone(field) -> EnsembleWind:
+    """``field`` as an ensemble of one, kept per field (its spline coefficients are cached with it)."""
+    got = _ALONE.get(field)
+    if got is None:
+        got = _ALONE[field] = EnsembleWind((field,), (0,), name=field.name)
+    return got
 
 
 def _kWh(J: float) -> str:
