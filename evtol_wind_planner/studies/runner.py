@@ -9,6 +9,11 @@ Output folder::
     results.json         {"study", "title", "wind", "rows"}
     trajectories/*.json  time series of every plan (for the figures)
     *.png                figures (see :mod:`.figures`)
+
+An ensemble study (a spec with ``ensemble:``, :mod:`.ensemble`) adds the odds to every row (``.ensemble.ROW_KEYS``),
+``ensemble/*.json`` (each task's fan: every member's cumulative energy along the route, its flight time, state of
+charge and failure), ``members.csv`` (one row per task and member) and the fan chart and state-of-charge
+histogram of every route.
 """
 
 from __future__ import annotations
@@ -21,11 +26,21 @@ import sys
 from pathlib import Path
 
 from . import worker
+from .ensemble import fan_path
 from .spec import StudySpec
 
 CSV_KEYS = (*worker.ROW_KEYS, "paper_energy_MJ", "paper_duration_s")
 _NUMERIC = {"origin_lat", "origin_lon", "destination_lat", "destination_lon", "energy_MJ", "duration_s",
             "distance_nm", "max_power_kW", "resim_miss_m", "solve_time_ms", "paper_energy_MJ", "paper_duration_s"}
+_TEXT = {"ensemble_nominal", "ensemble_risk", "ensemble_plan"}
+
+
+def csv_keys(spec: StudySpec) -> tuple:
+    """The columns of a study's results.csv: an ensemble study adds its odds."""
+    if spec.ensemble is None:
+        return CSV_KEYS
+    from .ensemble import ROW_KEYS
+    return (*CSV_KEYS, *ROW_KEYS)
 
 
 def _safe(key: str) -> str:
@@ -33,7 +48,8 @@ def _safe(key: str) -> str:
 
 
 def read_rows(path) -> list[dict]:
-    """Rows of a results.csv with numbers parsed (a half-written last line is dropped)."""
+    """Rows of a results.csv with numbers parsed (an ensemble study's odds too; a half-written last line is
+    dropped)."""
     path = Path(path)
     if not path.is_file():
         return []
@@ -43,7 +59,7 @@ def read_rows(path) -> list[dict]:
             if None in r or any(r.get(k) is None for k in CSV_KEYS):
                 continue  # truncated line of an interrupted run
             try:
-                for k in _NUMERIC:
+                for k in _NUMERIC | (set(r) - set(CSV_KEYS) - _TEXT):
                     r[k] = float(r[k]) if r[k] != "" else math.nan
                 r["iterations"] = int(r["iterations"])
             except ValueError:
@@ -65,7 +81,13 @@ def run_study(spec: StudySpec, out, config, jobs: int = 1, scheduler: str | None
 
     out = Path(out)
     (out / "trajectories").mkdir(parents=True, exist_ok=True)
-    wind, data, analysis = spec.wind.build(config.aircraft.cruise_altitude_m)
+    if spec.ensemble is not None:
+        from .ensemble import read_ensemble
+        wind, data, analysis = read_ensemble(spec, config), None, None
+        (out / "ensemble").mkdir(exist_ok=True)
+    else:
+        wind, data, analysis = spec.wind.build(config.aircraft.cruise_altitude_m)
+    keys = csv_keys(spec)
     payload = worker.wind_payload(wind)
     csv_path = out / "results.csv"
     tasks = spec.tasks()
@@ -74,13 +96,13 @@ def run_study(spec: StudySpec, out, config, jobs: int = 1, scheduler: str | None
     done = {r["key"]: r for r in read_rows(csv_path)}
     if csv_path.exists() and done:
         # rewrite without any truncated tail, so appends start on a fresh line
-        _write_csv(csv_path, list(done.values()))
+        _write_csv(csv_path, list(done.values()), keys)
     elif csv_path.exists():
         csv_path.unlink()
     todo = [t for t in tasks if t["key"] not in done]
     new_file = not csv_path.exists()
     fh = open(csv_path, "a", newline="")
-    w = csv.DictWriter(fh, fieldnames=CSV_KEYS)
+    w = csv.DictWriter(fh, fieldnames=keys)
     if new_file:
         w.writeheader()
         fh.flush()
@@ -92,6 +114,9 @@ def run_study(spec: StudySpec, out, config, jobs: int = 1, scheduler: str | None
         if res["trajectory"] is not None:
             with open(out / "trajectories" / f"{_safe(row['key'])}.json", "w") as tf:
                 json.dump(res["trajectory"], tf)
+        if res.get("ensemble") is not None and res["ensemble"]["fan"] is not None:
+            with open(fan_path(out, row["key"]), "w") as ef:
+                json.dump({**res["ensemble"]["fan"], "candidates": res["ensemble"]["candidates"]}, ef)
         w.writerow(row)
         # flushed, the row survives the study being interrupted or killed (the OS holds it); an fsync
         # per row would guard against a power cut too, at 1.8 ms a row - half the time of a plan
@@ -118,25 +143,34 @@ def run_study(spec: StudySpec, out, config, jobs: int = 1, scheduler: str | None
     rows = [done[t["key"]] for t in tasks]
     for r in rows:  # normalise types of freshly computed rows to what the CSV holds
         r["iterations"] = int(r["iterations"])
-    _write_csv(csv_path, rows)
+    _write_csv(csv_path, rows, keys)
+    if spec.ensemble is not None:
+        from .ensemble import write_members
+        write_members(rows, out)
     with open(out / "results.json", "w") as jf:
         json.dump({"study": spec.name, "title": spec.title, "wind": wind.describe(),
                    "analysis": analysis.as_json_dict() if analysis is not None else None,
                    "rows": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()}
                             for r in rows]}, jf, indent=1)
-    if figures:
+    if figures and spec.ensemble is not None:
+        from . import figures as fig
+        from .ensemble import ensemble_figures
+        fig.routes_map(rows, out, wind.mean(), out / "routes_map.png", f"{spec.title} (the member mean)",
+                       t_s=spec.ensemble.departures_s[0])
+        ensemble_figures(spec, rows, out)
+    elif figures:
         from . import figures as fig
         fig.study_figures(spec, rows, out, wind, data, analysis)
     return rows
 
 
-def _write_csv(path: Path, rows: list[dict]) -> None:
+def _write_csv(path: Path, rows: list[dict], keys=CSV_KEYS) -> None:
     tmp = path.with_suffix(".csv.tmp")
     with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=CSV_KEYS)
+        w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         for r in rows:
-            w.writerow({k: r.get(k, "") for k in CSV_KEYS})
+            w.writerow({k: r.get(k, "") for k in keys})
     os.replace(tmp, path)
 
 

@@ -34,6 +34,19 @@
     speeds: [fixed, free]
     airspace: zones.geojson                   # optional: keep-out zones for every task (GeoJSON, path
                                               #   relative to this spec; README "Airspace")
+    ensemble:                                 # optional (issue 21): the wind is an ensemble forecast file
+      departures: [2025-01-16T00:00Z, 2025-01-16T03:00Z]   # ISO or UNIX s (default: [departure])
+      nominal: mean                           #   the field planned in: mean | control | a member index
+      risk: p95                               #   the battery verdict on: mean | p95 | worst
+      plan: nominal                           #   nominal | robust
+      profile: cruise                         #   cruise | full
+      battery_kWh: 150                        #   optional: the usable capacity checked (else planner.yaml's;
+                                              #   the cruise profile is checked only when it is given)
+
+With ``ensemble:`` the wind must be ``file:`` - one ensemble file, or a directory or glob of one file per
+member (``use`` and ``epoch`` do not apply: every epoch at the cruise altitude over the routes) - and every
+task is a route x departure x mode x speed, planned in the nominal field and flown in every member
+(:mod:`.ensemble`): the rows carry the odds, ``members.csv`` one row per task and member.
 
 ``paper:`` values are the published (energy MJ, duration s) the ``reproduce`` comparison prints.
 ``paper_routes: CASE`` (one of :data:`evtol_wind_planner.paper.CASES`) stands for that case's routes with
@@ -57,9 +70,10 @@ from ..config import ConfigError
 from ..mission import MODES, OPTIMISATION_MODES, SPEEDS
 from ..paper import CASES
 from ..paper import routes as paper_routes
+from ..times import iso_utc
 from ..wind import WIND_NAMES, LinearWind, WindError, paper_wind, uniform
 
-__all__ = ["SpecError", "StudySpec", "Route", "load_spec", "spec_from_mapping", "WindSource"]
+__all__ = ["SpecError", "StudySpec", "Route", "load_spec", "spec_from_mapping", "WindSource", "EnsembleSection"]
 
 
 class SpecError(ConfigError):
@@ -129,6 +143,21 @@ class WindSource:
 
 
 @dataclass(frozen=True)
+class EnsembleSection:
+    """``ensemble:`` of a spec (module docstring): the departures and the choices of every task."""
+
+    departures_s: tuple[float, ...]
+    nominal: str = "mean"
+    risk: str = "p95"
+    plan: str = "nominal"
+    profile: str = "cruise"
+    battery_kWh: float | None = None
+
+    def choices(self) -> dict:
+        return {"nominal": self.nominal, "risk": self.risk, "plan": self.plan}
+
+
+@dataclass(frozen=True)
 class StudySpec:
     name: str
     title: str
@@ -139,6 +168,7 @@ class StudySpec:
     departure_time_s: float = 0.0
     source: str = ""
     airspace_file: str = ""      # resolved path of the optional keep-out zones (GeoJSON); "" none
+    ensemble: EnsembleSection | None = None
 
     def airspace(self):
         """The spec's :class:`~evtol_wind_planner.airspace.Airspace`, or None."""
@@ -149,16 +179,21 @@ class StudySpec:
         return Airspace.load(self.airspace_file)
 
     def tasks(self) -> list[dict]:
-        """One task per route x mode x speed, in a fixed order; ``key`` identifies its row."""
+        """One task per route x mode x speed (an ensemble study: x departure), in a fixed order; ``key``
+        identifies its row."""
         out = []
+        e = self.ensemble
         for r in self.routes:
-            for s in self.speeds:
-                for m in self.modes:
-                    out.append({"key": f"{r.name}|{m}|{s}", "route": r.name, "scenario": r.scenario, "mode": m,
-                                "speed": s, "origin_deg": tuple(r.origin_deg),
-                                "destination_deg": tuple(r.destination_deg),
-                                "departure_time_s": self.departure_time_s,
-                                **({"airspace_file": self.airspace_file} if self.airspace_file else {})})
+            for dep in (e.departures_s if e is not None else (self.departure_time_s,)):
+                for s in self.speeds:
+                    for m in self.modes:
+                        when = f"|{iso_utc(dep)}" if e is not None else ""
+                        out.append({"key": f"{r.name}{when}|{m}|{s}", "route": r.name, "scenario": r.scenario,
+                                    "mode": m, "speed": s, "origin_deg": tuple(r.origin_deg),
+                                    "destination_deg": tuple(r.destination_deg), "departure_time_s": dep,
+                                    **({"airspace_file": self.airspace_file} if self.airspace_file else {}),
+                                    **({"ensemble": {**e.choices(), "profile": e.profile,
+                                                     "battery_kWh": e.battery_kWh}} if e is not None else {})})
         return out
 
 
@@ -298,7 +333,8 @@ def _wind(d, where: str, base_dir: str) -> WindSource:
 def spec_from_mapping(data, source: str = "<spec>", base_dir: str = ".") -> StudySpec:
     if not isinstance(data, dict):
         raise SpecError(f"{source}: expected a mapping at the top level")
-    allowed = {"name", "title", "description", "wind", "routes", "modes", "speeds", "departure", "airspace"}
+    allowed = {"name", "title", "description", "wind", "routes", "modes", "speeds", "departure", "airspace",
+               "ensemble"}
     if set(data) - allowed:
         raise SpecError(f"{source}: unknown keys {sorted(set(data) - allowed)}; allowed {sorted(allowed)}")
     name = str(data.get("name", Path(source).stem))
@@ -327,16 +363,7 @@ def spec_from_mapping(data, source: str = "<spec>", base_dir: str = ".") -> Stud
         bad = [v for v in vals if v not in allowed_vals]
         if bad or not vals:
             raise SpecError(f"{source}: {label} {list(vals)!r}; allowed {list(allowed_vals)}")
-    dep = data.get("departure", 0.0)
-    if isinstance(dep, str):
-        from ..weather.data import parse_iso
-        try:
-            dep = parse_iso(dep, "departure")
-        except WindError as exc:
-            raise SpecError(f"{source}: {exc}") from None
-    elif hasattr(dep, "timestamp"):   # YAML parsed a datetime
-        import datetime as _dt
-        dep = (dep if dep.tzinfo else dep.replace(tzinfo=_dt.timezone.utc)).timestamp()
+    dep = _time(data.get("departure", 0.0), source, "departure")
     airspace_file = ""
     if data.get("airspace") is not None:
         from ..airspace import Airspace, AirspaceError
@@ -349,8 +376,59 @@ def spec_from_mapping(data, source: str = "<spec>", base_dir: str = ".") -> Stud
             Airspace.load(airspace_file)        # malformed zones fail the spec, not its tasks
         except AirspaceError as exc:
             raise SpecError(f"{source}: airspace: {exc}") from None
+    ensemble = None if data.get("ensemble") is None else _ensemble(data["ensemble"], wind, float(dep), source)
     return StudySpec(name, str(data.get("title", name)), wind, tuple(routes), modes, speeds, float(dep), source,
-                     airspace_file)
+                     airspace_file, ensemble)
+
+
+def _time(v, source: str, where: str) -> float:
+    """UNIX s of a spec time: a number, an ISO 8601 string or a YAML datetime."""
+    if isinstance(v, str):
+        from ..weather.data import parse_iso
+        try:
+            return parse_iso(v, where)
+        except WindError as exc:
+            raise SpecError(f"{source}: {exc}") from None
+    if hasattr(v, "timestamp"):   # YAML parsed a datetime
+        import datetime as _dt
+        return (v if v.tzinfo else v.replace(tzinfo=_dt.timezone.utc)).timestamp()
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise SpecError(f"{source}: {where}: expected UNIX s or an ISO 8601 time, got {v!r}")
+    return float(v)
+
+
+def _ensemble(d, wind: WindSource, departure_s: float, source: str) -> EnsembleSection:
+    """The ``ensemble:`` section, checked (module docstring)."""
+    where = f"{source}: ensemble"
+    if not isinstance(d, dict):
+        raise SpecError(f"{where}: expected a mapping (departures, nominal, risk, plan, profile, battery_kWh), "
+                        f"got {d!r}")
+    allowed = {"departures", "nominal", "risk", "plan", "profile", "battery_kWh"}
+    if set(d) - allowed:
+        raise SpecError(f"{where}: unknown keys {sorted(set(d) - allowed)}; allowed {sorted(allowed)}")
+    if wind.kind != "file":
+        raise SpecError(f"{where}: the wind must be an ensemble forecast (wind: file: ...), got wind {wind.kind}")
+    deps = d.get("departures", [departure_s])
+    if not isinstance(deps, list) or not deps:
+        raise SpecError(f"{where}.departures: expected a non-empty list of times, got {deps!r}")
+    times = tuple(_time(v, source, f"ensemble.departures[{i}]") for i, v in enumerate(deps))
+    if len(set(times)) != len(times):
+        raise SpecError(f"{where}.departures: a departure is listed twice ({[iso_utc(t) for t in times]})")
+    from ..config import EnsembleConfig
+    from ..mission import PROFILES
+
+    try:
+        EnsembleConfig().with_choices(**{k: d[k] for k in ("nominal", "risk", "plan") if k in d})
+    except ConfigError as exc:
+        raise SpecError(f"{where}: {exc}") from None
+    profile = d.get("profile", "cruise")
+    if profile not in PROFILES:
+        raise SpecError(f"{where}.profile: {profile!r}; choose one of {list(PROFILES)}")
+    kwh = d.get("battery_kWh")
+    if kwh is not None and (isinstance(kwh, bool) or not isinstance(kwh, (int, float)) or not 0 < kwh < math.inf):
+        raise SpecError(f"{where}.battery_kWh: expected a positive number (kWh), got {kwh!r}")
+    return EnsembleSection(times, str(d.get("nominal", "mean")), d.get("risk", "p95"), d.get("plan", "nominal"),
+                           profile, None if kwh is None else float(kwh))
 
 
 def load_spec(path) -> StudySpec:

@@ -15,6 +15,7 @@ import traceback
 
 import numpy as np
 
+from ..ensemble import EnsembleWind
 from ..mission import Mission, MissionError
 from ..wind import GridWind, LinearWind, WindField
 
@@ -29,6 +30,11 @@ TRAJ_KEYS = ("t_s", "lat_rad", "lon_rad", "airspeed_mps", "heading_rad", "roll_r
 
 
 def wind_payload(w: WindField) -> dict:
+    if isinstance(w, EnsembleWind):     # its members' payloads, rebuilt into one EnsembleWind in the worker
+        p = {"kind": "ensemble", "members": [wind_payload(m) for m in w.members], "numbers": list(w.numbers),
+             "name": w.name}
+        p["key"] = hashlib.sha1("".join(m["key"] for m in p["members"]).encode() + repr(p["numbers"]).encode()).hexdigest()
+        return p
     if isinstance(w, LinearWind):
         p = {"kind": "linear", "coef": [float(x) for x in w.parameter_vector()], "name": w.name,
              "region_rad": None if w.region_rad is None else [float(x) for x in w.region_rad]}
@@ -48,17 +54,23 @@ def wind_payload(w: WindField) -> dict:
 def wind_from_payload(p: dict) -> WindField:
     w = _STATE["winds"].get(p["key"])
     if w is None:
-        if p["kind"] == "linear":
+        if p["kind"] == "ensemble":
+            w = EnsembleWind(tuple(_grid(m) for m in p["members"]), tuple(p["numbers"]), name=p["name"])
+        elif p["kind"] == "linear":
             c = p["coef"]
             w = LinearWind(*c, name=p["name"], region_rad=None if p["region_rad"] is None else tuple(p["region_rad"]))
         else:
-            wn, we = p["wn"], p["we"]
-            if wn.shape[0] == 1:
-                wn, we = wn[0], we[0]
-            w = GridWind(p["lat_deg"], p["lon_deg"], wn, we, times_s=p["times_s"], valid_time_s=p["valid_time_s"],
-                         name=p["name"], levels_m=p.get("levels_m"))
+            w = _grid(p)
         _STATE["winds"] = {p["key"]: w}  # keep one: a study uses one wind
     return w
+
+
+def _grid(p: dict) -> GridWind:
+    wn, we = p["wn"], p["we"]
+    if wn.shape[0] == 1:
+        wn, we = wn[0], we[0]
+    return GridWind(p["lat_deg"], p["lon_deg"], wn, we, times_s=p["times_s"], valid_time_s=p["valid_time_s"],
+                    name=p["name"], levels_m=p.get("levels_m"))
 
 
 def init_worker(config, payload: dict | None = None) -> None:
@@ -99,15 +111,23 @@ def solve_task(task: dict, payload: dict, config) -> dict:
     row.update({k: task[k] for k in ("key", "route", "scenario", "mode", "speed")})
     (row["origin_lat"], row["origin_lon"]), (row["destination_lat"], row["destination_lon"]) = (
         task["origin_deg"], task["destination_deg"])
-    traj = None
+    traj, extra = None, None
     with _LOCK:
         try:
             planner = _planner(config)
             wind = wind_from_payload(payload)
             mission = Mission.from_degrees(task["origin_deg"], task["destination_deg"],
                                            departure_time_s=task["departure_time_s"], request_id=task["key"])
-            res = planner.plan(mission, wind, task["mode"], task["speed"], airspace=_airspace(task.get("airspace_file")))
+            res = planner.plan(mission, wind, task["mode"], task["speed"], airspace=_airspace(task.get("airspace_file")),
+                               **_ensemble_options(task, config))
             row["status"], row["message"] = res.status, res.message
+            if "ensemble" in task:      # an ensemble study: the odds in the row, the fan beside it
+                from ..odds import report_values
+                from .ensemble import fan
+
+                row.update({k: v for k, v in report_values(res).items() if k != "ensemble_candidates"},
+                           departure_time_s=task["departure_time_s"])
+                extra = {"fan": fan(res), "candidates": res.details.get("ensemble_candidates")}
             s = res.summary
             for k in ("energy_MJ", "duration_s", "distance_nm", "max_power_kW", "resim_miss_m", "solve_time_ms"):
                 row[k] = _f(getattr(s, k)) if s is not None else math.nan
@@ -126,7 +146,20 @@ def solve_task(task: dict, payload: dict, config) -> dict:
             row[k] = math.nan
     if row["iterations"] == "":
         row["iterations"] = -1
-    return {"row": row, "trajectory": traj}
+    return {"row": row, "trajectory": traj, **({"ensemble": extra} if extra is not None else {})}
+
+
+def _ensemble_options(task: dict, config) -> dict:
+    """The planner's keywords of an ensemble study's task: the choices, the profile, the battery."""
+    e = task.get("ensemble")
+    if e is None:
+        return {}
+    import dataclasses
+
+    battery = None if e.get("battery_kWh") is None else dataclasses.replace(
+        config.planner.battery, usable_capacity_kWh=float(e["battery_kWh"]))
+    return {"ensemble": {k: e[k] for k in ("nominal", "risk", "plan")}, "profile": e.get("profile", "cruise"),
+            "battery": battery}
 
 
 def solve_task_pool(task: dict) -> dict:
