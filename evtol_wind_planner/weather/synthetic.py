@@ -15,6 +15,10 @@ Lambert grid with CF ``x_wind``/``y_wind`` and a ``lambert_conformal_conic`` gri
 ``grid='latlon'`` a regular lat/lon grid of earth-relative winds on altitude levels).
 
 ``python -m evtol_wind_planner.weather.synthetic OUT.grib2 OUT.nc`` writes the default pair.
+
+:func:`perturbed_ensemble` makes an ensemble of a gridded field (issue 21; no real ensemble with winds could be
+found to ship, test/weather/data/README.md): member 0, the control, is the field itself; every other member
+adds a uniform offset, a plane and a drift in time, each Gaussian with the spreads given.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ import numpy as np
 from .data import CRUISE_ALTITUDE_M, iso_utc, parse_iso
 import pyproj
 
-__all__ = ["SyntheticSpec", "Synthetic", "make_synthetic", "write_grib", "write_netcdf"]
+__all__ = ["SyntheticSpec", "Synthetic", "make_synthetic", "write_grib", "write_netcdf", "perturbed_ensemble"]
 
 
 def standard_height_m(p_hPa):
@@ -292,6 +296,40 @@ def write_netcdf(path, syn: Synthetic, grid: str = "lambert", resolution_deg: fl
     path = os.fspath(path)
     ds.to_netcdf(path)
     return path
+
+
+def perturbed_ensemble(base, members: int = 31, times_s=None, offset_sigma_mps: float = 2.0,
+                       gradient_sigma_mps_per_km: float = 0.02, drift_sigma_mps_per_epoch: float = 1.0,
+                       seed: int = 21, name: str = "perturbed ensemble"):
+    """An EnsembleWind of ``members`` GridWinds on ``base``'s grid (a single-epoch, single-level GridWind) at the
+    epochs ``times_s`` (UNIX s; default: base's valid time, one epoch): member k (number k) is base plus, per
+    component, a uniform offset (sigma ``offset_sigma_mps``), a plane in north/east distance from the grid's
+    centre (sigma ``gradient_sigma_mps_per_km`` per km each way) and a drift of sigma
+    ``drift_sigma_mps_per_epoch`` per epoch; member 0 (the control) is unperturbed."""
+    from ..ensemble import EnsembleWind
+    from ..geodesy import EARTH_RADIUS_M
+    from ..wind import GridWind
+
+    times = np.atleast_1d(np.asarray(times_s if times_s is not None else [base.valid_time_s or 0.0], float))
+    la, lo = np.meshgrid(base.lat_deg - base.lat_deg.mean(), base.lon_deg - base.lon_deg.mean(), indexing="ij")
+    north_km = np.radians(la) * EARTH_RADIUS_M / 1e3
+    east_km = np.radians(lo) * EARTH_RADIUS_M * np.cos(np.radians(base.lat_deg.mean())) / 1e3
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(members):
+        s = 0.0 if k == 0 else 1.0
+        off = s * rng.normal(0.0, offset_sigma_mps, 2)
+        grad = s * rng.normal(0.0, gradient_sigma_mps_per_km, (2, 2))
+        drift = s * rng.normal(0.0, drift_sigma_mps_per_epoch, 2)
+        comp = []
+        for q, w in enumerate((base.wind_north_mps[0], base.wind_east_mps[0])):
+            field = w + off[q] + grad[q, 0] * north_km + grad[q, 1] * east_km
+            comp.append(np.stack([field + drift[q] * e for e in range(times.size)]))
+        one = times.size == 1
+        out.append(GridWind(base.lat_deg, base.lon_deg, comp[0][0] if one else comp[0], comp[1][0] if one else comp[1],
+                            times_s=None if one else times, valid_time_s=float(times[0]) if one else None,
+                            name=f"{name} member {k}"))
+    return EnsembleWind(tuple(out), tuple(range(members)), name=name)
 
 
 def main(argv=None) -> int:

@@ -478,3 +478,35 @@ def test_plan_wind_takes_a_directory_or_a_glob_of_member_files(grib):
     assert isinstance(parse_wind(grib["dir"] + "/gep*.grib2"), WindFile)
     with pytest.raises(argparse.ArgumentTypeError, match=r"--wind: '.*/nothing\*\.grib2' unknown"):
         parse_wind(grib["dir"] + "/nothing*.grib2")
+
+
+def test_perturbed_ensemble_is_the_base_plus_planes_and_drifts():
+    """weather.synthetic.perturbed_ensemble: member 0 is the base field; every other member minus the base is,
+    per component and epoch, a plane in north/east distance (least squares here: residual at rounding), the
+    planes' intercepts growing linearly with the epoch (the drift); over 200 members the offsets' spread is the
+    sigma asked for (2 m/s, within 15 %)."""
+    from evtol_wind_planner.weather.synthetic import perturbed_ensemble
+
+    lat, lon = np.linspace(40.0, 41.0, 9), np.linspace(-74.5, -73.5, 11)
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    base = GridWind(lat, lon, np.sin(la) * 10, np.cos(lo) * 5)
+    times = BASE + 3 * 3600.0 * np.arange(3)
+    ens = perturbed_ensemble(base, 200, times, seed=5)
+    np.testing.assert_array_equal(ens.member(0).wind_north_mps[1], base.wind_north_mps[0])
+    A = np.column_stack([np.ones(la.size), la.ravel(), lo.ravel()])
+    offsets = []
+    for k in range(1, 200):
+        m = ens.member(k)
+        fits = []
+        for w, b in ((m.wind_north_mps, base.wind_north_mps[0]), (m.wind_east_mps, base.wind_east_mps[0])):
+            per_epoch = []
+            for e in range(3):
+                coef, res, *_ = np.linalg.lstsq(A, (w[e] - b).ravel(), rcond=None)
+                assert np.max(np.abs(A @ coef - (w[e] - b).ravel())) < 1e-10
+                per_epoch.append(coef)
+            c = np.array(per_epoch)
+            np.testing.assert_allclose(c[2, 0] - c[1, 0], c[1, 0] - c[0, 0], atol=1e-9)   # linear drift
+            np.testing.assert_allclose(c[:, 1:], c[:1, 1:].repeat(3, 0), atol=1e-9)        # one plane
+            fits.append(c[0, 0] + c[0, 1] * lat.mean() + c[0, 2] * lon.mean())             # offset at the centre
+        offsets.append(fits)
+    assert np.std(np.array(offsets), axis=0) == pytest.approx([2.0, 2.0], rel=0.15)
