@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
@@ -233,6 +233,19 @@ def _regular_axis(values, what: str) -> np.ndarray:
         i = int(np.argmax(np.abs(d - d.mean())))
         raise WindError(f"{what}: irregular spacing (step {d[i]!r} at index {i}, mean {d.mean()!r})")
     return v
+
+
+@lru_cache(maxsize=64)
+def _to_uniform_basis(n: int, knots: tuple) -> np.ndarray:
+    """The (n + 2) x n matrix taking the not-a-knot cubic's coefficients on ``knots`` (an axis of n points) to
+    the uniform cubic B-spline basis (:attr:`GridWind.uniform_coefficients`): a least-squares solve on 3
+    samples per cell, exact to rounding. It depends on the axis length only, so it is solved once per length
+    (every new field of a known shape took two such solves, 10-370 ms on this VM, under load the latter)."""
+    u = np.linspace(0.0, n - 1.0, 3 * (n - 1) + 1)
+    T = np.linalg.lstsq(bspline_basis(u + 1.0, n + 2), BSpline.design_matrix(u, np.asarray(knots), 3).toarray(),
+                        rcond=None)[0]
+    T.setflags(write=False)
+    return T
 
 
 @dataclass(frozen=True, eq=False)
@@ -464,11 +477,7 @@ class GridWind(WindField):
         :func:`~evtol_wind_planner.wind_window.grid_crop`)."""
         if min(self.shape[1:]) < 4:
             return None
-        T = []
-        for n, t in zip(self.shape[1:], self._knots):
-            u = np.linspace(0.0, n - 1.0, 3 * (n - 1) + 1)
-            T.append(np.linalg.lstsq(bspline_basis(u + 1.0, n + 2), BSpline.design_matrix(u, t, 3).toarray(),
-                                     rcond=None)[0])
+        T = [_to_uniform_basis(n, tuple(t)) for n, t in zip(self.shape[1:], self._knots)]
         return np.einsum("ai,qkij,bj->qkab", T[0], self._coefs, T[1], optimize=True)
 
     # -- the same spline in numpy (resampling, checks): no CasADi call, no parameter vector ----------
