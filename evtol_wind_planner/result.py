@@ -22,8 +22,10 @@ STATUS_CODES = {
     "SOLVER_ERROR": "IPOPT failed for another reason (restoration failure, evaluation error, ...)",
     "RESIM_MISS": "the independent re-simulation misses the destination, or its energy, by more than the tolerance",
     "INVALID_MISSION": "the mission is malformed or outside the configured limits",
-    "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route",
-    "INSUFFICIENT_ENERGY": "the plan's energy plus the configured reserve exceeds the battery's usable energy",
+    "WIND_INFEASIBLE": "the wind is at or above the airspeed bound somewhere on the route (an ensemble: more members "
+                       "cannot fly the plan's track than ensemble.risk tolerates)",
+    "INSUFFICIENT_ENERGY": "the plan's energy plus the configured reserve exceeds the battery's usable energy (an "
+                           "ensemble: the energy of ensemble.risk over the members)",
     "WIND_COVERAGE": "an end point lies outside the wind grid, or (checks.outside_forecast: error) the flight "
                      "departs or arrives outside a multi-epoch forecast's time span",
     "AIRSPACE_VIOLATION": "the plan's path (cruise: its dense re-simulation; full: its samples in 3-D) enters an "
