@@ -155,16 +155,32 @@ def odds_of(result: PlanResult, ens: EnsembleWind, config: Config, battery: Batt
     ms = result.details.get("mission_summary") or {}
     h = ms.get("cruise_altitude_m", config.aircraft.cruise_altitude_m)
     track = Track.from_plan(result, config)
-    f = fly(track, ens, config)
-    rel, ref = float("nan"), None
-    if planned_in is not None:
-        ref = fly(track, _alone(planned_in), config)
-        rel = float(ref.energy_J[0] / track.planned_energy_J - 1.0)
+    # the field planned in is flown with the members: it is the mean (one more flight), a member (its own
+    # flight), or else flown alone
+    mean = planned_in is not None and planned_in is ens.mean()
+    f = fly(track, ens, config, with_mean=mean)
+    ref = None
+    if mean:
+        ref, f = _row(f, -1), _rows(f, slice(0, -1))
+    elif planned_in is not None:
+        i = next((i for i, m in enumerate(ens.members) if m is planned_in), None)
+        ref = _row(f, i) if i is not None else fly(track, _alone(planned_in), config)
+    rel = float(ref.energy_J[0] / track.planned_energy_J - 1.0) if ref is not None else float("nan")
     capacity = b.usable_capacity_kWh * J_PER_KWH
     available = capacity * b.initial_soc
     E = f.energy_J
     return Odds(ens.numbers, E, f.duration_s, np.where(np.isfinite(E), (available - E) / capacity, -np.inf),
                 battery_mod.reserve_J(config, b, h), available, capacity, f, rel, ref)
+
+
+def _rows(f: Flights, sel) -> Flights:
+    return Flights(f.track, f.t_s[sel], f.air_mps[:, sel], f.power_W[sel], f.energy_cum_J[sel], f.s_m,
+                   tuple(np.asarray(f.failure, dtype=object)[sel].tolist()))
+
+
+def _row(f: Flights, i: int) -> Flights:
+    """Flight ``i`` alone (a Flights of one)."""
+    return _rows(f, slice(i, i + 1) if i != -1 else slice(-1, None))
 
 
 _ALONE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()

@@ -238,7 +238,7 @@ class MemberWinds:
     are those of the held path, so only the time at which a member reaches a sample remains free
     (:meth:`at`). ``table`` (2, M, n_epoch, K) m/s."""
 
-    def __init__(self, ens: EnsembleWind, lat_rad, lon_rad, altitude_m):
+    def __init__(self, ens: EnsembleWind, lat_rad, lon_rad, altitude_m, with_mean: bool = False):
         C, knots, (k1, k2) = _coefficients(ens)
         m0 = ens.members[0]
         lat0, dlat = math.radians(m0.lat_deg[0]), math.radians(m0.lat_deg[1] - m0.lat_deg[0])
@@ -249,8 +249,11 @@ class MemberWinds:
         v = np.einsum("kab,kabqmel->qmelk", wa[:, :, None] * wb[:, None, :], blocks, optimize=True)
         lw = _level_weights(ens.levels_m, np.asarray(altitude_m, float))  # (n_l, K)
         self.table = np.einsum("qmelk,lk->qmek", v, lw)
+        if with_mean:   # the member mean as one more member: the spline is linear in the samples, so the mean
+            #             of the members' splines is the spline of ensemble.mean()
+            self.table = np.concatenate([self.table, self.table.mean(axis=1, keepdims=True)], axis=1)
         self.epochs_s = ens.epochs_s if (ens.epochs_s is not None and ens.epochs_s.size > 1) else None
-        self.members = len(ens)
+        self.members = self.table.shape[1]
 
     @property
     def varies_in_time(self) -> bool:
@@ -330,11 +333,13 @@ class Flights:
         return np.where(self.flown, np.nanmax(self.power_W, axis=1), np.nan)
 
 
-def fly(track: Track, ens: EnsembleWind, config: Config) -> Flights:
-    """Fly ``track`` in every member of ``ens`` (module docstring); failures are named per member."""
-    M = len(ens)
+def fly(track: Track, ens: EnsembleWind, config: Config, with_mean: bool = False) -> Flights:
+    """Fly ``track`` in every member of ``ens`` (module docstring) - and, ``with_mean``, in the member mean
+    (:meth:`~evtol_wind_planner.ensemble.EnsembleWind.mean`) as the last of M + 1 flights; failures are named
+    per member."""
     lat, lon, h = track.concat("lat_rad"), track.concat("lon_rad"), track.concat("altitude_m")
-    winds = MemberWinds(ens, lat, lon, h)
+    winds = MemberWinds(ens, lat, lon, h, with_mean)
+    M = winds.members
     ev = config.planner.ensemble
     v_min = config.planner.limits.min_along_track_speed_mps
     failure = [""] * M

@@ -170,3 +170,21 @@ def test_a_plan_re_flown_in_its_own_field(planner, config, ny_grid, profile, spe
     assert f.failure == ("",)
     assert abs(f.energy_J[0] / (r.summary.energy_MJ * 1e6) - 1) < energy_rel
     assert abs(f.duration_s[0] / r.summary.duration_s - 1) < duration_rel
+
+
+def test_the_member_mean_flown_with_the_members_is_the_mean_field_flown_alone(calm_plan, config):
+    """fly(..., with_mean=True): the last flight is in the mean of the members' splines, which is the spline of
+    ensemble.mean() (linear in the samples) - the same flight as the mean field flown on its own."""
+    lat, lon = np.linspace(39.8, 40.7, 10), np.linspace(-74.3, -73.7, 7)
+    la, lo = np.meshgrid(lat, lon, indexing="ij")
+    times = (T0, T0 + 7200.0)
+    members = [GridWind(lat, lon, np.stack([k * np.sin(3 * la) + e for e in range(2)]),
+                        np.stack([np.cos(2 * lo) - k + 0.5 * e for e in range(2)]), times_s=times) for k in range(4)]
+    ens = EnsembleWind(tuple(members), (0, 1, 2, 3))
+    track = Track.from_plan(calm_plan, config)
+    both = fly(track, ens, config, with_mean=True)
+    alone = fly(track, EnsembleWind((ens.mean(),), (0,)), config)
+    np.testing.assert_allclose(both.t_s[-1], alone.t_s[0], rtol=1e-13)
+    np.testing.assert_allclose(both.energy_cum_J[-1], alone.energy_cum_J[0], rtol=1e-12)
+    members_only = fly(track, ens, config)
+    np.testing.assert_array_equal(both.energy_cum_J[:-1], members_only.energy_cum_J)
