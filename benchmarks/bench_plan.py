@@ -320,6 +320,87 @@ def bench_grids(planner, repeat, rng):
     return first, cached, energy
 
 
+ENSEMBLE_T0_S = 1_737_000_000.0
+
+
+def ny_ensemble(members=31, n=57, epochs=3, seed=21, name="ny-ensemble"):
+    """A synthetic ensemble about the NY headwind route: the NY field of eqs. 26-27 on an n x n grid over 140 km,
+    ``epochs`` epochs 3 h apart, perturbed (weather.synthetic.perturbed_ensemble: offsets of sigma 2 m/s, planes
+    of sigma 1 m/s per 50 km, drifts of sigma 1 m/s per epoch; member 0 the control)."""
+    from evtol_wind_planner.weather.synthetic import perturbed_ensemble
+
+    return perturbed_ensemble(ny_square_grid(n), members, ENSEMBLE_T0_S + 3 * 3600.0 * np.arange(epochs),
+                              seed=seed, name=name)
+
+
+def bench_ensemble(planner, repeat, members=31):
+    """Issue 21: on the NY headwind route in :func:`ny_ensemble` (57 x 57, 3 epochs): a cached plan in its
+    member mean (the nominal field), the odds of that plan in every member with the members' splines fitted
+    (``ensemble_eval_ms``: reflight and statistics, what a request pays after the first in the same field) and
+    with the fit (``ensemble_first_eval_ms``: a new field), the whole ensemble plan (nominal) and the robust
+    plan (the mean and every member planned, each flown in every member), medians in ms."""
+    from evtol_wind_planner.mission import Mission
+    from evtol_wind_planner.odds import odds_of
+
+    ens = ny_ensemble(members)
+    m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071), departure_time_s=ENSEMBLE_T0_S)
+    mean = ens.mean()
+    plan = planner.plan(m, mean, "wind_optimal", "fixed")       # builds the window NLP
+    assert plan.ok, plan.message
+    nominal, evals, firsts, whole, robust = [], [], [], [], []
+    odds_of(plan, ens, planner.config, planned_in=mean)        # the members' splines, fitted once
+    for _ in range(repeat):
+        t = time.perf_counter()
+        plan = planner.plan(m, mean, "wind_optimal", "fixed")
+        nominal.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        o = odds_of(plan, ens, planner.config, planned_in=mean)
+        evals.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        r = planner.plan(m, ens, "wind_optimal", "fixed")
+        whole.append(time.perf_counter() - t)
+        assert r.ok, r.message
+    for k in range(max(2, repeat // 5)):
+        fresh = ny_ensemble(members, name=f"fresh-{k}")           # a new field: its splines fitted in the clock
+        t = time.perf_counter()
+        odds_of(plan, fresh, planner.config, planned_in=fresh.mean())
+        firsts.append(time.perf_counter() - t)
+    table, robust_1 = None, []
+    one = ny_ensemble(members, epochs=1, name="ny-ensemble-1")   # one epoch: the baseline is a quadrature, no ODE
+    for _ in range(max(2, repeat // 10)):
+        t = time.perf_counter()
+        r = planner.plan(m, ens, "wind_optimal", "fixed", ensemble={"plan": "robust"})
+        robust.append(time.perf_counter() - t)
+        assert r.ok, r.message
+        table = r.details["ensemble_candidates"]
+        t = time.perf_counter()
+        r1 = planner.plan(m, one, "wind_optimal", "fixed", ensemble={"plan": "robust"})
+        robust_1.append(time.perf_counter() - t)
+        assert r1.ok, r1.message
+    return {"ensemble_members": members, "ensemble_nominal_plan_ms": stats(nominal)["median"],
+            "ensemble_eval_ms": stats(evals)["median"], "ensemble_first_eval_ms": stats(firsts)["median"],
+            "ensemble_plan_ms": stats(whole)["median"], "ensemble_robust_ms": stats(robust)["median"],
+            "ensemble_robust_eval_ms": r.details["ensemble_eval_ms"],
+            "ensemble_robust_one_epoch_ms": stats(robust_1)["median"],
+            "ensemble_robust_candidates": len(table), "reflight_energy_rel": o.reflight_energy_rel}
+
+
+def log_ensemble(ens, cached_ms, log):
+    """The ensemble figures with their ratios to one cached plan in the analytic NY field of the same run
+    (``cached_plan_ms``) and to the cached plan in the ensemble's gridded mean."""
+    c, g = cached_ms, ens["ensemble_nominal_plan_ms"]
+    log(f"[ensemble {ens['ensemble_members']} members, 57x57x3 epochs] cached plan in the member mean {g:.2f} ms "
+        f"({g / c:.1f}x cached_plan_ms {c:.2f} ms)")
+    log(f"  ensemble_eval_ms {ens['ensemble_eval_ms']:.2f} ms = {ens['ensemble_eval_ms'] / c:.1f}x cached_plan_ms "
+        f"(target <= 10x; {ens['ensemble_eval_ms'] / g:.1f}x the plan in the mean); with the members' splines "
+        f"fitted: {ens['ensemble_first_eval_ms']:.1f} ms; whole ensemble plan {ens['ensemble_plan_ms']:.2f} ms")
+    log(f"  ensemble_robust_ms {ens['ensemble_robust_ms']:.1f} ms = {ens['ensemble_robust_ms'] / c:.1f}x "
+        f"cached_plan_ms (target <= 40x; {ens['ensemble_robust_ms'] / g:.1f}x the plan in the mean): "
+        f"{ens['ensemble_robust_candidates']} candidates planned, their odds "
+        f"{ens['ensemble_robust_eval_ms']:.1f} ms of it; one epoch (no ODE in the baseline): "
+        f"{ens['ensemble_robust_one_epoch_ms']:.1f} ms = {ens['ensemble_robust_one_epoch_ms'] / c:.1f}x")
+
+
 def bench_cloud_unpack(repeat, n=201, n_epochs=6):
     """(ms to unpack a n x n x n_epochs wind_field cloud in the product's layout, ms shuffled), or None
     without the ROS message packages."""
@@ -479,11 +560,13 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-study", action="store_true")
     ap.add_argument("--skip-node", action="store_true")
     ap.add_argument("--grid-only", action="store_true", help="only the gridded-wind and cloud figures (issue 10)")
+    ap.add_argument("--ensemble-only", action="store_true",
+                    help="only the ensemble figures (issue 21) and the cached plan they are measured against")
     args = ap.parse_args(argv)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     firsts = []
-    for _ in range(0 if args.grid_only else 3):
+    for _ in range(0 if args.grid_only or args.ensemble_only else 3):
         out = subprocess.run([sys.executable, "-c", FIRST_PLAN_SNIPPET], capture_output=True, text=True, check=True,
                              env={**os.environ, "PYTHONWARNINGS": "ignore"})
         firsts.append(float(out.stdout.strip().splitlines()[-1]))
@@ -501,6 +584,13 @@ def main(argv=None) -> int:
     planner = Planner(config)
     if args.grid_only:
         return grid_only(planner, args, rng, log)
+    if args.ensemble_only:
+        cached = stats(bench_cached_and_warm(planner, args.repeat, "fixed", rng)[0])["median"]
+        ens = bench_ensemble(planner, max(5, args.repeat // 3))
+        log_ensemble(ens, cached, log)
+        if args.json:
+            print(json.dumps({"cached_plan_ms": cached, **ens}))
+        return 0
     fixed = bench_cached_and_warm(planner, args.repeat, "fixed", rng)
     free = bench_cached_and_warm(planner, args.repeat, "free", rng)
     N = config.planner.transcription.segments
@@ -569,6 +659,9 @@ def main(argv=None) -> int:
         log(f"node latency, requests in a 201x201 wind_field cloud: {grid_latency:.2f} ms, the node's plan "
             f"{np.median(fig['plan_time_ms']):.2f} ms, latency - plan {np.median(over):.2f} ms")
 
+    ens = bench_ensemble(planner, max(5, args.repeat // 3))
+    log_ensemble(ens, stats(fixed[0])["median"], log)
+
     study = None
     if not args.skip_study:
         rate, steady, ok = bench_study(config)
@@ -631,6 +724,8 @@ def main(argv=None) -> int:
             "mesh_nodes": N,
             # cached plans with keep-out zones next to the same plan without (ms, medians)
             "airspace_plan_ms": {k: v["median"] for k, v in zones.items()},
+            # issue 21: the odds of a plan in 31 members, the robust plan (ms, medians; ratios to cached_plan_ms)
+            **ens,
         }))
     return 0
 
