@@ -208,3 +208,23 @@ def test_a_bad_choice_is_named(config):
     with pytest.raises(ConfigError, match=r"ensemble\.plan: value 'best' not allowed"):
         config.planner.ensemble.with_choices(plan="best")
     assert dataclasses.replace(config.planner.ensemble, nominal="7").nominal_choice() == 7
+
+
+def test_the_full_profile_is_judged_on_the_risk_not_on_its_own_energy(planner, config):
+    """profile: full is battery-checked by default; in an ensemble its own verdict is deferred and taken on the
+    risk measure: a battery between the members' mean need and the worst member's (each + the reserve, from the
+    plan's odds) is OK under risk mean and INSUFFICIENT_ENERGY under worst, the mission summary keeping the
+    battery figures of the plan as planned (its own energy)."""
+    m = Mission.from_degrees(ORIGIN, DESTINATION)
+    first = planner.plan(m, ensemble(), "great_circle", "fixed", profile="full", ensemble={"risk": "mean"})
+    o = first.details["ensemble_odds"]
+    lo, hi = o.energy_J.mean() + o.reserve_J, o.energy_J.max() + o.reserve_J
+    C = 0.5 * (lo + hi)
+    b = dataclasses.replace(config.planner.battery, usable_capacity_kWh=C / J_PER_KWH)
+    for risk, status in (("mean", "OK"), ("worst", "INSUFFICIENT_ENERGY")):
+        r = planner.plan(m, ensemble(), "great_circle", "fixed", profile="full", battery=b, ensemble={"risk": risk})
+        assert r.status == status, r.message
+        ms = r.details["mission_summary"]
+        assert ms["battery_used_kWh"] == pytest.approx(r.summary.energy_MJ / 3.6, rel=1e-12)
+        need = o.energy_J.mean() if risk == "mean" else o.energy_J.max()
+        assert r.details["battery"].used_kWh == pytest.approx(need / J_PER_KWH, rel=1e-9)
