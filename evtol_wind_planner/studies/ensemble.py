@@ -165,8 +165,8 @@ def fan_chart(fd: dict, path, title: str) -> Path:
     ax.plot(s, fd["planned_MJ"], color="#d62728", lw=1.4, ls="--", label="the plan in its nominal field")
     limit = fd["usable_MJ"] - fd["reserve_MJ"]
     ax.axhline(limit, color="k", lw=1.0, ls=":")
-    ax.annotate(f"usable - reserve {limit:.0f} MJ", (s[0], limit), xytext=(4, -12), textcoords="offset points",
-                fontsize=8)
+    ax.annotate(f"usable - reserve {limit:.0f} MJ", (s[-1], limit), xytext=(-4, -12), textcoords="offset points",
+                ha="right", fontsize=8)
     top = np.percentile(flown, FAN_BANDS[0][1], axis=0)
     over = np.flatnonzero(top > limit)
     if over.size:     # where the 95 % member eats into the reserve
@@ -203,19 +203,18 @@ def soc_histogram(fans, path, title: str, risk: str = "") -> Path:
     width = 1.05 * max(hi - lo, 1e-3) / 25
     # the reserve is a bin edge: no bar straddles it
     bins = reserve + width * np.arange(math.floor((lo - reserve) / width) - 1, math.ceil((hi - reserve) / width) + 2)
-    for (label, fd), v in zip(fans, socs):
+    labels = []
+    for label, fd in fans:
         failed = sum(1 for f in fd["failure"] if f)
-        held = sum(fd["reserve_held"])
-        ax.hist(100 * v, bins=100 * bins, alpha=0.55,
-                label=f"{label}: {held}/{len(fd['numbers'])} hold the reserve"
+        labels.append(f"{label}: {sum(fd['reserve_held'])}/{len(fd['numbers'])} hold the reserve"
                       + (f", {failed} cannot fly" if failed else ""))
+    ax.hist([100 * v for v in socs], bins=100 * bins, label=labels)   # one bar per departure in every bin
     from matplotlib.ticker import MaxNLocator
 
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.axvspan(100 * bins[0], 100 * reserve, color="#d62728", alpha=0.07, lw=0, label="lands below the reserve")
     ax.axvline(100 * reserve, color="#d62728", lw=2.0)
-    ax.annotate(f"reserve {100 * reserve:.1f} %", (100 * reserve, 0), xytext=(4, 6), textcoords="offset points",
-                color="#d62728", fontsize=8)
+
     if bins[0] < 0:
         ax.axvline(0.0, color="k", lw=0.8, ls=":")
         ax.annotate("battery empty", (0.0, 0), xytext=(-4, 6), textcoords="offset points", ha="right", fontsize=8)
@@ -223,6 +222,9 @@ def soc_histogram(fans, path, title: str, risk: str = "") -> Path:
     ax.set_ylabel("members")
     ax.grid(alpha=0.3)
     ax.set_ylim(0, ax.get_ylim()[1] * 1.25)          # room for the legend
+    ax.annotate(f"reserve {100 * reserve:.1f} %", (100 * reserve, 0.72 * ax.get_ylim()[1]), xytext=(4, 0),
+                textcoords="offset points", color="#d62728", fontsize=8, zorder=5,
+                bbox=dict(fc="white", ec="none", alpha=0.85, pad=1.0))
     ax.legend(fontsize=8, loc="upper left")
     ax.set_title(f"{title}" + (f" (verdict on ensemble.risk {risk})" if risk else ""), fontsize=9)
     fig.tight_layout()
