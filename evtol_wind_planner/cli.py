@@ -15,6 +15,7 @@ import sys
 from .airspace import Airspace, AirspaceError
 from .config import ConfigError, load_config
 from .mission import MODES, SPEEDS, Mission, MissionError, StartState
+from .odds import ENSEMBLE_PLANS, RISKS, report_values, settings
 from .studies.cli import add_subcommands
 from .times import iso_utc, parse_iso_s
 from .wind import WIND_NAMES, WindError, paper_wind, uniform
@@ -45,10 +46,6 @@ def parse_latlon(text: str, name: str) -> tuple[float, float]:
 class WindFile(str):
     """A ``--wind`` argument naming a GRIB2/NetCDF file (or a directory / glob of one file per ensemble
     member): read once the route is known (its region)."""
-
-
-#: the warning of a plan in an ensemble's member mean (issue 21 part 1; the per-member evaluation comes later)
-ENSEMBLE_MEAN_WARNING = "ensemble of {n} members: planned in the member mean; the per-member evaluation is not built yet"
 
 
 def _is_wind_source(text: str) -> bool:
@@ -119,7 +116,8 @@ def _add_mission(p) -> None:
                    help=f"{', '.join(WIND_NAMES)}, uniform:WN,WE (m/s), or a GRIB2/NetCDF forecast file (all its "
                         f"epochs over the route: at the cruise altitude; --profile full: at its levels from the "
                         f"lower pad to the top of the altitude band and one beyond; an ensemble - one file, or a "
-                        f"directory or glob of one file per member - is planned in its member mean, with a warning)")
+                        f"directory or glob of one file per member - is planned in its nominal field and flown in "
+                        f"every member: --ensemble-*)")
     p.add_argument("--wind-resolution-km", type=float, default=10.0, metavar="KM",
                    help="--wind FILE: the regular lat/lon grid the file is resampled to (default 10 km)")
     p.add_argument("--mode", default="wind_optimal", choices=MODES)
@@ -137,6 +135,15 @@ def _add_mission(p) -> None:
     p.add_argument("--origin-elevation", type=float, default=None, metavar="M", help="origin vertiport, m MSL")
     p.add_argument("--destination-elevation", type=float, default=None, metavar="M",
                    help="destination vertiport, m MSL")
+    p.add_argument("--ensemble-nominal", metavar="mean|control|N", default=None,
+                   help="an ensemble --wind: the field planned in - the member mean, the control or member index N "
+                        "(default: planner.yaml ensemble.nominal)")
+    p.add_argument("--ensemble-risk", default=None, choices=RISKS,
+                   help="an ensemble --wind: the battery's verdict on the members' mean, 95 %% value at risk or worst "
+                        "energy (default: planner.yaml ensemble.risk)")
+    p.add_argument("--ensemble-plan", default=None, choices=ENSEMBLE_PLANS,
+                   help="an ensemble --wind: plan in the nominal field, or robust - in the mean and in every member, "
+                        "keeping the plan of lowest risk (default: planner.yaml ensemble.plan)")
     p.add_argument("--airspace", metavar="FILE", help="keep-out zones: a GeoJSON FeatureCollection (README 'Airspace')")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
@@ -187,19 +194,20 @@ def airspace_summary(result) -> dict:
 
 
 def mission_inputs(args, config):
-    """(mission, wind, airspace, battery, ensemble warning) of the shared mission arguments; the in-flight
+    """(mission, wind, airspace, battery, ensemble settings) of the shared mission arguments; the in-flight
     ones (``plan``) make the mission's start state and arrival window."""
     from .ensemble import EnsembleWind
 
-    wind, departure, ensemble_warning = args.wind, args.departure, None
+    wind, departure = args.wind, args.departure
     if isinstance(wind, WindFile):
         wind = forecast_over_route(wind, args.origin, args.destination, config, args.wind_resolution_km,
                                    _heights_flown_m(args, config))
-        if isinstance(wind, EnsembleWind):   # planned in the member mean, said in the result (issue 21 part 1)
-            ensemble_warning = ENSEMBLE_MEAN_WARNING.format(n=len(wind))
-            wind = wind.nominal("mean")
         if departure is None:
             departure = float(wind.epochs_s[0]) if wind.epochs_s is not None else 0.0
+    choices = {"nominal": args.ensemble_nominal, "risk": args.ensemble_risk, "plan": args.ensemble_plan}
+    ensemble = settings(config, choices)   # a bad choice: ConfigError naming the flag's key
+    if isinstance(wind, EnsembleWind):
+        wind.nominal(ensemble.nominal_choice())   # an index beyond the members: WindError naming it
     mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0,
                                    origin_elevation_m=args.origin_elevation,
                                    destination_elevation_m=args.destination_elevation)
@@ -209,7 +217,7 @@ def mission_inputs(args, config):
         if not (math.isfinite(args.battery_kWh) and args.battery_kWh > 0):
             raise MissionError(f"--battery-kWh: {args.battery_kWh!r} must be a positive number")
         battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
-    return _in_flight(args, mission, config), wind, airspace, battery, ensemble_warning
+    return _in_flight(args, mission, config), wind, airspace, battery, ensemble
 
 
 def _in_flight(args, mission: Mission, config) -> Mission:
@@ -238,11 +246,9 @@ def _in_flight(args, mission: Mission, config) -> Mission:
 def cmd_plan(args, config) -> int:
     from .planner import Planner
 
-    mission, wind, airspace, battery, ensemble_warning = mission_inputs(args, config)
+    mission, wind, airspace, battery, ensemble = mission_inputs(args, config)
     result = Planner(config).plan(mission, wind, args.mode, args.speed, airspace=airspace, profile=args.profile,
-                                  altitude=args.altitude, battery=battery)
-    if ensemble_warning:
-        result = result.with_warning(ensemble_warning)
+                                  altitude=args.altitude, battery=battery, ensemble=ensemble)
     summary = _finite_or_none({**result.summary_dict(), **airspace_summary(result)})
     forecast = {k: result.details[k] for k in ("wind_epochs_used_s", "wind_levels_used_m", "warnings")
                 if result.details.get(k)}
@@ -251,14 +257,19 @@ def cmd_plan(args, config) -> int:
     summary["start_state"] = result.details.get("start_state")
     if "altitude_candidates" in result.details:    # altitude: optimal, every altitude tried (NaN: not converged)
         forecast["altitude_candidates"] = [_finite_or_none(c) for c in result.details["altitude_candidates"]]
+    odds = report_values(result)
+    candidates = odds.pop("ensemble_candidates", None)
+    odds = _finite_or_none(odds)
+    if candidates is not None:
+        odds["ensemble_candidates"] = candidates
     if args.trajectory and result.trajectory is not None:
         with open(args.trajectory, "w") as fh:
             json.dump(result.trajectory.as_dict(), fh)
     if args.json:
-        print(json.dumps({**summary, **forecast}, default=_json_default))
+        print(json.dumps({**summary, **forecast, **odds}, default=_json_default))
     else:
         print(f"{result.status}: {result.message}")
-        for k, v in {**summary, **forecast}.items():
+        for k, v in {**summary, **forecast, **odds}.items():
             if k == "airspace_candidates":
                 for c in v:
                     print(f"  {'candidate':>14}: {c['label']}: {c['status']} {c['energy_MJ']} MJ")
@@ -268,6 +279,11 @@ def cmd_plan(args, config) -> int:
                     h, e = (("-" if c[k] is None else f"{c[k]:.{n}f}") for k, n in (("altitude_m", 1), ("energy_MJ", 3)))
                     print(f"  {'altitude':>14}: {h} m: {c['status']} {e} MJ ({c['start']})")
                 continue
+            if k == "ensemble_candidates":
+                for c in v:
+                    print(f"  {'candidate':>14}: {c['candidate']}: {c['status']} mean {c['energy_mean_MJ']} MJ, "
+                          f"p95 {c['energy_p95_MJ']} MJ, max {c['energy_max_MJ']} MJ")
+                continue
             if k == "phases":
                 for ph in v:
                     print(f"  {'phase':>14}: {ph['name']:<17} {ph['energy_MJ']:9.3f} MJ {ph['duration_s']:8.1f} s")
@@ -276,17 +292,28 @@ def cmd_plan(args, config) -> int:
     return 0 if result.ok else 1
 
 
+#: arrival-window on an ensemble --wind: the window and curve of its nominal field alone
+ARRIVAL_ENSEMBLE_WARNING = ("ensemble of {n} members: the arrival window and its energies are those of the nominal "
+                            "field ({nominal}); the members' odds per arrival time are not built")
+
+
 def cmd_arrival_window(args, config) -> int:
     from .arrival import arrival_curve
     from .planner import Planner
 
-    mission, wind, airspace, battery, ensemble_warning = mission_inputs(args, config)
+    from .ensemble import EnsembleWind
+
+    mission, wind, airspace, battery, ensemble = mission_inputs(args, config)
     if args.points is not None and args.points < 2:
         raise MissionError(f"--points: {args.points!r} must be at least 2")
+    warning = None
+    if isinstance(wind, EnsembleWind):    # the window of the nominal field: the curve's odds are not built
+        warning = ARRIVAL_ENSEMBLE_WARNING.format(n=len(wind), nominal=ensemble.nominal)
+        wind = wind.nominal(ensemble.nominal_choice())
     curve = arrival_curve(Planner(config), mission, wind, args.mode, args.profile, args.points, airspace,
                           args.altitude, battery)
-    if ensemble_warning:
-        curve["warnings"] = [ensemble_warning]
+    if warning:
+        curve["warnings"] = [warning]
     if args.plot:
         from .studies.figures import arrival_curve_figure
 

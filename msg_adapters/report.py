@@ -26,6 +26,7 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 
+from evtol_wind_planner.odds import ENSEMBLE_KEYS, report_values
 from evtol_wind_planner.result import STATUS_CODES, TIMING_KEYS, PlanResult
 from evtol_wind_planner.service import AirspaceStatus, ServiceStatus
 
@@ -48,13 +49,18 @@ REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s
                "solver_status", "iterations", "solve_time_ms", "resim_miss_m", "wind_source", "wind_age_s",
                "plan_time_ms", "queue_wait_ms", "publish_ms", "warnings", "wind_rejected", *AIRSPACE_KEYS,
                AIRSPACE_REJECTED_KEY, "wind_epochs_used_s", "wind_levels_used_m", "wind_window_widenings",
-               *MISSION_KEYS, ALTITUDE_KEY)
+               *MISSION_KEYS, ALTITUDE_KEY, *ENSEMBLE_KEYS, "ensemble_candidates")
+# an ensemble wind_field (issue 21, evtol_wind_planner.odds): the members the plan was flown in, its energy
+# distribution (MJ; inf where members that cannot fly the track decide), the verdict's risk measure, and for
+# ensemble_plan robust the candidates as JSON [{candidate, status, energy_mean_MJ, energy_p95_MJ, energy_max_MJ,
+# members_failed}]; empty for a single field
 # the forecast a plan used: its epochs (UNIX s) and altitude levels (m MSL), comma-separated ("" = none: an
 # analytic or single-epoch/single-level field); wind_window_widenings: how often the route window the NLP
 # sees was widened (gridded winds)
 FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
-              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS, ALTITUDE_KEY)
+              "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS, ALTITUDE_KEY,
+              "ensemble_nominal", "ensemble_risk", "ensemble_plan", "ensemble_candidates")
 _WARN = ("SUPERSEDED",)
 
 
@@ -93,6 +99,9 @@ def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
     for key in ("airspace_candidates", ALTITUDE_KEY):
         if key in result.details:
             values[key] = json.dumps([{k: finite(v) for k, v in c.items()} for c in result.details[key]])
+    values.update(report_values(result))
+    if "ensemble_candidates" in values:
+        values["ensemble_candidates"] = json.dumps(values["ensemble_candidates"])
     return DiagnosticStatus(level=report_level(result), name=f"{node_name}: plan",
                             message=f"{result.status}: {result.message}", hardware_id=node_name,
                             values=[KeyValue(key=k, value=_fmt(values.get(k))) for k in REPORT_KEYS])
