@@ -17,7 +17,7 @@ LAYERS = [
     ("conventions", {"times", "geodesy", "splines", "atmosphere", "config", "paper"}),
     ("plain data", {"mission", "result"}),
     ("models", {"wind", "power", "airspace"}),
-    ("fields and flights", {"height_blend", "wind_window", "baseline", "battery", "ensemble"}),
+    ("fields and flights", {"height_blend", "wind_window", "baseline", "battery", "ensemble", "track"}),
     ("problems", {"ocp", "transcription", "detours", "checks"}),
     ("solvers", {"solver", "mission_ocp", "simulate"}),
     ("profile interface", {"profiles", "profiles.windowing"}),
