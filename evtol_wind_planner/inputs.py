@@ -34,7 +34,22 @@ field and the zones it was really planned with. The rules, all here and nowhere 
   takes carries ``details["airspace_rejected"]`` and the warning ``"last airspace message rejected
   (<reason>); planned with <zones in force>"`` (level at least WARN), as for the wind;
 * **warm-up**: :meth:`InputSnapshot.embedded` - the embedded default, no zones, no notes (a zone on the
-  warm-up route must not fail ``configure``).
+  warm-up route must not fail ``configure``);
+* **versions**: every accepted ``wind_field`` and every change of the zones in force counts up
+  (``WindStatus.version``, ``AirspaceStatus.version``): a plan knows which inputs it was made with, and the
+  re-plan policy (:mod:`~evtol_wind_planner.replan`) sees what changed since;
+* **aircraft state** (in flight, issue 19): the LATEST accepted ``aircraft_state`` only (no history), with
+  the caller's clock when it arrived, and the latest ``battery_state`` charge (:meth:`PlanInputs.set_state`,
+  :meth:`PlanInputs.set_battery`; the node's executor stores them, the worker never waits for one). A state
+  or battery message older than ``max_state_age_s`` on arrival, or malformed (the adapter's reason), is
+  rejected (:meth:`PlanInputs.reject_state`, :meth:`PlanInputs.reject_battery`): counted and named, the last
+  good one kept. A job from the aircraft's state takes the latest good state when the worker takes it
+  (:meth:`InputSnapshot.start_state`): none, or one older than ``max_state_age_s`` by then, refuses the job
+  by name; its heading is the state's, its airspeed the wind triangle's ``|ground velocity - wind|`` in the
+  job's field at the state's point and height, its charge the battery's (a NaN percentage: the configured
+  initial charge, with a warning). Its result carries ``state_age_s`` and, while the last state or battery
+  message stands rejected, ``state_rejected`` / ``battery_rejected`` and a warning, as for the wind
+  (:meth:`InputSnapshot.state_noted`).
 
 Locks: :class:`PlanInputs` has its own; a caller holding another lock (the service's) may take it, never
 the reverse (no callback runs under it).
@@ -48,12 +63,12 @@ import threading
 from dataclasses import dataclass
 
 from .airspace import Airspace, AirspaceError
-from .mission import Mission
+from .mission import Mission, StartState
 from .result import PlanResult
 from .wind import paper_wind
 
-__all__ = ["PlanInputs", "InputSnapshot", "WindStatus", "AirspaceStatus", "wind_age", "wind_rejected_warning",
-           "airspace_rejected_warning"]
+__all__ = ["PlanInputs", "InputSnapshot", "WindStatus", "AirspaceStatus", "AircraftStatus", "wind_age",
+           "wind_rejected_warning", "airspace_rejected_warning"]
 
 
 def wind_age(wind, from_topic: bool, received_s: float, at_s: float) -> tuple[float | None, str]:
@@ -88,6 +103,7 @@ class WindStatus:
     received_s: float                  # the caller's clock when it arrived (nan: embedded default)
     rejected: str                      # why the LAST wind_field was rejected ("" after a good one)
     rejections: int                    # wind_field messages rejected since the start
+    version: int = 0                   # wind_field messages accepted since the start
 
 
 @dataclass(frozen=True)
@@ -102,6 +118,7 @@ class AirspaceStatus:
     error: str                         # why the LAST airspace message was rejected ("" after a good one)
     rejected: int                      # airspace messages and airspace_file values rejected
     last_rejection: str                # the latest of them, with its source ("" = none yet)
+    version: int = 0                   # changes of the zones in force since the start
 
     def describe(self) -> str:
         where = [f"{self.file_zones} from airspace_file {self.file}" if self.file else "",
@@ -111,12 +128,49 @@ class AirspaceStatus:
 
 
 @dataclass(frozen=True)
+class AircraftStatus:
+    """The latest aircraft state and battery charge (module docstring, "aircraft state") and their rejections."""
+
+    state: StartState | None = None    # the latest accepted aircraft_state as measured: position, time (its stamp),
+    #                                    heading, ground velocity, climb rate (no airspeed: the job's wind gives it)
+    received_s: float = math.nan       # the caller's clock when it arrived
+    error: str = ""                    # why the LAST aircraft_state was rejected ("" after a good one)
+    received: int = 0                  # aircraft_state messages, accepted or not
+    rejected: int = 0
+    last_rejection: str = ""           # the latest rejection, kept after a good message ("" = none yet)
+    soc: float | None = None           # the latest battery_state's charge (0-1); None: none yet, or unknown (NaN)
+    soc_unknown: bool = False          # the latest accepted battery_state's percentage was NaN
+    battery_time_s: float = math.nan   # its time (the stamp)
+    battery_error: str = ""            # why the LAST battery_state was rejected ("" after a good one)
+    batteries: int = 0                 # battery_state messages, accepted or not
+    batteries_rejected: int = 0
+    battery_last_rejection: str = ""
+    configured_soc: float | None = None   # the battery's configured initial charge: the fallback of a NaN
+
+    def age_s(self, now_s: float) -> float | None:
+        """How old the latest state is at ``now_s`` (its stamp; negative: stamped ahead of the clock)."""
+        return None if self.state is None else now_s - self.state.time_s
+
+    def charge(self) -> float | None:
+        """The charge a job from the state takes: the battery's, the configured one for an unknown (NaN)
+        percentage, None without a battery_state (the core's default)."""
+        return self.configured_soc if self.soc_unknown else self.soc
+
+    def describe_charge(self) -> str:
+        c = self.charge()
+        if self.soc_unknown:
+            return f"the configured initial state of charge {c:g}" if c is not None else "no state of charge"
+        return f"state of charge {c:g}" if c is not None else "no state of charge (no battery_state accepted)"
+
+
+@dataclass(frozen=True)
 class InputSnapshot:
     """What one job is planned with: the wind and the zones in force when the worker took it, with their
     rejection states (read together, :meth:`PlanInputs.snapshot`)."""
 
     wind: WindStatus
     airspace: AirspaceStatus
+    aircraft: AircraftStatus = dataclasses.field(default_factory=AircraftStatus)
 
     @classmethod
     def embedded(cls, default_wind: str) -> "InputSnapshot":
@@ -163,6 +217,47 @@ class InputSnapshot:
         return result
 
 
+    def start_state(self, now_s: float, max_age_s: float) -> tuple[StartState | None, str]:
+        """(the state a job from the aircraft's state plans from, "") or (None, why not): the latest good state
+        (module docstring, "aircraft state"), no older than ``max_age_s`` (> 0; 0 = no limit) at ``now_s``;
+        its airspeed from the wind triangle in this snapshot's field (left unset where the field does not
+        reach: the planner then names the coverage), its charge :meth:`AircraftStatus.charge`."""
+        a = self.aircraft
+        if a.state is None:
+            return None, "no aircraft_state received" + (f" (the last one was rejected: {a.error})" if a.error else "")
+        age = a.age_s(now_s)
+        if max_age_s > 0 and age > max_age_s:
+            return None, (f"the latest aircraft_state (stamp {a.state.time_s:.3f} s) is {age:.2f} s old; at most "
+                          f"max_state_age_s {max_age_s:g} s")
+        s = a.state
+        field = self.wind.field.at_altitude(s.altitude_m)
+        airspeed = None
+        if s.ground_velocity_mps is not None and field.contains(s.lat_rad, s.lon_rad):
+            wn, we = (float(v) for v in field.wind_mps(s.lat_rad, s.lon_rad, s.time_s))
+            airspeed = math.hypot(s.ground_velocity_mps[0] - wn, s.ground_velocity_mps[1] - we)
+        return dataclasses.replace(s, airspeed_mps=airspeed, soc=a.charge()), ""
+
+    def state_noted(self, result: PlanResult, now_s: float, max_age_s: float) -> PlanResult:
+        """``result`` of a job from the aircraft's state with ``state_age_s`` (at ``now_s``, when the worker took
+        it) and the caveats of what it took: a standing rejection of the last aircraft_state or battery_state
+        (``state_rejected``, ``battery_rejected``), an unknown (NaN) charge, a charge older than ``max_age_s``."""
+        a = self.aircraft
+        result = dataclasses.replace(result, details={**result.details, "state_age_s": a.age_s(now_s)})
+        if a.error:
+            result = result.with_warning(f"last aircraft_state rejected ({a.error}); planned from the state stamped "
+                                         f"{a.state.time_s:.3f} s" if a.state is not None else
+                                         f"last aircraft_state rejected ({a.error})", state_rejected=a.error)
+        if a.battery_error:
+            result = result.with_warning(f"last battery_state rejected ({a.battery_error}); planned with "
+                                         f"{a.describe_charge()}", battery_rejected=a.battery_error)
+        if a.soc_unknown:
+            result = result.with_warning(f"battery_state percentage unknown (NaN): planned with {a.describe_charge()}")
+        elif a.soc is not None and max_age_s > 0 and now_s - a.battery_time_s > max_age_s:
+            result = result.with_warning(f"battery_state is {now_s - a.battery_time_s:.1f} s old (max_state_age_s "
+                                         f"{max_age_s:g} s): planned with its {a.describe_charge()}")
+        return result
+
+
 class PlanInputs:
     """The wind and the zones the next job takes, with their rejection states (module docstring);
     thread-safe."""
@@ -174,6 +269,7 @@ class PlanInputs:
         # zones: the file's and the topic's set, and their union in force
         self._sets = {"file": Airspace(source="airspace_file"), "topic": Airspace(source="airspace topic")}
         self._airspace = AirspaceStatus(Airspace(), "", 0, 0, False, "", 0, "")
+        self._aircraft = AircraftStatus()
 
     # -- wind ---------------------------------------------------------------------------------------
     @property
@@ -194,7 +290,7 @@ class PlanInputs:
         with it; a standing rejection is cleared. Returns a 'stale wind' warning when it is already older
         than ``max_wind_age_s`` (> 0) on arrival."""
         with self._lock:
-            self._wind = WindStatus(wind, True, received_s, "", self._wind.rejections)
+            self._wind = WindStatus(wind, True, received_s, "", self._wind.rejections, self._wind.version + 1)
         age, _ = wind_age(wind, True, received_s, received_s)
         if max_wind_age_s > 0 and age > max_wind_age_s:
             return (f"stale wind: {wind.describe()} is {age:.1f} s old (valid time vs now; max_wind_age_s "
@@ -248,7 +344,7 @@ class PlanInputs:
             self._sets = sets
             self._airspace = dataclasses.replace(
                 a, zones=union, file=file, file_zones=len(sets["file"]), topic_zones=len(sets["topic"]),
-                **({} if which == "file" else {"from_topic": True, "error": ""}))
+                version=a.version + 1, **({} if which == "file" else {"from_topic": True, "error": ""}))
             return union
 
     def _note_rejection(self, text: str, error: str | None = None) -> None:
@@ -257,9 +353,68 @@ class PlanInputs:
             self._airspace = dataclasses.replace(a, rejected=a.rejected + 1, last_rejection=text,
                                                  **({} if error is None else {"error": error}))
 
+    # -- the aircraft's state and battery -------------------------------------------------------------
+    @property
+    def aircraft(self) -> AircraftStatus:
+        with self._lock:
+            return self._aircraft
+
+    def set_configured_soc(self, soc: float) -> None:
+        """The battery's configured initial charge (0-1): what an unknown (NaN) percentage plans with."""
+        with self._lock:
+            self._aircraft = dataclasses.replace(self._aircraft, configured_soc=float(soc))
+
+    def set_state(self, state: StartState, received_s: float, max_age_s: float = 0.0) -> str | None:
+        """An ``aircraft_state`` (a measured :class:`~evtol_wind_planner.mission.StartState`, time = its stamp)
+        arrived at ``received_s``: the latest state, a standing rejection cleared - unless it is older than
+        ``max_age_s`` (> 0) already, then it is rejected (:meth:`reject_state`) and the reason returned."""
+        age = received_s - state.time_s
+        if max_age_s > 0 and age > max_age_s:
+            reason = (f"stale: header.stamp {state.time_s:.3f} s is {age:.2f} s old on arrival; at most "
+                      f"max_state_age_s {max_age_s:g} s")
+            self.reject_state(reason)
+            return reason
+        with self._lock:
+            a = self._aircraft
+            self._aircraft = dataclasses.replace(a, state=state, received_s=received_s, error="",
+                                                 received=a.received + 1)
+        return None
+
+    def reject_state(self, reason: str) -> None:
+        """A rejected ``aircraft_state``: counted, the latest good state kept; jobs from the state the worker
+        takes carry the 'last aircraft_state rejected' warning until the next good one."""
+        with self._lock:
+            a = self._aircraft
+            self._aircraft = dataclasses.replace(a, error=reason, received=a.received + 1, rejected=a.rejected + 1,
+                                                 last_rejection=reason)
+
+    def set_battery(self, soc: float | None, time_s: float, received_s: float, max_age_s: float = 0.0) -> str | None:
+        """A ``battery_state`` (``soc`` 0-1, None: unknown - its NaN; ``time_s`` its stamp) arrived at
+        ``received_s``; older than ``max_age_s`` (> 0) it is rejected (:meth:`reject_battery`), the reason
+        returned."""
+        age = received_s - time_s
+        if max_age_s > 0 and age > max_age_s:
+            reason = (f"stale: header.stamp {time_s:.3f} s is {age:.2f} s old on arrival; at most max_state_age_s "
+                      f"{max_age_s:g} s")
+            self.reject_battery(reason)
+            return reason
+        with self._lock:
+            a = self._aircraft
+            self._aircraft = dataclasses.replace(a, soc=soc, soc_unknown=soc is None, battery_time_s=time_s,
+                                                 battery_error="", batteries=a.batteries + 1)
+        return None
+
+    def reject_battery(self, reason: str) -> None:
+        """A rejected ``battery_state``: counted, the last good charge kept (warning on jobs until a good one)."""
+        with self._lock:
+            a = self._aircraft
+            self._aircraft = dataclasses.replace(a, battery_error=reason, batteries=a.batteries + 1,
+                                                 batteries_rejected=a.batteries_rejected + 1,
+                                                 battery_last_rejection=reason)
+
     # -- what a job takes ---------------------------------------------------------------------------
     def snapshot(self) -> InputSnapshot:
-        """The wind and the zones in force with their rejection states, read together (what the worker
-        gives the job it takes)."""
+        """The wind, the zones in force and the aircraft's state with their rejection states, read together
+        (what the worker gives the job it takes)."""
         with self._lock:
-            return InputSnapshot(self._wind, self._airspace)
+            return InputSnapshot(self._wind, self._airspace, self._aircraft)

@@ -38,6 +38,8 @@ STATUS_CODES = {
     "SUPERSEDED": "a newer request with the same request id replaced this one before it started",
     "INACTIVE": "the planner node is not active (lifecycle state unconfigured or inactive); not planned",
     "DEPARTURE_IN_PAST": "the request's departure time lies further in the past than max_departure_lag_s; not planned",
+    "STATE_UNAVAILABLE": "a plan from the aircraft's state (frame aircraft, or a re-plan) found no aircraft_state, or "
+                         "only one older than max_state_age_s; not planned",
 }
 
 #: The phases of a full mission (``profile: full``), in flight order; ``Trajectory.phase_index`` indexes them

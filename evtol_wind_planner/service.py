@@ -23,7 +23,17 @@ all here and nowhere else:
   INVALID_MISSION at intake) were not planned in any field and carry no note about it (they are WARN or
   ERROR anyway);
 * **one worker**: :meth:`PlanService.configure` refuses to start a worker while the previous one is still
-  inside a solve; a stopped worker is never revived.
+  inside a solve; a stopped worker is never revived;
+* **from the aircraft's state** (in flight, issue 19): a job with ``from_state`` (a ``mission_request`` from
+  frame ``aircraft``, or a re-plan) is its mission flown from the latest aircraft state, read from the same
+  snapshot when the worker takes it (:meth:`~evtol_wind_planner.inputs.InputSnapshot.start_state`; the worker
+  never waits for a state): none, or one older than ``params["max_state_age_s"]``, is ``STATE_UNAVAILABLE``
+  naming why; its departure is the state's time (no DEPARTURE_IN_PAST at intake). Its result carries the
+  state's notes (:meth:`~evtol_wind_planner.inputs.InputSnapshot.state_noted`);
+* **re-plans**: :attr:`PlanService.replans` (:mod:`~evtol_wind_planner.replan`) learns every published topic
+  plan, and :meth:`PlanService.state_arrived` - called at each accepted aircraft state - submits the re-plan
+  it asks for: a ``topic`` job with the mission's request id, ``replan_reason`` in its result's details
+  (whatever its status) and the active plan as its warm start.
 
 The caller supplies the edges as callables: ``publish(result, wind, zones) -> float`` (puts a planned topic
 request out, ``zones`` the Airspace it was planned with; returns ``time.monotonic()`` when the
@@ -44,18 +54,22 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 from .airspace import Airspace
-from .inputs import AirspaceStatus, InputSnapshot, PlanInputs, wind_age
-from .mission import Mission
+from .inputs import AircraftStatus, AirspaceStatus, InputSnapshot, PlanInputs, wind_age
+from .mission import Mission, MissionError
+from .replan import ReplanPolicy, ReplanStatus
 from .result import TIMING_KEYS, PlanResult
 
-# AirspaceStatus and wind_age live in .inputs; re-exported for the status's readers (msg_adapters.report)
-__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "AirspaceStatus", "wind_age"]
+# AirspaceStatus, AircraftStatus and wind_age live in .inputs, ReplanStatus in .replan; re-exported for the
+# status's readers (msg_adapters.report)
+__all__ = ["KINDS", "NOT_AN_ID", "Job", "PlanService", "ServiceStatus", "AirspaceStatus", "AircraftStatus",
+           "ReplanStatus", "wind_age"]
 
 KINDS = ("topic", "service", "warmup")
 NOT_AN_ID = ("", "0.000000000")            # request ids that identify nothing (an unset stamp)
 
 # details a failure to publish a plan keeps from the plan, besides TIMING_KEYS and its warnings
-_KEPT_KEYS = ("wind_age_s", "wind_rejected", "airspace_rejected")
+_KEPT_KEYS = ("wind_age_s", "wind_rejected", "airspace_rejected", "replan_reason", "state_age_s", "state_rejected",
+              "battery_rejected")
 
 PlanFn = Callable[..., PlanResult]   # plan(mission, wind, mode, speed, max_wall_time_s=..., airspace=...) -> PlanResult
 
@@ -71,6 +85,10 @@ class Job:
     result: PlanResult | None = None
     started_s: float = math.nan        # when the worker took it (time.monotonic, as received_s)
     done: threading.Event = field(default_factory=threading.Event)
+    from_state: bool = False           # planned from the aircraft's latest state (module docstring)
+    replan_reason: str = ""            # a re-plan's reason (replan.py); "" for a request
+    warm_start: PlanResult | None = None   # the plan to warm-start from (a re-plan: the active plan)
+    taken: InputSnapshot | None = None     # what the worker gave it (set when it takes the job)
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -101,6 +119,8 @@ class ServiceStatus:
     winds_rejected: int
     now_s: float
     airspace: AirspaceStatus | None = None
+    aircraft: AircraftStatus | None = None
+    replan: ReplanStatus | None = None
 
     @property
     def wind_age_s(self) -> float | None:
@@ -136,6 +156,7 @@ class PlanService:
         self._counts = {"received": 0, "ok": 0, "failed": 0}
         self._last: PlanResult | None = None
         self.inputs = inputs if inputs is not None else PlanInputs(self._params["default_wind"])
+        self.replans = ReplanPolicy()
 
     # -- parameters -----------------------------------------------------------------------------------
     @property
@@ -163,7 +184,8 @@ class PlanService:
             return ServiceStatus(self._state, len(self._queue), self._counts["received"], self._counts["ok"],
                                  self._counts["failed"], self._last, dict(self._params), w.field, w.from_topic,
                                  w.received_s, f"last wind_field rejected: {w.rejected}" if w.rejected else "",
-                                 w.rejections, now, airspace=taken.airspace)
+                                 w.rejections, now, airspace=taken.airspace, aircraft=taken.aircraft,
+                                 replan=self.replans.status())
 
     # -- lifecycle ------------------------------------------------------------------------------------
     def configure(self, make_planner: Callable[[], PlanFn], warmup: Mission,
@@ -279,6 +301,21 @@ class PlanService:
         with self._cv:
             return [j.mission for j in self._queue]
 
+    def state_arrived(self) -> Job | None:
+        """An aircraft state was accepted (the caller stored it in :attr:`inputs`): the re-plan policy's
+        verdict on it; the re-plan it asks for is submitted and returned (None: none)."""
+        taken = self.inputs.snapshot()
+        if taken.aircraft.state is None:
+            return None
+        hit = self.replans.check(taken.aircraft.state, taken.wind.version, taken.airspace.version, self.params,
+                                 time.monotonic())
+        if hit is None:
+            return None
+        active, reason = hit
+        job = Job(active.mission, "topic", from_state=True, replan_reason=reason, warm_start=active.result)
+        self.submit(job)
+        return job
+
     def departure_failure(self, mission: Mission, label: str) -> PlanResult | None:
         """DEPARTURE_IN_PAST when the departure lies more than ``max_departure_lag_s`` behind ``now_s()``."""
         lag = self._params["max_departure_lag_s"]
@@ -322,6 +359,7 @@ class PlanService:
                 taken = self.inputs.snapshot()   # with the job: the field and the zones it is planned with
             if job.kind == "warmup":
                 taken = InputSnapshot.embedded(params["default_wind"])
+            job.taken = taken
             wind, zones, noted = taken.field, taken.zones, taken.noted
             if job.kind != "warmup" and not active:
                 self._finish(job, noted(self.failure(job.mission, "INACTIVE", f"the planner is {state}",
@@ -333,17 +371,26 @@ class PlanService:
                     job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, more than max_request_age_s "
                     f"{params['max_request_age_s']:g} s", wind=wind, params=params)))
                 continue
+            mission = job.mission
+            if job.from_state and job.kind != "warmup":
+                mission, refused = self._from_state(job, taken, params)
+                if refused is not None:
+                    self._finish(job, noted(refused))
+                    continue
             try:
                 if plan is None:
                     raise RuntimeError(broken)
-                result = plan(job.mission, wind, params["mode"], params["speed"],
+                result = plan(mission, wind, params["mode"], params["speed"],
                               max_wall_time_s=params["solve_time_limit_s"], airspace=zones,
-                              **({"profile": "full"} if params.get("profile") == "full" else {}))
+                              **({"profile": "full"} if params.get("profile") == "full" else {}),
+                              **({"warm_start": job.warm_start} if job.warm_start is not None else {}))
                 if job.kind != "warmup":
-                    result = taken.with_wind_age(result, job.mission, self._now_s(), params["max_wind_age_s"])
+                    result = taken.with_wind_age(result, mission, self._now_s(), params["max_wind_age_s"])
             except Exception as e:  # noqa: BLE001 - a bug in a solve must not kill the server
                 result = self.failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind,
                                       params=params)
+            if job.from_state and job.kind != "warmup":
+                result = taken.state_noted(result, self._now_s(), params.get("max_state_age_s", 0.0))
             try:
                 self._finish(job, noted(result), wind, zones)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
@@ -352,11 +399,29 @@ class PlanService:
                     return
                 self._log_error(f"request {job.mission.request_id}: could not publish: {e}")
 
+    def _from_state(self, job: Job, taken: InputSnapshot, params: Mapping) -> tuple[Mission, PlanResult | None]:
+        """(the job's mission from the latest aircraft state, None), or (its mission, the refusal naming why)."""
+        what = f"re-plan ({job.replan_reason})" if job.replan_reason else "mission_request from frame 'aircraft'"
+        now = self._now_s()
+        state, why = taken.start_state(now, params.get("max_state_age_s", 0.0))
+        refused = None
+        if state is None:
+            refused = self.failure(job.mission, "STATE_UNAVAILABLE", f"{what}: {why}", wind=taken.field, params=params)
+        else:
+            try:
+                return job.mission.from_state(state), None
+            except MissionError as e:
+                refused = self.failure(job.mission, "INVALID_MISSION", f"{what}: aircraft_state: {e}",
+                                       wind=taken.field, params=params)
+        return job.mission, taken.state_noted(refused, now, params.get("max_state_age_s", 0.0))
+
     def _finish(self, job: Job, result: PlanResult, wind=None, zones: Airspace | None = None):
         """Publish (topic jobs that planned OK), report, and wake whoever waits for the job."""
         if math.isfinite(job.started_s):  # the latency breakdown of the report (TIMING_KEYS)
             result = dataclasses.replace(result, details={
                 **result.details, "queue_wait_ms": (job.started_s - job.received_s) * 1e3})
+        if job.replan_reason:
+            result = dataclasses.replace(result, details={**result.details, "replan_reason": job.replan_reason})
         job.result = result
         if job.kind == "warmup":
             job.complete()
@@ -369,6 +434,9 @@ class PlanService:
                     result = dataclasses.replace(result, details={**result.details,
                                                                   "publish_ms": (paths_out - t) * 1e3})
                     job.result = result
+                    if job.taken is not None:   # the aircraft flies it now: the re-plan policy's active mission
+                        self.replans.published(job.mission, result, job.taken.wind.version,
+                                               job.taken.airspace.version)
                 except Exception as e:  # noqa: BLE001 - ValueError (a stamp a Time cannot hold), or any bug
                     reason = str(e) if isinstance(e, ValueError) else f"{type(e).__name__}: {e}"
                     failed = self.failure(job.mission, "SOLVER_ERROR", f"plan not publishable: {reason}", wind=wind)
@@ -378,5 +446,7 @@ class PlanService:
                         failed = failed.with_warning(warning)
                     result = job.result = failed
         finally:  # every request gets its report, whatever publishing did
+            if job.replan_reason:
+                self.replans.finished()
             self.report(result)
             job.complete()
