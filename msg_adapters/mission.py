@@ -3,8 +3,11 @@ nav_msgs/srv/GetPlan request.
 
 Contract: ``header.frame_id`` ``wgs84`` (x = longitude deg, y = latitude deg, z = altitude m);
 ``header.stamp`` is the request id; ``poses[0]`` is the origin (top of climb), its stamp the departure time
-(zero: "now", filled in by the caller's clock); the last pose is the destination (top of descent). Poses in
-between are ignored (the planner chooses the path). Pose frame ids must be empty or ``wgs84``.
+(zero: "now", filled in by the caller's clock); the last pose is the destination (top of descent), its stamp
+the required time of arrival (RTA; zero: none), met within +- ``arrival_window_s`` (zero: the core's exact
+arrival, ``Mission.with_arrival``). Poses in between are ignored (the planner chooses the path). Pose frame
+ids must be empty or ``wgs84`` - but ``poses[0]``'s may be ``aircraft`` (:func:`path_to_request`): the mission
+flown from the latest ``aircraft_state``, whose position and time replace ``poses[0]``'s (not read).
 
 z depends on the planner's ``profile`` (the node parameter): ``cruise`` (the default, the paper's problem)
 - z is the cruise altitude of the end points (m MSL), informative only (the planner flies
@@ -16,6 +19,7 @@ destination_elevation_m, validated there: [-610, 11000] m).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
@@ -24,6 +28,7 @@ from std_msgs.msg import Header
 from evtol_wind_planner import geodesy
 from evtol_wind_planner.mission import PROFILES, Mission, MissionError
 
+from .aircraft_state import AIRCRAFT_FRAME
 from .errors import GEODETIC_FRAME, AdapterError
 from .stamps import request_id, s_to_time, stamp_from_request_id, time_to_s
 
@@ -38,9 +43,11 @@ def _pose(lat_deg: float, lon_deg: float, alt_m: float, t_s: float) -> PoseStamp
     return p
 
 
-def mission_to_path(mission: Mission, altitude_m: float, profile: str = "cruise") -> Path:
+def mission_to_path(mission: Mission, altitude_m: float, profile: str = "cruise", from_state: bool = False) -> Path:
     """The ``mission_request`` message for a mission; its request id must be ``"<sec>.<nanosec>"`` or empty.
-    z: ``altitude_m`` (profile cruise), or the vertiports' elevations (profile full; None = 0 m MSL)."""
+    z: ``altitude_m`` (profile cruise), or the vertiports' elevations (profile full; None = 0 m MSL); the
+    last pose's stamp: the middle of the mission's arrival window (none: 0); ``from_state``: ``poses[0]`` in
+    frame ``aircraft`` (from the latest aircraft_state)."""
     msg = Path()
     msg.header.frame_id = GEODETIC_FRAME
     if mission.request_id:
@@ -49,7 +56,10 @@ def mission_to_path(mission: Mission, altitude_m: float, profile: str = "cruise"
     z1 = z2 = altitude_m
     if profile == "full":
         z1, z2 = mission.origin_elevation_m or 0.0, mission.destination_elevation_m or 0.0
-    msg.poses = [_pose(la1, lo1, z1, mission.departure_time_s), _pose(la2, lo2, z2, 0.0)]
+    rta = 0.0 if mission.arrival_window_s is None else 0.5 * sum(mission.arrival_window_s)
+    msg.poses = [_pose(la1, lo1, z1, mission.departure_time_s), _pose(la2, lo2, z2, rta)]
+    if from_state:
+        msg.poses[0].header.frame_id = AIRCRAFT_FRAME
     return msg
 
 
@@ -94,13 +104,54 @@ def endpoints_to_mission(start: PoseStamped, goal: PoseStamped, rid: str, now_s:
         raise AdapterError(text) from e
 
 
-def path_to_mission(msg: Path, now_s: float, profile: str = "cruise") -> Mission:
-    """The Mission of a ``mission_request`` Path; raises AdapterError naming what is malformed."""
+class MissionRequest(NamedTuple):
+    """A ``mission_request``: the mission as requested, and whether it is flown from the aircraft's state (then
+    the mission's origin and departure are placeholders - the destination's, 0 - until the planner fills the
+    latest state in with ``Mission.from_state``)."""
+
+    mission: Mission
+    from_state: bool
+
+
+def _with_rta(mission: Mission, goal: PoseStamped, arrival_window_s: float) -> Mission:
+    rta = time_to_s(goal.header.stamp)
+    if rta <= 0:
+        return mission
+    w = float(arrival_window_s)
+    return mission.with_arrival(rta) if w <= 0 else mission.with_arrival(rta - w, rta + w)
+
+
+def path_to_request(msg: Path, now_s: float, profile: str = "cruise", arrival_window_s: float = 0.0) -> MissionRequest:
+    """The request of a ``mission_request`` Path, from ``wgs84`` or from the aircraft's state (module docstring);
+    raises AdapterError naming what is malformed."""
     if msg.header.frame_id != GEODETIC_FRAME:
         raise AdapterError(f"header.frame_id: {msg.header.frame_id!r}; mission_request must be in {GEODETIC_FRAME!r}")
     if len(msg.poses) < 2:
         raise AdapterError(f"poses: {len(msg.poses)} pose(s); need at least 2 (origin first, destination last)")
-    return endpoints_to_mission(msg.poses[0], msg.poses[-1], request_id(msg.header.stamp), now_s, profile=profile)
+    rid, goal = request_id(msg.header.stamp), msg.poses[-1]
+    if msg.poses[0].header.frame_id != AIRCRAFT_FRAME:
+        m = endpoints_to_mission(msg.poses[0], goal, rid, now_s, profile=profile)
+        return MissionRequest(_with_rta(m, goal, arrival_window_s), False)
+    if profile not in PROFILES:
+        raise AdapterError(f"profile: {profile!r} unknown; one of {list(PROFILES)}")
+    la, lo, z = _point(goal, "poses[-1]")
+    try:
+        m = Mission.from_degrees((la, lo), (la, lo), request_id=rid,
+                                 **({"destination_elevation_m": z} if profile == "full" else {}))
+    except MissionError as e:
+        where = "poses[-1].pose.position.z (destination_elevation_m, profile full)"
+        raise AdapterError(str(e).replace("destination_elevation_m", where)) from e
+    return MissionRequest(_with_rta(m, goal, arrival_window_s), True)
+
+
+def path_to_mission(msg: Path, now_s: float, profile: str = "cruise", arrival_window_s: float = 0.0) -> Mission:
+    """The Mission of a ``mission_request`` Path from ``wgs84`` (its RTA included); raises AdapterError naming what
+    is malformed - also for a request from the aircraft's state (use :func:`path_to_request`)."""
+    req = path_to_request(msg, now_s, profile, arrival_window_s)
+    if req.from_state:
+        raise AdapterError(f"poses[0].header.frame_id: {AIRCRAFT_FRAME!r}: a mission from the aircraft's state has no "
+                           f"origin of its own (path_to_request)")
+    return req.mission
 
 
 def get_plan_to_mission(start: PoseStamped, goal: PoseStamped, now_s: float, profile: str = "cruise") -> Mission:

@@ -27,7 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Header
 
 from evtol_wind_planner.result import STATUS_CODES, TIMING_KEYS, PlanResult
-from evtol_wind_planner.service import AirspaceStatus, ServiceStatus
+from evtol_wind_planner.service import AircraftStatus, AirspaceStatus, ReplanStatus, ServiceStatus
 
 from .errors import AdapterError
 from .stamps import s_to_time
@@ -53,6 +53,14 @@ FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
               "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS)
 _WARN = ("SUPERSEDED",)
+# in flight (issue 19; service.py, inputs.py, replan.py, planner.py): why a re-plan was made (empty for a request),
+# the planned arrival and, for RTA_INFEASIBLE, the feasible window (UNIX s), the age of the aircraft_state the
+# plan started from when the worker took it (s; empty unless from the state), and why the last aircraft_state /
+# battery_state stood rejected then (empty otherwise)
+IN_FLIGHT_KEYS = ("replan_reason", "arrival_time_s", "earliest_arrival_s", "latest_arrival_s", "state_age_s",
+                  "state_rejected", "battery_rejected")
+REPORT_KEYS = (*REPORT_KEYS, *IN_FLIGHT_KEYS)
+_TEXT_KEYS = (*_TEXT_KEYS, "replan_reason", "state_rejected", "battery_rejected")
 
 
 def level_of(status: str) -> bytes:
@@ -86,6 +94,7 @@ def result_to_status(result: PlanResult, node_name: str) -> DiagnosticStatus:
               "warnings": len(result.warnings),
               **{k: ",".join(f"{float(v):.17g}" for v in d.get(k) or ()) for k in FORECAST_KEYS},
               "wind_window_widenings": (d.get("wind_window") or {}).get("widenings")}
+    values.update({k: d.get(k) for k in IN_FLIGHT_KEYS})
     if "airspace_candidates" in result.details:
         values["airspace_candidates"] = json.dumps(
             [{k: (float(v) if isinstance(v, float) and math.isfinite(v) else None if isinstance(v, float) else v)
@@ -130,7 +139,8 @@ def service_diagnostics(s: ServiceStatus, node_name: str) -> list[DiagnosticStat
                 kv("wind age (s)", f"{age:.1f}" if age is not None else ""),
                 kv("received (s ago)", f"{since:.1f}" if since is not None else ""),
                 kv("clouds rejected", s.winds_rejected)])
-    return [planner, wind] + ([airspace_diagnostic(s.airspace, node_name)] if s.airspace is not None else [])
+    return [planner, wind] + ([airspace_diagnostic(s.airspace, node_name)] if s.airspace is not None else []) + \
+        ([aircraft_diagnostic(s.aircraft, s.replan, p, s.now_s, node_name)] if s.aircraft is not None else [])
 
 
 def airspace_diagnostic(a: AirspaceStatus, node_name: str) -> DiagnosticStatus:
@@ -157,3 +167,34 @@ def status_values(status: DiagnosticStatus) -> dict:
         except ValueError:
             out[kv.key] = kv.value
     return out
+
+
+def aircraft_diagnostic(a: AircraftStatus, r: ReplanStatus | None, params: dict, now_s: float,
+                        node_name: str) -> DiagnosticStatus:
+    """``"<node>: aircraft state"``: the latest aircraft_state (age, position), the battery's charge, the
+    rejections, the re-plan policy (active mission, re-plans, the last reason); level ERROR while the last
+    aircraft_state or battery_state stands rejected, WARN while the latest state is older than
+    ``max_state_age_s`` or the charge is unknown (NaN), else OK."""
+    kv = lambda k, v: KeyValue(key=k, value=str(v))  # noqa: E731
+    limit, age, s = params.get("max_state_age_s", 0.0), a.age_s(now_s), a.state
+    stale = s is not None and limit > 0 and age > limit
+    text = "no aircraft_state received" if s is None else \
+        (f"state {age:.2f} s old{' (stale)' if stale else ''} at ({math.degrees(s.lat_rad):.6f}, "
+         f"{math.degrees(s.lon_rad):.6f}) deg, {s.altitude_m:.1f} m MSL; {a.describe_charge()}")
+    if a.battery_error:
+        text = f"last battery_state rejected: {a.battery_error}; {text}"
+    if a.error:
+        text = f"last aircraft_state rejected: {a.error}; {text}"
+    level = (DiagnosticStatus.ERROR if a.error or a.battery_error else
+             DiagnosticStatus.WARN if stale or a.soc_unknown else DiagnosticStatus.OK)
+    pos = "" if s is None else f"{math.degrees(s.lat_rad):.7f}, {math.degrees(s.lon_rad):.7f}, {s.altitude_m:.2f}"
+    return DiagnosticStatus(
+        level=level, name=f"{node_name}: aircraft state", hardware_id=node_name, message=text,
+        values=[kv("states received", a.received), kv("states rejected", a.rejected),
+                kv("last state rejection", a.last_rejection), kv("state age (s)", f"{age:.3f}" if s else ""),
+                kv("state time (s)", f"{s.time_s:.3f}" if s else ""), kv("position (lat, lon deg, alt m)", pos),
+                kv("batteries received", a.batteries), kv("batteries rejected", a.batteries_rejected),
+                kv("last battery rejection", a.battery_last_rejection),
+                kv("state of charge", "" if a.charge() is None else f"{a.charge():g}"),
+                kv("replan", params.get("replan", "off")), kv("active mission", r.active if r else ""),
+                kv("replans", r.replans if r else 0), kv("last replan reason", r.last_reason if r else "")])
