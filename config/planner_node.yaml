@@ -12,6 +12,12 @@ wind_optimal_planner:
     max_request_age_s: 60.0     # queue wait above this: STALE_REQUEST report (0 = no limit)
     solve_time_limit_s: 30.0    # IPOPT wall-time limit per solve; hitting it: TIMEOUT report
     max_departure_lag_s: 300.0  # departure further in the past than this: DEPARTURE_IN_PAST report (0 = no limit)
+    max_state_age_s: 2.0        # aircraft_state / battery_state older than this: rejected; a plan from the state: STATE_UNAVAILABLE (0 = no limit)
+    arrival_window_s: 0.0       # the RTA (last mission_request pose's stamp) is met within +- this (0 = exactly, 1 s)
+    replan: "off"               # off | on_change (wind_field, airspace, or the aircraft off the plan: re-plan from its state)
+    replan_cross_track_m: 150.0 # on_change: farther off the plan's track than this re-plans
+    replan_along_track_s: 15.0  # on_change: more than this behind or ahead of the plan re-plans
+    replan_min_interval_s: 5.0  # on_change: at most one re-plan per this many seconds
     max_wind_age_s: 3600.0      # plan with an older wind_field: level WARN "stale wind" (0 = no limit)
     max_wind_grid_points: 40401 # a wind_field whose horizontal grid (latitudes x longitudes) is larger is rejected; 201 x 201
     max_wind_cloud_points: 969624 # a wind_field with more points in all (height x width) is rejected unread; 201 x 201 x 24
@@ -29,6 +35,12 @@ great_circle_planner:
     max_request_age_s: 60.0
     solve_time_limit_s: 30.0
     max_departure_lag_s: 300.0
+    max_state_age_s: 2.0
+    arrival_window_s: 0.0
+    replan: "off"
+    replan_cross_track_m: 150.0
+    replan_along_track_s: 15.0
+    replan_min_interval_s: 5.0
     max_wind_age_s: 3600.0
     max_wind_grid_points: 40401
     max_wind_cloud_points: 969624

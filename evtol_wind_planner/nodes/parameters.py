@@ -21,6 +21,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from evtol_wind_planner.airspace import Airspace, AirspaceError
 from evtol_wind_planner.config import ConfigError, load_aircraft, load_planner
 from evtol_wind_planner.mission import OPTIMISATION_MODES, PROFILES, SPEEDS
+from evtol_wind_planner.replan import POLICIES as REPLAN_POLICIES
 from evtol_wind_planner.wind import WIND_NAMES
 
 __all__ = ["PLANNER_MODES", "SPEEDS", "DEFAULT_WINDS", "Param", "PARAMS", "spec", "check", "declare",
@@ -139,6 +140,32 @@ PARAMS: tuple[Param, ...] = (
                                "(the union)", _config_file("airspace_file", Airspace.load, AirspaceError)),
     Param("autostart", True, "walk the lifecycle to active at start-up (configure + activate)", read_only=True),
 )
+
+# in flight (issue 19): the aircraft's state and the re-plan policy (evtol_wind_planner/inputs.py, replan.py)
+IN_FLIGHT_PARAMS: tuple[Param, ...] = (
+    Param("max_state_age_s", 2.0, "an aircraft_state or battery_state older than this (s; now minus its stamp) on "
+                                  "arrival is rejected, and a plan from the aircraft's state whose latest state is "
+                                  "older when the worker takes it is STATE_UNAVAILABLE; 0 = no limit",
+          _limit_s("max_state_age_s", 3600.0), 0.0, 3600.0),
+    Param("arrival_window_s", 0.0, "a mission_request's required time of arrival (its last pose's stamp) is met "
+                                   "within +- this (s); 0 = exactly (the core's arrival.exact_within_s)",
+          _limit_s("arrival_window_s", 86400.0), 0.0, 86400.0),
+    Param("replan", "off", "re-plan policy: off | on_change (the active mission again from the aircraft's state "
+                           "after a new wind_field or airspace, or when the aircraft leaves the plan)",
+          _one_of("replan", REPLAN_POLICIES)),
+    Param("replan_cross_track_m", 150.0, "replan on_change: the aircraft farther than this (m) off the published "
+                                         "plan's track re-plans",
+          lambda v: None if math.isfinite(v) and 0 < v <= 100_000 else
+          f"replan_cross_track_m: {v!r} must be in (0, 100000]", 0.001, 100_000.0),
+    Param("replan_along_track_s", 15.0, "replan on_change: the aircraft more than this (s) behind or ahead of the "
+                                        "published plan re-plans",
+          lambda v: None if math.isfinite(v) and 0 < v <= 3600 else
+          f"replan_along_track_s: {v!r} must be in (0, 3600]", 0.001, 3600.0),
+    Param("replan_min_interval_s", 5.0, "replan on_change: at most one re-plan per this many seconds",
+          lambda v: None if math.isfinite(v) and 0 <= v <= 3600 else
+          f"replan_min_interval_s: {v!r} must be in [0, 3600]", 0.0, 3600.0),
+)
+PARAMS = PARAMS + IN_FLIGHT_PARAMS
 _BY_NAME = {p.name: p for p in PARAMS}
 
 

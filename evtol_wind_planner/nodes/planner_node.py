@@ -15,7 +15,8 @@ Seams (public, for tests and embedders): the constructor's ``outputs(topic, publ
 node and each of its publishers (:data:`OUTPUTS`; default: the publisher itself) and ``planner(config)``
 builds the planning function on the worker thread (default: :class:`~evtol_wind_planner.planner.Planner`);
 the subscription and service callbacks are the public methods :meth:`PlannerNode.on_mission_request`,
-:meth:`~PlannerNode.on_wind_field`, :meth:`~PlannerNode.on_airspace` and :meth:`~PlannerNode.on_get_plan`,
+:meth:`~PlannerNode.on_wind_field`, :meth:`~PlannerNode.on_airspace`, :meth:`~PlannerNode.on_aircraft_state`,
+:meth:`~PlannerNode.on_battery_state` and :meth:`~PlannerNode.on_get_plan`,
 which a test may call in-process exactly as the executor does, and :meth:`~PlannerNode.publish_diagnostics`
 is the 1 s timer's.
 """
@@ -28,14 +29,14 @@ import time
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.task import Future
-from sensor_msgs.msg import NavSatFix, PointCloud2
+from sensor_msgs.msg import BatteryState, NavSatFix, PointCloud2
 from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 
@@ -46,9 +47,10 @@ from evtol_wind_planner.paper import routes
 from evtol_wind_planner.result import PlanResult
 from evtol_wind_planner.service import Job, PlanFn, PlanService
 from msg_adapters import GEODETIC_FRAME, AdapterError
+from msg_adapters.aircraft_state import battery_to_soc, odometry_to_state
 from msg_adapters.airspace import string_to_airspace
 from msg_adapters.markers import plan_markers
-from msg_adapters.mission import get_plan_to_mission, path_to_mission
+from msg_adapters.mission import get_plan_to_mission, path_to_request
 from msg_adapters.path import plan_messages, result_to_geodetic_path
 from msg_adapters.report import report_array, result_to_status, service_diagnostics
 from msg_adapters.stamps import request_id, time_to_s
@@ -56,7 +58,7 @@ from msg_adapters.wind_cloud import cloud_to_grid
 
 from . import parameters
 from .process import StartupError, on_stop, run_node
-from .qos import LATCHED, REQUEST_BUFFER
+from .qos import LATCHED, REQUEST_BUFFER, STATE_STREAM
 
 
 # the topics the node publishes on (the keys ``outputs`` is called with)
@@ -107,6 +109,8 @@ class PlannerNode(LifecycleNode):
         self.create_subscription(PointCloud2, "wind_field", self.on_wind_field, LATCHED)
         self.create_subscription(String, "airspace", self.on_airspace, LATCHED)
         self.create_subscription(Path, "mission_request", self.on_mission_request, REQUEST_BUFFER)
+        self.create_subscription(Odometry, "aircraft_state", self.on_aircraft_state, STATE_STREAM)
+        self.create_subscription(BatteryState, "battery_state", self.on_battery_state, STATE_STREAM)
         # its own group: a coroutine holds its callback group until it returns, and in the node's default
         # (mutually exclusive) group a pending ~/get_plan would hold back every other callback
         self.create_service(GetPlan, "~/get_plan", self.on_get_plan, callback_group=ReentrantCallbackGroup())
@@ -127,6 +131,7 @@ class PlannerNode(LifecycleNode):
         try:
             config = self._config = load_config(params["aircraft_config"] or None, params["planner_config"] or None)
             self.service.inputs.load_airspace_file(params["airspace_file"])
+            self.service.inputs.set_configured_soc(config.planner.battery.initial_soc)   # a NaN battery_state's
         except (ConfigError, AirspaceError) as e:
             self.config_error = str(e)
             if not self.quiet_config_errors:
@@ -198,9 +203,43 @@ class PlannerNode(LifecycleNode):
             return
         self.get_logger().info(f"airspace: now {inputs.airspace.describe()} (requests not yet started)")
 
+    def on_aircraft_state(self, msg: Odometry) -> None:
+        """The ``aircraft_state`` subscription: the latest state (what a plan from the state takes when the
+        worker takes it), or a rejection with the reason (:mod:`evtol_wind_planner.inputs`, "aircraft state");
+        then the re-plan policy's verdict on it (:mod:`evtol_wind_planner.replan`)."""
+        now, inputs = self._now_s(), self.service.inputs
+        try:
+            state = odometry_to_state(msg, now)
+        except Exception as e:  # noqa: BLE001 - AdapterError, or anything a malformed message provokes
+            inputs.reject_state(_reason(e))
+            self.get_logger().error(f"aircraft_state rejected: {_reason(e)}", throttle_duration_sec=1.0)
+            return
+        stale = inputs.set_state(state, now, self.service.params["max_state_age_s"])
+        if stale:
+            self.get_logger().error(f"aircraft_state rejected: {stale}", throttle_duration_sec=1.0)
+            return
+        job = self.service.state_arrived()
+        if job is not None:
+            self.get_logger().info(f"re-plan of request {job.mission.request_id}: {job.replan_reason}")
+
+    def on_battery_state(self, msg: BatteryState) -> None:
+        """The ``battery_state`` subscription: the charge plans from the aircraft's state take (NaN: unknown, the
+        configured initial charge with a warning), or a rejection with the reason."""
+        now, inputs = self._now_s(), self.service.inputs
+        try:
+            soc, t = battery_to_soc(msg, now)
+        except Exception as e:  # noqa: BLE001
+            inputs.reject_battery(_reason(e))
+            self.get_logger().error(f"battery_state rejected: {_reason(e)}", throttle_duration_sec=1.0)
+            return
+        stale = inputs.set_battery(soc, t, now, self.service.params["max_state_age_s"])
+        if stale:
+            self.get_logger().error(f"battery_state rejected: {stale}", throttle_duration_sec=1.0)
+
     def _intake(self, mission: Mission, label: str, job: Job) -> bool:
-        """Submit ``job`` unless its departure lies too far in the past (then: its report)."""
-        late = self.service.departure_failure(mission, label)
+        """Submit ``job`` unless its departure lies too far in the past (then: its report); a job from the
+        aircraft's state departs at the state's time, known when the worker takes it."""
+        late = None if job.from_state else self.service.departure_failure(mission, label)
         if late is not None:
             self.service.report(late)
             return False
@@ -210,13 +249,14 @@ class PlannerNode(LifecycleNode):
     def on_mission_request(self, msg: Path) -> None:
         """The ``mission_request`` subscription: queue the mission, or report why not (INVALID_MISSION,
         DEPARTURE_IN_PAST, and the service's intake rules); exactly one report per request."""
+        prm = self.service.params
         try:
-            mission = path_to_mission(msg, self._now_s(), self.service.params.get("profile", "cruise"))
+            req = path_to_request(msg, self._now_s(), prm.get("profile", "cruise"), prm["arrival_window_s"])
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed Path provokes
             self.service.report(self.service.failure(None, "INVALID_MISSION", f"mission_request: {_reason(e)}",
                                                      request_id(msg.header.stamp)))
             return
-        self._intake(mission, "poses[0]", Job(mission, "topic"))
+        self._intake(req.mission, "poses[0]", Job(req.mission, "topic", from_state=req.from_state))
 
     async def on_get_plan(self, request: GetPlan.Request, response: GetPlan.Response) -> GetPlan.Response:
         """The ``~/get_plan`` service (a coroutine: it awaits the worker's answer, the executor wakes it;

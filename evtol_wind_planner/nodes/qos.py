@@ -11,3 +11,7 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 # reliable reader acknowledged them. Every request gets its report; none is lost inside DDS on this side.
 REQUEST_BUFFER = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+# aircraft_state and battery_state: the latest sample is what counts (the node keeps only that one); best
+# effort matches both best-effort and reliable publishers, and a slow executor skips to the newest
+STATE_STREAM = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
+                          history=HistoryPolicy.KEEP_LAST)

@@ -78,7 +78,7 @@ def test_outputs_see_every_topic_and_the_planner_is_what_the_worker_calls():
         new = kept["/diagnostics"].msgs[n:]
         assert time.monotonic() - t0 < 1.0 and len(new) == 1 and isinstance(new[0], DiagnosticArray)
         assert [s.name for s in new[0].status] == ["seams_planner: planner", "seams_planner: wind field",
-                                                   "seams_planner: airspace"]
+                                                   "seams_planner: airspace", "seams_planner: aircraft state"]
     finally:
         node.service.stop(join=False)
         node.destroy_node()
