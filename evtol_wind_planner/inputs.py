@@ -37,7 +37,8 @@ field and the zones it was really planned with. The rules, all here and nowhere 
   warm-up route must not fail ``configure``);
 * **versions**: every accepted ``wind_field`` and every change of the zones in force counts up
   (``WindStatus.version``, ``AirspaceStatus.version``): a plan knows which inputs it was made with, and the
-  re-plan policy (:mod:`~evtol_wind_planner.replan`) sees what changed since;
+  re-plan policy (:mod:`~evtol_wind_planner.replan`) sees what changed since. The same field again (a
+  re-delivered or re-published latched message: :func:`same_wind`) and the same zones again are no change;
 * **aircraft state** (in flight, issue 19): the LATEST accepted ``aircraft_state`` only (no history), with
   the caller's clock when it arrived, and the latest ``battery_state`` charge (:meth:`PlanInputs.set_state`,
   :meth:`PlanInputs.set_battery`; the node's executor stores them, the worker never waits for one). A state
@@ -62,13 +63,33 @@ import math
 import threading
 from dataclasses import dataclass
 
+import numpy as np
+
 from .airspace import Airspace, AirspaceError
 from .mission import Mission, StartState
 from .result import PlanResult
 from .wind import paper_wind
 
 __all__ = ["PlanInputs", "InputSnapshot", "WindStatus", "AirspaceStatus", "AircraftStatus", "wind_age",
-           "wind_rejected_warning", "airspace_rejected_warning"]
+           "wind_rejected_warning", "airspace_rejected_warning", "same_wind"]
+
+# what a gridded field is made of: two fields alike in these (and in their description) are one field
+_SAMPLES = ("lat_deg", "lon_deg", "times_s", "levels_m", "wind_north_mps", "wind_east_mps")
+
+
+def same_wind(a, b) -> bool:
+    """Whether field ``b`` is field ``a`` again: the same description (name, valid time, grid) and the same
+    samples - an ensemble member by member. A field of a kind this cannot compare counts as new."""
+    if a is b:
+        return True
+    if type(a) is not type(b) or a.describe() != b.describe():
+        return False
+    if hasattr(a, "members"):
+        return tuple(a.numbers) == tuple(b.numbers) and len(a.members) == len(b.members) and all(
+            same_wind(x, y) for x, y in zip(a.members, b.members))
+    if not all(hasattr(a, n) for n in _SAMPLES):
+        return False
+    return all(np.array_equal(getattr(a, n), getattr(b, n)) for n in _SAMPLES)
 
 
 def wind_age(wind, from_topic: bool, received_s: float, at_s: float) -> tuple[float | None, str]:
@@ -290,7 +311,11 @@ class PlanInputs:
         with it; a standing rejection is cleared. Returns a 'stale wind' warning when it is already older
         than ``max_wind_age_s`` (> 0) on arrival."""
         with self._lock:
-            self._wind = WindStatus(wind, True, received_s, "", self._wind.rejections, self._wind.version + 1)
+            w = self._wind
+            if w.from_topic and same_wind(w.field, wind):   # the same field again: as old as it was, no change
+                self._wind = dataclasses.replace(w, rejected="")
+            else:
+                self._wind = WindStatus(wind, True, received_s, "", w.rejections, w.version + 1)
         age, _ = wind_age(wind, True, received_s, received_s)
         if max_wind_age_s > 0 and age > max_wind_age_s:
             return (f"stale wind: {wind.describe()} is {age:.1f} s old (valid time vs now; max_wind_age_s "
@@ -341,10 +366,11 @@ class PlanInputs:
             # the union in force; Airspace raises AirspaceError naming a zone name both sets use
             union = Airspace(sets["file"].zones + sets["topic"].zones,
                              source=f"airspace_file {file!r} + airspace topic" if file else "airspace topic")
+            changed = zones.zones != self._sets[which].zones
             self._sets = sets
             self._airspace = dataclasses.replace(
                 a, zones=union, file=file, file_zones=len(sets["file"]), topic_zones=len(sets["topic"]),
-                version=a.version + 1, **({} if which == "file" else {"from_topic": True, "error": ""}))
+                version=a.version + changed, **({} if which == "file" else {"from_topic": True, "error": ""}))
             return union
 
     def _note_rejection(self, text: str, error: str | None = None) -> None:

@@ -371,9 +371,9 @@ class PlanService:
                     job.mission, "STALE_REQUEST", f"waited {age:.3f} s in the queue, more than max_request_age_s "
                     f"{params['max_request_age_s']:g} s", wind=wind, params=params)))
                 continue
-            mission = job.mission
+            mission, took_s = job.mission, self._now_s()     # the clock when the worker took it
             if job.from_state and job.kind != "warmup":
-                mission, refused = self._from_state(job, taken, params)
+                mission, refused = self._from_state(job, taken, params, took_s)
                 if refused is not None:
                     self._finish(job, noted(refused))
                     continue
@@ -390,7 +390,7 @@ class PlanService:
                 result = self.failure(job.mission, "SOLVER_ERROR", f"{type(e).__name__}: {e}", wind=wind,
                                       params=params)
             if job.from_state and job.kind != "warmup":
-                result = taken.state_noted(result, self._now_s(), params.get("max_state_age_s", 0.0))
+                result = taken.state_noted(result, took_s, params.get("max_state_age_s", 0.0))
             try:
                 self._finish(job, noted(result), wind, zones)
             except Exception as e:  # noqa: BLE001 - e.g. the node is being destroyed at shutdown
@@ -399,10 +399,11 @@ class PlanService:
                     return
                 self._log_error(f"request {job.mission.request_id}: could not publish: {e}")
 
-    def _from_state(self, job: Job, taken: InputSnapshot, params: Mapping) -> tuple[Mission, PlanResult | None]:
-        """(the job's mission from the latest aircraft state, None), or (its mission, the refusal naming why)."""
+    def _from_state(self, job: Job, taken: InputSnapshot, params: Mapping,
+                    now: float) -> tuple[Mission, PlanResult | None]:
+        """(the job's mission from the latest aircraft state at ``now``, None), or (its mission, the refusal
+        naming why)."""
         what = f"re-plan ({job.replan_reason})" if job.replan_reason else "mission_request from frame 'aircraft'"
-        now = self._now_s()
         state, why = taken.start_state(now, params.get("max_state_age_s", 0.0))
         refused = None
         if state is None:

@@ -145,7 +145,8 @@ def test_a_rejected_state_or_battery_is_named_on_the_plan_made_from_the_last_goo
     host.inputs.set_battery(None, NOW_S, host.now)      # NaN: unknown
     host.service.submit(Job(_template("1.000000000"), "topic", from_state=True))
     r = host.wait_reports(1)
-    assert r.status == "OK" and r.details["state_rejected"] == "header.frame_id: 'map'; aircraft_state must be in 'wgs84'"
+    assert r.status == "OK"
+    assert r.details["state_rejected"] == "header.frame_id: 'map'; aircraft_state must be in 'wgs84'"
     assert r.warnings == ["last aircraft_state rejected (header.frame_id: 'map'; aircraft_state must be in 'wgs84'); "
                           "planned from the state stamped 1700000000.000 s",
                           "battery_state percentage unknown (NaN): planned with the configured initial state of "
@@ -223,7 +224,7 @@ def test_leaving_the_plan_across_or_along_replans_naming_how_far(host):
     host.state(*_on_plan(r.trajectory, 6, late_s=-20.0))
     assert host.service.state_arrived().replan_reason == "along_track 20.0 s ahead of the plan > 15 s"
     r = host.wait_reports(4)
-    host.inputs.set_topic_airspace(Airspace())            # a new zone set (empty): the zones changed
+    host.inputs.set_topic_airspace(_far_zone())           # a new zone set: the zones changed
     host.state(*_on_plan(r.trajectory, 3, east_m=1000.0))
     assert host.service.state_arrived().replan_reason == "airspace; cross_track 1000.0 m > 150 m"
     assert host.wait_reports(5).details["replan_reason"] == "airspace; cross_track 1000.0 m > 150 m"
@@ -276,3 +277,33 @@ def test_a_failed_replan_keeps_the_active_mission_and_is_reported_with_its_reaso
     assert r.status == "STATE_UNAVAILABLE" and r.details["replan_reason"] == "cross_track 400.0 m > 150 m"
     assert r.message.startswith("re-plan (cross_track 400.0 m > 150 m): the latest aircraft_state")
     assert host.service.status().replan.active == "1.000000000" and not host.service.status().replan.outstanding
+
+
+def _far_zone():
+    return Airspace.from_geojson({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [-73.0, 41.5]},
+         "properties": {"name": "far", "radius_m": 500.0}}]}, "airspace topic")
+
+
+def test_the_same_wind_field_or_zones_again_is_no_change_to_replan_for(host):
+    from evtol_wind_planner.wind import GridWind
+    lat, lon = np.linspace(40.0, 41.0, 5), np.linspace(-74.5, -73.5, 5)
+    wn, we = np.full((5, 5), 3.0), np.full((5, 5), -2.0)
+    zones = _far_zone()
+    host.inputs.set_wind(GridWind(lat, lon, wn, we, valid_time_s=NOW_S, name="wind_field@a"), host.now)
+    host.inputs.set_topic_airspace(zones)
+    tr = _fly(host)
+    version = host.inputs.wind.version
+    # a latched cloud delivered again (another object, the same samples and stamp), the same zones again
+    again = GridWind(lat, lon, wn.copy(), we.copy(), valid_time_s=NOW_S, name="wind_field@a")
+    host.inputs.set_wind(again, host.now + 5)
+    host.inputs.set_topic_airspace(Airspace(zones.zones, "airspace topic"))
+    assert host.inputs.wind.version == version and host.inputs.wind.received_s == host.now   # as old as it was
+    host.state(*_on_plan(tr, 10))
+    assert host.service.state_arrived() is None
+    # one sample different: a new field
+    we2 = we.copy()
+    we2[2, 2] += 0.5
+    host.inputs.set_wind(GridWind(lat, lon, wn, we2, valid_time_s=NOW_S, name="wind_field@a"), host.now + 6)
+    assert host.inputs.wind.version == version + 1
+    assert host.service.state_arrived().replan_reason == "wind_field"
