@@ -4,11 +4,13 @@ talk to them from an rclpy node in this process. Used by ``make demo`` (``nodes/
 
 Processes get their own ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``. The
 :class:`Probe` is an rclpy node spinning on a background thread; it collects messages per topic and waits on
-conditions (message counts, matched endpoints, futures), never on fixed sleeps.
+conditions (message counts, matched endpoints, futures), never on fixed sleeps. :func:`state_on_path` is
+the aircraft that flies a published plan exactly (a replay for ``aircraft_state``).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import signal
@@ -19,10 +21,13 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
+from evtol_wind_planner import geodesy
 from evtol_wind_planner.config import config_dir
+from evtol_wind_planner.mission import StartState
 
 EXECUTABLES = ("wind_field_node", "planner_node", "great_circle_node")
 NODE_NAMES = {"wind_field_node": "wind_field_source", "planner_node": "wind_optimal_planner",
@@ -153,3 +158,19 @@ class Probe:
         self._thread.join(timeout=5.0)
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
+
+
+def state_on_path(path: dict, t_s: float) -> StartState:
+    """Where an aircraft flying a published plan exactly is at ``t_s`` (UNIX s, clamped to the plan): ``path``
+    as :func:`msg_adapters.path.geodetic_path_arrays` gives it; position and heading interpolated linearly in
+    time, the ground velocity the segment's (its displacement over its duration), the altitude the path's."""
+    t, lat, lon = path["t_s"], np.radians(path["lat_deg"]), np.radians(path["lon_deg"])
+    t_s = float(np.clip(t_s, t[0], t[-1]))
+    k = int(np.clip(np.searchsorted(t, t_s, side="right") - 1, 0, t.size - 2))
+    at = lambda x: float(np.interp(t_s, t, x))  # noqa: E731
+    r = geodesy.EARTH_RADIUS_M + at(path["alt_m"])
+    dt = t[k + 1] - t[k]
+    north = (lat[k + 1] - lat[k]) * r / dt
+    east = float(geodesy.wrap_pi(lon[k + 1] - lon[k])) * math.cos(0.5 * (lat[k] + lat[k + 1])) * r / dt
+    return StartState(at(lat), at(lon), at(path["alt_m"]), t_s, heading_rad=at(np.unwrap(path["heading_rad"])),
+                      ground_velocity_mps=(float(north), float(east)))
