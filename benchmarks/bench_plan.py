@@ -438,6 +438,14 @@ def bench_node_latency(repeat):
     return node_latency(repeat)
 
 
+def bench_node_replan_latency(repeat):
+    """(latencies ms from an aircraft_state to the re-plan's ~/path, the planner's report figures ms): a
+    planner_node with replan: on_change, each re-plan after a new wind_field (nodes/bench.py)."""
+    from evtol_wind_planner.nodes.bench import node_replan_latency  # imported here: only this part needs ROS
+
+    return node_replan_latency(repeat)
+
+
 def grid_only(planner, args, rng, log) -> int:
     g_first, g_cached, g_energy = bench_grids(planner, max(5, args.repeat // 3), rng)
     unpack = bench_cloud_unpack(args.repeat)
@@ -578,6 +586,15 @@ def main(argv=None) -> int:
         rate, ok = bench_pool()
         log(f"  bare worker pool, 2 processes, solvers built: {rate:.1f} plans/s ({ok}/200 OK)")
 
+    replan = None if args.skip_node else bench_node_replan_latency(max(5, args.repeat // 3))
+    replan_ms = None
+    if replan is not None:
+        lat, fig = replan
+        replan_ms = float(np.median(lat))
+        log(f"node re-plan latency (aircraft_state after a new wind_field -> ~/path, replan: on_change, in flight "
+            f"in a 13 x 13 gridded NY field): {fmt(stats(np.asarray(lat) / 1e3))}; of which plan "
+            f"{np.nanmedian(fig['plan_time_ms']):.2f} ms (IPOPT {np.nanmedian(fig['solve_time_ms']):.2f}), queue wait "
+            f"{np.nanmedian(fig['queue_wait_ms']):.2f} ms, publish {np.nanmedian(fig['publish_ms']):.2f} ms")
     node = None if args.skip_node else bench_node_latency(args.repeat)
     latency = breakdown = None
     if node is None:
@@ -617,6 +634,8 @@ def main(argv=None) -> int:
             "node_latency_ms": float(np.median(latency)) if latency is not None else None,
             # medians (ms) of the planner's own report for the same requests: where the latency went
             "node_latency_breakdown_ms": breakdown,
+            # issue 19: an aircraft_state to the re-plan's ~/path after a new wind_field (median ms)
+            "node_replan_latency_ms": replan_ms,
             "iterations": {"cached": float(np.median(fixed[3])), "warm": float(np.median(fixed[4])),
                            "cached_free": float(np.median(free[3])), "warm_free": float(np.median(free[4]))},
             "energy_error_rel": e,
