@@ -116,6 +116,58 @@ def bench_full_mission(planner, repeat, rng):
     return times, iters
 
 
+# the multi-level grid of the altitude benchmark: heights MSL (the lowest at the pads' sea level: the NLP stalls
+# on the kink of a wind held below a lowest level above the pads - README, known limitations) and the shear of
+# the synthetic RAP file (dW_N/dz, dW_E/dz, m/s per km) about eqs. 26-27 at 1600 ft
+ALTITUDE_LEVELS_M = (0.0, 250.0, 500.0, 750.0, 1000.0)
+ALTITUDE_SHEAR_MPS_PER_KM = (4.0, -2.0)
+
+
+def ny_levels_grid(n=57, levels_m=ALTITUDE_LEVELS_M, shear_mps_per_km=ALTITUDE_SHEAR_MPS_PER_KM):
+    """The NY field on an n x n grid (:func:`ny_square_grid`) at ``levels_m``, sheared linearly in height."""
+    from evtol_wind_planner.config import load_aircraft
+    from evtol_wind_planner.wind import GridWind
+
+    g = ny_square_grid(n)
+    dz_km = (np.asarray(levels_m, float) - load_aircraft().cruise_altitude_m)[:, None, None] / 1000.0
+    return GridWind(g.lat_deg, g.lon_deg, g.wind_north_mps[0][None] + shear_mps_per_km[0] * dz_km,
+                    g.wind_east_mps[0][None] + shear_mps_per_km[1] * dz_km, levels_m=levels_m,
+                    name=f"ny-{n}x{n}x{len(levels_m)} levels")
+
+
+def bench_full_mission_altitude(planner, repeat, rng):
+    """profile: full with altitude: optimal next to altitude: fixed on the same jittered routes (the two plans
+    interleaved, every NLP built before the clock starts): in the analytic NY field (no levels: one NLP, the
+    cruise altitude a variable of it) and in :func:`ny_levels_grid` (one solve per level in the band and per
+    band end). Returns {field: (optimal times, fixed times, candidates solved)}."""
+    from evtol_wind_planner.wind import paper_wind
+
+    out = {}
+    for key, wind in (("no_levels", paper_wind("ny")), ("levels", ny_levels_grid())):
+        missions = jittered_missions(repeat, rng)
+        for altitude in ("fixed", "optimal"):                                      # build
+            planner.plan(missions[0], wind, "wind_optimal", "fixed", profile="full", altitude=altitude)
+        to, tf, n = [], [], 0
+        for m in missions:
+            t = time.perf_counter()
+            r = planner.plan(m, wind, "wind_optimal", "fixed", profile="full", altitude="optimal")
+            to.append(time.perf_counter() - t)
+            assert r.summary is not None, r.message          # OK or INSUFFICIENT_ENERGY (the default battery)
+            n = len(r.details["altitude_candidates"])
+            t = time.perf_counter()
+            planner.plan(m, wind, "wind_optimal", "fixed", profile="full", altitude="fixed")
+            tf.append(time.perf_counter() - t)
+        out[key] = (to, tf, n)
+    return out
+
+
+def log_altitude(alt, log):
+    for key, what in (("no_levels", "NY field, no levels"), ("levels", "NY 57x57 grid, 5 levels")):
+        to, tf, n = alt[key]
+        log(f"[profile=full] altitude optimal, {what}: {fmt(stats(to))}   {n} candidates solved   "
+            f"optimal/fixed (same routes) = {np.median(to) / np.median(tf):.2f} (target <= 3)")
+
+
 def bench_full_mission_grid(planner, repeat, rng, n=201):
     """profile: full in the NY field sampled on an n x n grid (the route window in the NLP, a crop of the
     grid's spline in the re-simulation), next to the analytic field on the same routes."""
@@ -389,6 +441,87 @@ def bench_grids(planner, repeat, rng):
     return first, cached, energy
 
 
+ENSEMBLE_T0_S = 1_737_000_000.0
+
+
+def ny_ensemble(members=31, n=57, epochs=3, seed=21, name="ny-ensemble"):
+    """A synthetic ensemble about the NY headwind route: the NY field of eqs. 26-27 on an n x n grid over 140 km,
+    ``epochs`` epochs 3 h apart, perturbed (weather.synthetic.perturbed_ensemble: offsets of sigma 2 m/s, planes
+    of sigma 1 m/s per 50 km, drifts of sigma 1 m/s per epoch; member 0 the control)."""
+    from evtol_wind_planner.weather.synthetic import perturbed_ensemble
+
+    return perturbed_ensemble(ny_square_grid(n), members, ENSEMBLE_T0_S + 3 * 3600.0 * np.arange(epochs),
+                              seed=seed, name=name)
+
+
+def bench_ensemble(planner, repeat, members=31):
+    """Issue 21: on the NY headwind route in :func:`ny_ensemble` (57 x 57, 3 epochs): a cached plan in its
+    member mean (the nominal field), the odds of that plan in every member with the members' splines fitted
+    (``ensemble_eval_ms``: reflight and statistics, what a request pays after the first in the same field) and
+    with the fit (``ensemble_first_eval_ms``: a new field), the whole ensemble plan (nominal) and the robust
+    plan (the mean and every member planned, each flown in every member), medians in ms."""
+    from evtol_wind_planner.mission import Mission
+    from evtol_wind_planner.odds import odds_of
+
+    ens = ny_ensemble(members)
+    m = Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071), departure_time_s=ENSEMBLE_T0_S)
+    mean = ens.mean()
+    plan = planner.plan(m, mean, "wind_optimal", "fixed")       # builds the window NLP
+    assert plan.ok, plan.message
+    nominal, evals, firsts, whole, robust = [], [], [], [], []
+    odds_of(plan, ens, planner.config, planned_in=mean)        # the members' splines, fitted once
+    for _ in range(repeat):
+        t = time.perf_counter()
+        plan = planner.plan(m, mean, "wind_optimal", "fixed")
+        nominal.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        o = odds_of(plan, ens, planner.config, planned_in=mean)
+        evals.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        r = planner.plan(m, ens, "wind_optimal", "fixed")
+        whole.append(time.perf_counter() - t)
+        assert r.ok, r.message
+    for k in range(max(2, repeat // 5)):
+        fresh = ny_ensemble(members, name=f"fresh-{k}")           # a new field: its splines fitted in the clock
+        t = time.perf_counter()
+        odds_of(plan, fresh, planner.config, planned_in=fresh.mean())
+        firsts.append(time.perf_counter() - t)
+    table, robust_1 = None, []
+    one = ny_ensemble(members, epochs=1, name="ny-ensemble-1")   # one epoch: the baseline is a quadrature, no ODE
+    for _ in range(max(2, repeat // 10)):
+        t = time.perf_counter()
+        r = planner.plan(m, ens, "wind_optimal", "fixed", ensemble={"plan": "robust"})
+        robust.append(time.perf_counter() - t)
+        assert r.ok, r.message
+        table = r.details["ensemble_candidates"]
+        t = time.perf_counter()
+        r1 = planner.plan(m, one, "wind_optimal", "fixed", ensemble={"plan": "robust"})
+        robust_1.append(time.perf_counter() - t)
+        assert r1.ok, r1.message
+    return {"ensemble_members": members, "ensemble_nominal_plan_ms": stats(nominal)["median"],
+            "ensemble_eval_ms": stats(evals)["median"], "ensemble_first_eval_ms": stats(firsts)["median"],
+            "ensemble_plan_ms": stats(whole)["median"], "ensemble_robust_ms": stats(robust)["median"],
+            "ensemble_robust_eval_ms": r.details["ensemble_eval_ms"],
+            "ensemble_robust_one_epoch_ms": stats(robust_1)["median"],
+            "ensemble_robust_candidates": len(table), "reflight_energy_rel": o.reflight_energy_rel}
+
+
+def log_ensemble(ens, cached_ms, log):
+    """The ensemble figures with their ratios to one cached plan in the analytic NY field of the same run
+    (``cached_plan_ms``) and to the cached plan in the ensemble's gridded mean."""
+    c, g = cached_ms, ens["ensemble_nominal_plan_ms"]
+    log(f"[ensemble {ens['ensemble_members']} members, 57x57x3 epochs] cached plan in the member mean {g:.2f} ms "
+        f"({g / c:.1f}x cached_plan_ms {c:.2f} ms)")
+    log(f"  ensemble_eval_ms {ens['ensemble_eval_ms']:.2f} ms = {ens['ensemble_eval_ms'] / c:.1f}x cached_plan_ms "
+        f"(target <= 10x; {ens['ensemble_eval_ms'] / g:.1f}x the plan in the mean); with the members' splines "
+        f"fitted: {ens['ensemble_first_eval_ms']:.1f} ms; whole ensemble plan {ens['ensemble_plan_ms']:.2f} ms")
+    log(f"  ensemble_robust_ms {ens['ensemble_robust_ms']:.1f} ms = {ens['ensemble_robust_ms'] / c:.1f}x "
+        f"cached_plan_ms (target <= 40x; {ens['ensemble_robust_ms'] / g:.1f}x the plan in the mean): "
+        f"{ens['ensemble_robust_candidates']} candidates planned, their odds "
+        f"{ens['ensemble_robust_eval_ms']:.1f} ms of it; one epoch (no ODE in the baseline): "
+        f"{ens['ensemble_robust_one_epoch_ms']:.1f} ms = {ens['ensemble_robust_one_epoch_ms'] / c:.1f}x")
+
+
 def bench_cloud_unpack(repeat, n=201, n_epochs=6):
     """(ms to unpack a n x n x n_epochs wind_field cloud in the product's layout, ms shuffled), or None
     without the ROS message packages."""
@@ -507,6 +640,14 @@ def bench_node_latency(repeat):
     return node_latency(repeat)
 
 
+def bench_node_replan_latency(repeat):
+    """(latencies ms from an aircraft_state to the re-plan's ~/path, the planner's report figures ms): a
+    planner_node with replan: on_change, each re-plan after a new wind_field (nodes/bench.py)."""
+    from evtol_wind_planner.nodes.bench import node_replan_latency  # imported here: only this part needs ROS
+
+    return node_replan_latency(repeat)
+
+
 def grid_only(planner, args, rng, log) -> int:
     g_first, g_cached, g_energy = bench_grids(planner, max(5, args.repeat // 3), rng)
     unpack = bench_cloud_unpack(args.repeat)
@@ -532,6 +673,19 @@ def grid_only(planner, args, rng, log) -> int:
     return 0
 
 
+def altitude_only(planner, args, rng, log) -> int:
+    full_t, _ = bench_full_mission(planner, max(5, args.repeat // 3), rng)
+    log(f"[profile=full] cached plan: {fmt(stats(full_t))}")
+    alt = bench_full_mission_altitude(planner, max(3, args.repeat // 6), rng)
+    log_altitude(alt, log)
+    if args.json:
+        print(json.dumps({"full_mission_plan_ms": stats(full_t)["median"],
+                          "full_mission_altitude_optimal_ms": stats(alt["no_levels"][0])["median"],
+                          "full_mission_altitude_optimal_levels_ms": stats(alt["levels"][0])["median"],
+                          "full_mission_levels_plan_ms": stats(alt["levels"][1])["median"]}))
+    return 0
+
+
 def bench_grid_node_latency(repeat):
     """(latencies ms, the planner's report figures) of requests in a 201 x 201 wind_field, or None."""
     try:
@@ -548,11 +702,15 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-study", action="store_true")
     ap.add_argument("--skip-node", action="store_true")
     ap.add_argument("--grid-only", action="store_true", help="only the gridded-wind and cloud figures (issue 10)")
+    ap.add_argument("--altitude-only", action="store_true",
+                    help="only the full profile's fixed plan and altitude: optimal figures (issue 20)")
+    ap.add_argument("--ensemble-only", action="store_true",
+                    help="only the ensemble figures (issue 21) and the cached plan they are measured against")
     args = ap.parse_args(argv)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     firsts = []
-    for _ in range(0 if args.grid_only else 3):
+    for _ in range(0 if args.grid_only or args.altitude_only or args.ensemble_only else 3):
         out = subprocess.run([sys.executable, "-c", FIRST_PLAN_SNIPPET], capture_output=True, text=True, check=True,
                              env={**os.environ, "PYTHONWARNINGS": "ignore"})
         firsts.append(float(out.stdout.strip().splitlines()[-1]))
@@ -570,6 +728,15 @@ def main(argv=None) -> int:
     planner = Planner(config)
     if args.grid_only:
         return grid_only(planner, args, rng, log)
+    if args.altitude_only:
+        return altitude_only(planner, args, rng, log)
+    if args.ensemble_only:
+        cached = stats(bench_cached_and_warm(planner, args.repeat, "fixed", rng)[0])["median"]
+        ens = bench_ensemble(planner, max(5, args.repeat // 3))
+        log_ensemble(ens, cached, log)
+        if args.json:
+            print(json.dumps({"cached_plan_ms": cached, **ens}))
+        return 0
     fixed = bench_cached_and_warm(planner, args.repeat, "fixed", rng)
     free = bench_cached_and_warm(planner, args.repeat, "free", rng)
     N = config.planner.transcription.segments
@@ -582,6 +749,8 @@ def main(argv=None) -> int:
     full_t, full_it = bench_full_mission(planner, max(5, args.repeat // 3), rng)
     log(f"[profile=full] cached plan: {fmt(stats(full_t))}   iterations median {np.median(full_it):.0f}   "
         f"full/cruise = {np.median(full_t) / np.median(fixed[0]):.1f}")
+    alt = bench_full_mission_altitude(planner, max(3, args.repeat // 6), rng)
+    log_altitude(alt, log)
     fg_t, fa_t, fg_it = bench_full_mission_grid(planner, max(3, args.repeat // 6), rng)
     log(f"[profile=full] 201x201 grid, cached plan: {fmt(stats(fg_t))}   iterations median {np.median(fg_it):.0f}   "
         f"grid/analytic (same routes) = {np.median(fg_t) / np.median(fa_t):.2f}")
@@ -648,6 +817,9 @@ def main(argv=None) -> int:
         log(f"node latency, requests in a 201x201 wind_field cloud: {grid_latency:.2f} ms, the node's plan "
             f"{np.median(fig['plan_time_ms']):.2f} ms, latency - plan {np.median(over):.2f} ms")
 
+    ens = bench_ensemble(planner, max(5, args.repeat // 3))
+    log_ensemble(ens, stats(fixed[0])["median"], log)
+
     study = None
     if not args.skip_study:
         rate, steady, ok = bench_study(config)
@@ -657,6 +829,15 @@ def main(argv=None) -> int:
         rate, ok = bench_pool()
         log(f"  bare worker pool, 2 processes, solvers built: {rate:.1f} plans/s ({ok}/200 OK)")
 
+    replan = None if args.skip_node else bench_node_replan_latency(max(5, args.repeat // 3))
+    replan_ms = None
+    if replan is not None:
+        lat, fig = replan
+        replan_ms = float(np.median(lat))
+        log(f"node re-plan latency (aircraft_state after a new wind_field -> ~/path, replan: on_change, in flight "
+            f"in a 13 x 13 gridded NY field): {fmt(stats(np.asarray(lat) / 1e3))}; of which plan "
+            f"{np.nanmedian(fig['plan_time_ms']):.2f} ms (IPOPT {np.nanmedian(fig['solve_time_ms']):.2f}), queue wait "
+            f"{np.nanmedian(fig['queue_wait_ms']):.2f} ms, publish {np.nanmedian(fig['publish_ms']):.2f} ms")
     node = None if args.skip_node else bench_node_latency(args.repeat)
     latency = breakdown = None
     if node is None:
@@ -684,6 +865,11 @@ def main(argv=None) -> int:
             "first_plan_s": float(np.median(firsts)),
             "cached_plan_ms": stats(fixed[0])["median"],
             "full_mission_plan_ms": stats(full_t)["median"],
+            # altitude: optimal (issue 20): in the same field as full_mission_plan_ms (no levels), and in the
+            # 5-level grid with its own fixed-altitude plan (ms, medians; same routes)
+            "full_mission_altitude_optimal_ms": stats(alt["no_levels"][0])["median"],
+            "full_mission_altitude_optimal_levels_ms": stats(alt["levels"][0])["median"],
+            "full_mission_levels_plan_ms": stats(alt["levels"][1])["median"],
             "full_mission_warm_ms": stats(fw_t)["median"],
             "full_mission_grid201_plan_ms": stats(fg_t)["median"],
             "full_mission_zones_1_plan_ms": stats(fz_t)["median"],
@@ -696,6 +882,8 @@ def main(argv=None) -> int:
             "node_latency_ms": float(np.median(latency)) if latency is not None else None,
             # medians (ms) of the planner's own report for the same requests: where the latency went
             "node_latency_breakdown_ms": breakdown,
+            # issue 19: an aircraft_state to the re-plan's ~/path after a new wind_field (median ms)
+            "node_replan_latency_ms": replan_ms,
             "iterations": {"cached": float(np.median(fixed[3])), "warm": float(np.median(fixed[4])),
                            "cached_free": float(np.median(free[3])), "warm_free": float(np.median(free[4]))},
             "energy_error_rel": e,
@@ -716,6 +904,8 @@ def main(argv=None) -> int:
             "rta_reference_free_plan_ms": stats(inf["free"])["median"],
             "arrival_curve_ms": stats(inf["curve"])["median"],
             "arrival_curve_reference_plan_ms": stats(inf["one"])["median"],
+            # issue 21: the odds of a plan in 31 members, the robust plan (ms, medians; ratios to cached_plan_ms)
+            **ens,
         }))
     return 0
 

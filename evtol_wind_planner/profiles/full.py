@@ -43,9 +43,12 @@ from ..wind_window import RouteWindow, grid_crop
 from . import Attempt, Plan, Profile, Request, Route, inside, solve_started, usable_warm_start
 from .windowing import WindowPolicy
 
-__all__ = ["FullMissionProfile"]
+__all__ = ["FullMissionProfile", "heights_flown_m"]
 
 ALTITUDES = ("fixed", "optimal")
+#: altitude: optimal in a field of one level (a forecast read at one height, an analytic field)
+ONE_LEVEL_WARNING = ("altitude: optimal in a field of one level, {field}: the wind is the same at every height, so "
+                     "the cruise altitude was chosen by air density alone (give a forecast with its levels)")
 
 
 class FullMissionProfile(Profile):
@@ -134,14 +137,19 @@ class FullMissionProfile(Profile):
     # -- the zone-free plan ------------------------------------------------------------------------------
     def plan(self, request: Request) -> PlanResult:
         """Every cruise-altitude candidate solved (window fitted) and assembled; the one whose solve converged
-        cheapest wins, and seeds ``warm_from_last`` if it re-simulated."""
+        cheapest wins, and seeds ``warm_from_last`` if it re-simulated. ``altitude: optimal`` reports every
+        candidate (``details["altitude_candidates"]``) and warns when the field has fewer than two levels (the
+        altitude then decided by density alone). Each candidate starts cold: warm from the neighbouring level's
+        solution took 5 % fewer iterations in a gently sheared field and more in a turning one (measured)."""
         bands = self.bands(request)
         yardstick = self._yardstick(request)
         best = result = None
+        tried = []
         for band in bands:
             plan = _FullPlan(self, request, band, yardstick, single_band=len(bands) == 1)
             attempt, report = self.windows.fit(plan.solve(), plan.solve)
             r = self.windows.apply_report(plan.assemble(attempt), report)
+            tried.append(_candidate(band, attempt, r))
             if best is None or (attempt.ok and (not best.ok or attempt.context["energy_J"] < best.context["energy_J"])):
                 best, result = attempt, r
         if best.ok and result.status != "RESIM_MISS":
@@ -149,7 +157,19 @@ class FullMissionProfile(Profile):
             m = request.mission
             self._last[best.context["key"]] = (best.raw, _ends(m), _route_wind(m, best.context["cruise_field"]))
         if not result.ok and self.config.planner.full_mission.surfaces:
-            return self._surface_verdict(request, result)
+            result = self._surface_verdict(request, result)
+        return self._altitude_report(request, result, tried)
+
+    def _altitude_report(self, request: Request, result: PlanResult, tried: list) -> PlanResult:
+        """``altitude: optimal``: the candidates in ``details``, and the one-level warning. Here, not in the
+        planner: this profile is where a field without levels turns the choice into density alone (one NLP,
+        the altitude a variable: :meth:`bands`); the cruise profile has no altitude to choose."""
+        if self.altitude(request) != "optimal":
+            return result
+        result = dataclasses.replace(result, details={**result.details, "altitude_candidates": tried})
+        levels = request.field.levels_m
+        if levels is None or len(levels) < 2:
+            result = result.with_warning(ONE_LEVEL_WARNING.format(field=request.field.describe()))
         return result
 
     def _surface_verdict(self, request: Request, result: PlanResult) -> PlanResult:
@@ -451,6 +471,29 @@ def _duration_s(nlp: MissionNlp, raw) -> float:
     """The mission's duration (s) of a solution: the phases' t_ref z."""
     t_refs = raw.p[len(P):len(P) + len(nlp.names)]
     return float(sum(t_refs[k] * raw.w[ph.offset + ph.tr.z_index] for k, ph in enumerate(nlp.phases)))
+
+
+def _candidate(band: tuple[float, float], attempt: Attempt, result: PlanResult) -> dict:
+    """One cruise-altitude candidate of ``altitude: optimal``: the altitude flown (m MSL; a band's solved
+    altitude), the band it was free in, its status before the battery's verdict, the mission energy (MJ; NaN
+    when the solve did not converge), IPOPT's iterations and how the solve was started."""
+    ms = result.details.get("mission_summary") or {}
+    return {"altitude_m": float(ms.get("cruise_altitude_m", band[0] if band[0] == band[1] else math.nan)),
+            "band_m": [float(band[0]), float(band[1])], "status": result.status,
+            "energy_MJ": float(result.summary.energy_MJ) if attempt.ok and result.summary else math.nan,
+            "iterations": int(attempt.raw.iterations), "start": attempt.start}
+
+
+def heights_flown_m(config: Config, origin_elevation_m: float | None = None,
+                    destination_elevation_m: float | None = None) -> tuple[float, float]:
+    """(lowest, highest) height MSL (m) a full mission between pads at these elevations (None: 0 m) can fly,
+    either altitude mode: the lower pad, and the top of ``altitude: optimal``'s band - or the fixed cruise
+    altitude, or just above the vertical climb when the pads are high (:meth:`FullMissionProfile.bands`),
+    whichever is higher. What ``plan --wind FILE --profile full`` reads a forecast's levels over."""
+    fm = config.planner.full_mission
+    pads = (float(origin_elevation_m or 0.0), float(destination_elevation_m or 0.0))
+    return min(pads), max(fm.max_cruise_altitude_m, config.aircraft.cruise_altitude_m,
+                          max(pads) + fm.vertical_climb_height_m + 1.0)
 
 
 def _elevations(mission) -> tuple[float, float]:
