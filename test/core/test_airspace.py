@@ -19,6 +19,7 @@ from scipy.interpolate import CubicSpline
 
 from evtol_wind_planner.airspace import Airspace, AirspaceError, slot_count
 from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.planner import Planner
 from evtol_wind_planner.wind import uniform
 
 ORIGIN, DEST = (40.703869, -74.176071), (40.203523, -74.176071)   # the NY headwind route of Table 5 (due south)
@@ -427,10 +428,14 @@ def test_full_mission_away_from_zones_is_planned_and_checked(planner):
     assert r.details["zones_considered"] == 1
 
 
-def test_full_mission_flies_around_a_circle_on_the_route(config, planner, geo, around_circle):
+def test_full_mission_flies_around_a_circle_on_the_route(config, geo, around_circle):
     # the cruise profile's tangent-arc target, vertiport to vertiport: the zone-free full mission plus the
     # detour's extra length at the level-flight power (hand, eqs. 7-16) per metre - two tangents and the arc
-    # around the circle grown by the 100 m NLP margin (plane geometry)
+    # around the circle grown by the 100 m NLP margin (plane geometry). Without the approach surfaces: their
+    # rows shift the transitions' optimum by ~0.1 MJ between the two missions (measured 0.98 against 1.08 MJ
+    # of detour), more than the 2 % of 1.08 MJ this holds the detour's cost to (test_surfaces.py has them)
+    planner = Planner(config.with_planner(full_mission=dataclasses.replace(config.planner.full_mission,
+                                                                           surfaces=False)))
     r_m, _ = around_circle
     a = collection(circle("TFR", geo["mid"][0], geo["mid"][1], r_m))
     free = planner.plan(mission(), CALM, profile="full")
