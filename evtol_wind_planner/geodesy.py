@@ -136,7 +136,7 @@ def scale_position(lat, lon, lat_o, lon_o, L):
 def along_cross(xi_n, xi_e, dest_xi):
     """(along, cross) in route lengths of route-frame positions: along the line from the origin to the
     destination ``dest_xi`` = (xi_n, xi_e) (0 at the origin, 1 at the destination) and across it (positive
-    to the left of the flight direction)."""
+    to the right of the flight direction: the direction turned 90 deg clockwise, north to east)."""
     d = np.asarray(dest_xi, float)
     D = float(np.hypot(*d))
     ea = d / D

@@ -5,7 +5,8 @@ Geometry: the plan's samples and the state in the local tangent plane at the sta
 :func:`~evtol_wind_planner.geodesy.enu_from_geodetic`, on the sphere R_Earth + h); the plan is the polyline
 through its samples, its time linear along each segment. The point of the polyline nearest to the state is
 the state's projection on the plan: the distance to it is the **cross-track** distance (signed: positive to
-the left of the flight direction, as :func:`~evtol_wind_planner.geodesy.along_cross`), the plan's time there
+the left of the flight direction - the opposite of :func:`~evtol_wind_planner.geodesy.along_cross`'s route
+frame, which is positive to the right), the plan's time there
 the **planned time**, and the state's time minus the planned time the **along-track lag** (positive: behind
 the plan, the aircraft is where it should have been earlier). The tangent plane errs by about (d / R)^2
 relative at a distance d from the state (1e-6 at 6 km): nothing beside thresholds of tens of metres, decided

@@ -131,18 +131,16 @@ def test_along_and_cross_track_of_a_meridian_route_against_pyproj():
         assert np.max(np.abs(a - s / D)) <= 1.2 * q ** 2 * math.tan(g.lat_o) / (2 * R_M ** 2) * R_M / D + 1e-12
 
 
-@pytest.mark.xfail(strict=True, reason="geodesy.along_cross documents cross-track 'positive to the left of the flight "
-                                       "direction', but it is positive to the RIGHT: (-xi_n ea_e + xi_e ea_n) rotates "
-                                       "the (north, east) direction toward east, which is right of a northbound flight. "
-                                       "Internally consistent (WindowGeometry.to_xi uses the same axis; outgrown uses "
-                                       "|cross|); the docstring, or the sign, is wrong")
-def test_cross_track_is_positive_to_the_left_of_the_flight_direction_as_documented():
-    for azimuth, left in ((180.0, 90.0), (0.0, 270.0)):     # southbound: east is left; northbound: west is left
+def test_cross_track_is_positive_to_the_right_of_the_flight_direction_as_documented():
+    # a point 2 km to the left (pyproj: the azimuth turned 90 deg anticlockwise) of the route's midpoint has a
+    # negative cross-track coordinate, the same distance to the right a positive one
+    for azimuth in (180.0, 0.0):
         g, D = _meridian(azimuth=azimuth)
         lon1, lat1, _ = GEOD.fwd(-74.18, 40.70, azimuth, 0.5 * D)
-        lon2, lat2, _ = GEOD.fwd(lon1, lat1, left, 2000.0)
-        _, c = g.along_cross(math.radians(lat2), math.radians(lon2))
-        assert c > 0
+        for turn, sign in ((-90.0, -1.0), (90.0, 1.0)):
+            lon2, lat2, _ = GEOD.fwd(lon1, lat1, (azimuth + turn) % 360.0, 2000.0)
+            _, c = g.along_cross(math.radians(lat2), math.radians(lon2))
+            assert c * sign > 0      # its size: test_cross_track_sign_flips_with_the_flight_direction
 
 
 def test_cross_track_sign_flips_with_the_flight_direction():
