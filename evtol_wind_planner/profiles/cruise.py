@@ -473,8 +473,12 @@ def _bounds(solver, mission, wind: WindField, p):
 
 
 def _guess(solver, mission, base: PlanResult, V_ref: float, config: Config) -> np.ndarray:
-    """Time-consistent guess: the baseline's state at the same fraction of its flight time."""
+    """Time-consistent guess: the baseline's state at the same fraction of its flight time. A baseline that could
+    not be flown (a wind at or above the airspeed somewhere; the planner's checks refuse such a request first)
+    gives none: a ValueError with its status."""
     tr = base.trajectory
+    if tr is None:
+        raise ValueError(f"no initial guess: the great circle cannot be flown ({base.status}: {base.message})")
     el = tr.t_s - tr.t_s[0]
     tq = solver.sample_s * el[-1]
     lat, lon = np.interp(tq, el, tr.lat_rad), np.interp(tq, el, tr.lon_rad)

@@ -22,7 +22,7 @@ from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.profiles import Attempt, Request, solve_started, usable_warm_start
 from evtol_wind_planner.result import PlanResult
 from evtol_wind_planner.solver import RawSolution
-from evtol_wind_planner.wind import GridWind, LinearWind, calm
+from evtol_wind_planner.wind import GridWind, LinearWind, calm, uniform
 from evtol_wind_planner.wind_window import RouteWindow
 
 ORIGIN, DEST = (40.70, -74.18), (40.35, -73.80)
@@ -182,3 +182,15 @@ def test_the_full_profiles_plan_gives_the_same_interface(planner):
     assert res.ok and res.details["raw"] is att.raw and res.details["start"] == "cold"
     assert isinstance(res.details["structure"], tuple)
     assert res.trajectory.altitude_m is not None and res.trajectory.phase_index is not None
+
+
+def test_a_cruise_plan_whose_great_circle_cannot_be_flown_says_so(planner, config):
+    # a 2x the cruise airspeed headwind along the whole route: the great circle (the cold start's guess) cannot
+    # be flown; the planner refuses this as WIND_INFEASIBLE before any solve, the profile itself names why
+    V = config.aircraft.cruise_airspeed_mps
+    g = Geod(ellps="WGS84")
+    az = math.radians(g.inv(ORIGIN[1], ORIGIN[0], DEST[1], DEST[0])[0])
+    plan = planner.profiles["cruise"].prepare(Request(_mission(), uniform(-2 * V * math.cos(az), -2 * V * math.sin(az)),
+                                                      "wind_optimal", "fixed"))
+    with pytest.raises(ValueError, match="great circle cannot be flown"):
+        plan.solve()
