@@ -222,7 +222,7 @@ class ModelConfig:
 
 #: the steepest approach/departure surface (horizontal per vertical) the full profile's rounded surface rows
 #: allow: steeper, the rounding would lift the surface over the pad above the top of the vertical climb
-#: (mission_ocp.SURFACE_CENTRE_M; ICAO Annex 14 Vol II's steepest slope category is 12.5 %, 8:1)
+#: (surfaces.SURFACE_CENTRE_M; ICAO Annex 14 Vol II's steepest slope category is 12.5 %, 8:1)
 MIN_SURFACE_SLOPE = 2.0
 
 

@@ -57,31 +57,19 @@ from .power import (CASADI, NLP_FLIGHT_NEWTON_STEPS, force_power_W, heading_fram
                     hover_induced_velocity_mps, vrs_descent_margin_mps)
 from .result import PHASES
 from .solver import Z_BOUNDS, NlpSolver, RawSolution, ipopt_options
+from .surfaces import SURFACE_PADS, SURFACE_PARAMS, SURFACE_REF_M, surface_margin_m
 from .transcription import make_scheme
 from .wind import WindField
 
 PAD_PHASES = ("takeoff_hover", "vertical_climb", "vertical_descent", "landing_hover")
-# the schemes the seven-phase NLP is transcribed with. Radau (degree 3) was measured and refused: on four of the
-# paper's routes it ended at MAX_ITERATIONS (2), SOLVER_ERROR (1) or RESIM_MISS (1) where Hermite-Simpson plans all
-# eight cases, and its OK plans cost 0.2 % less to 20 % more (dfw-crosswind fixed: 240.7 vs 200.4 MJ)
+# the seven-phase NLP's schemes. Radau (degree 3) was measured and refused: on four of the paper's routes it ended at
+# MAX_ITERATIONS (2), SOLVER_ERROR (1) or RESIM_MISS (1) where Hermite-Simpson plans all eight cases, and its OK
+# plans cost 0.2 % less to 20 % more (dfw-crosswind fixed: 240.7 vs 200.4 MJ)
 FULL_MISSION_SCHEMES = ("hermite_simpson",)
 RADAU_NOTE = "Radau was measured and refused for the whole mission (docs/decisions.md)"
-ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone rows (the others hover or climb
-#   vertically over a pad)
+ZONE_PHASES = ("transition_climb", "cruise", "descent")   # with keep-out zone rows (the others: over a pad)
 BLEND_PHASES = ("transition_climb", "descent")   # their wind: piecewise linear in height, pad to cruise (HeightBlend)
 H_REF_M = 1000.0      # altitude scale: x[4] = h / H_REF
-SURFACE_PADS = {"transition_climb": 0, "descent": 1}   # the phase that leaves / reaches the pad of each surface
-SURFACE_PARAMS = 6    # per pad: its position in the route frame (xi_n, xi_e), elevation (m), FATO radius (m),
-#   slope (horizontal per vertical) and extent (m); surface_parameters()
-SURFACE_REF_M = 100.0     # scale of a surface row (m)
-SURFACE_CENTRE_M = 5.0    # the distance to the pad rounded at the pad's centre over this (m)
-SURFACE_EDGE_M = 30.0     # the kink at the FATO's edge rounded over ~this (m, horizontal; above the exact surface)
-SURFACE_EXTENT_M = 30.0   # the kink at the extent rounded over ~this (m, horizontal; the cap raised by as much
-#   and the surface lifted by SURFACE_EXTENT_M (sqrt 2 - 1) / 2, so that it never lies below the exact one).
-#   Rounded over 1 m, the kinks took IPOPT 3-10x the iterations of the plan without surfaces (measured on the
-#   paper's full routes: 256-499 against 35-59); these 1.2-2.5x. At the pad's centre the rounded surface is
-#   (rounded max + lift) / slope above the pad: 1.1 m at 8:1, 8.5 m at the steepest slope allowed (2:1),
-#   below the top of the vertical climb where the transition starts
 VZ_REF_MPS = 5.0      # vertical-speed scale
 # IPOPT relaxes every bound by 1e-8 by default; the pad phases' position hold then cannot be met to
 # better than 1e-8 (V_h may dip below 0) and IPOPT stalls at "acceptable". Exact bounds converge.
@@ -236,68 +224,6 @@ class PhaseOcp:
         return dx, dJ, ca.vertcat(*g), out
 
 
-def _smooth_max(a, b, w: float):
-    """max(a, b) rounded over ~w (CasADi): the mean plus half the smoothed distance."""
-    return 0.5 * (a + b + ca.sqrt((a - b) ** 2 + w * w))
-
-
-def surface_margin_m(xi_n, xi_e, h_m, route_m, q, east_scale=1.0):
-    """Height (m) above a pad's approach/departure surface of a point at route-frame position (xi_n, xi_e) and
-    altitude h; ``q`` the pad's block (:data:`SURFACE_PARAMS`: xi_n, xi_e, elevation, FATO radius, slope,
-    extent), ``route_m`` the route frame's length scale (m per unit xi), ``east_scale`` cos(lat) / cos(lat_o) at
-    the point. The surface rises 1 in ``slope`` from the FATO's edge to the extent and stays at its top beyond;
-    its kinks rounded (SURFACE_EDGE_M, SURFACE_EXTENT_M). CasADi.
-
-    Never below the exact surface (:func:`surface_margin_exact_m`): the rounded distance and the rounded max
-    lie above their exact values, the rounded min with its cap raised by w = SURFACE_EXTENT_M at most
-    w (sqrt 2 - 1) / 2 below its own, which the lift makes good. So a margin >= 0 here is one >= 0 there, and
-    at most (SURFACE_EDGE_M / 2 + lift) / slope above it (at the FATO's edge; 2 m at 8:1)."""
-    dn, de = route_m * (xi_n - q[0]), route_m * (xi_e - q[1]) * east_scale
-    r = ca.sqrt(dn * dn + de * de + SURFACE_CENTRE_M ** 2)
-    w = SURFACE_EXTENT_M
-    rise = _smooth_max(r - q[3], 0.0, SURFACE_EDGE_M)                          # beyond the FATO's edge
-    rise = -_smooth_max(-rise, -(q[5] - q[3] + w), w) + surface_lift_m()      # no further than the extent
-    return h_m - q[2] - rise / q[4]
-
-
-def surface_lift_m() -> float:
-    """The rounded surface's lift (m, horizontal: divide by the slope for a height) over its cap's rounding."""
-    return 0.5 * SURFACE_EXTENT_M * (math.sqrt(2.0) - 1.0)
-
-
-def pad_surfaces(mission, config: Config) -> list[tuple]:
-    """(lat, lon rad, elevation m, FATO radius m, slope, extent m) of the origin's and the destination's pad:
-    the mission's PadSettings over ``full_mission``'s."""
-    fm = config.planner.full_mission
-    out = []
-    for lat, lon, elev, pad in ((mission.origin_lat, mission.origin_lon, mission.origin_elevation_m, mission.origin_pad),
-                                (mission.destination_lat, mission.destination_lon, mission.destination_elevation_m,
-                                 mission.destination_pad)):
-        pick = lambda name, default: default if pad is None or getattr(pad, name) is None else getattr(pad, name)  # noqa: E731
-        out.append((lat, lon, float(elev or 0.0), pick("fato_radius_m", fm.fato_radius_m),
-                    pick("surface_slope", fm.surface_slope), pick("surface_extent_m", fm.surface_extent_m)))
-    return out
-
-
-def surface_parameters(mission, config: Config, departure: bool = True) -> np.ndarray:
-    """Both pads' blocks (:data:`SURFACE_PARAMS` each) of :meth:`MissionNlp.parameters`; ``departure`` False
-    (in flight: the origin is the state's position, its pad left behind) makes the origin's surface one the
-    path always clears."""
-    blocks = []
-    for k, (lat, lon, elev, fato, slope, extent) in enumerate(pad_surfaces(mission, config)):
-        xi = mission.scale_position(lat, lon)
-        if k == 0 and not departure:
-            elev, extent = -1.0e4, fato          # far below, no rise: satisfied everywhere
-        blocks.append([float(xi[0]), float(xi[1]), elev, fato, slope, max(extent, fato)])
-    return np.asarray(blocks, float).ravel()
-
-
-def surface_margin_exact_m(distance_m, height_above_pad_m, fato_radius_m: float, slope: float, extent_m: float):
-    """:func:`surface_margin_m` without the rounding, numpy: the report's ``min_surface_margin_m``."""
-    rise = np.clip(np.asarray(distance_m, float) - fato_radius_m, 0.0, extent_m - fato_radius_m)
-    return np.asarray(height_above_pad_m, float) - rise / slope
-
-
 @dataclass
 class PhaseLayout:
     name: str
@@ -333,25 +259,9 @@ class MissionNlp:
         self.names = tuple(phases)
         self.cruise = self.names.index("cruise")
         fm = config.planner.full_mission
-        segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
-                "vertical_climb": fm.vertical_segments, "vertical_descent": fm.vertical_segments,
-                "transition_climb": fm.transition_segments, "descent": fm.transition_segments,
-                "cruise": config.planner.transcription.segments}
         t_build = time.perf_counter()
-        self.phases: list[PhaseLayout] = []
-        off = 0
-        for name in self.names:
-            ocp = PhaseOcp(name, mode, speed, wind, config, knots[0] if name == "transition_climb" else knots[1],
-                           zone_slots, surfaces)
-            # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
-            tc = config.planner.transcription
-            clus = tc.end_clustering if name == "cruise" and speed == "free" else 0.0
-            scheme = make_scheme(tc.scheme, segs[name], tc.radau_degree, clus)
-            tr = scheme.transcribe(ocp)
-            nw = tr.w.shape[0]
-            self.phases.append(PhaseLayout(name, ocp, scheme, off, nw, tr))
-            off += nw
-        self.nw = off
+        self.phases = self._layout(wind, knots, zone_slots, surfaces)
+        self.nw = sum(ph.nw for ph in self.phases)
         K = len(self.names)
         # global parameters: the mission head (ocp.P), each phase's t_ref, each phase's wind block (a climbing
         # or descending phase's holds two fields and their heights: HeightBlend)
@@ -421,6 +331,25 @@ class MissionNlp:
         self.outputs = [ph.ocp.outputs.map(ph.scheme.sample_s().size) for ph in self.phases]
         self.energy = [ca.Function("f", [ph.tr.w, ph.tr.p], [ph.tr.f]) for ph in self.phases]
         self.build_time_s = time.perf_counter() - t_build
+
+    def _layout(self, wind: WindField, knots, zone_slots, surfaces: bool) -> list[PhaseLayout]:
+        """Each phase's OCP transcribed on its mesh, laid out one after another in the decision vector."""
+        fm, tc = self.config.planner.full_mission, self.config.planner.transcription
+        segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
+                "vertical_climb": fm.vertical_segments, "vertical_descent": fm.vertical_segments,
+                "transition_climb": fm.transition_segments, "descent": fm.transition_segments,
+                "cruise": tc.segments}
+        phases, off = [], 0
+        for name in self.names:
+            ocp = PhaseOcp(name, self.mode, self.speed, wind, self.config,
+                           knots[0] if name == "transition_climb" else knots[1], zone_slots, surfaces)
+            # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
+            clus = tc.end_clustering if name == "cruise" and self.speed == "free" else 0.0
+            scheme = make_scheme(tc.scheme, segs[name], tc.radau_degree, clus)
+            tr = scheme.transcribe(ocp)
+            phases.append(PhaseLayout(name, ocp, scheme, off, tr.w.shape[0], tr))
+            off += tr.w.shape[0]
+        return phases
 
     # -- parameters, bounds, guess --------------------------------------------------------------------
     def parameters(self, mission, winds: list[WindField], t_refs, V_ref, zone_p=None,

@@ -18,7 +18,7 @@ LAYERS = [
     ("plain data", {"mission", "result"}),
     ("models", {"wind", "power", "airspace"}),
     ("fields and flights", {"height_blend", "wind_window", "baseline", "battery", "ensemble", "reflight", "odds", "track"}),
-    ("problems", {"ocp", "transcription", "detours", "checks"}),
+    ("problems", {"ocp", "transcription", "detours", "checks", "surfaces"}),
     ("solvers", {"solver", "mission_ocp", "simulate"}),
     ("profile interface", {"profiles", "profiles.windowing"}),
     ("profiles", {"profiles.routing", "profiles.cruise", "profiles.full"}),

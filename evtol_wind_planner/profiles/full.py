@@ -32,12 +32,12 @@ from .. import geodesy
 from ..baseline import fly_great_circle
 from ..config import Config
 from ..height_blend import HeightBlend, blend_heights
-from ..mission_ocp import (FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp, pad_surfaces, surface_margin_exact_m,
-                           surface_parameters)
+from ..mission_ocp import FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp
 from ..result import PHASES
 from ..ocp import P, P_REF_W
 from ..result import PlanResult, Summary, Trajectory, track_length_m
 from ..simulate import MissionResimulator, resim_verdict
+from ..surfaces import pad_surfaces, surface_margin_exact_m, surface_parameters
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
 from . import Attempt, Plan, Profile, Request, Route, inside, solve_started, usable_warm_start
