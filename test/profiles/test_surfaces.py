@@ -61,7 +61,7 @@ def calm_plans(planner, bare_planner, battery):
 def test_the_departure_and_the_arrival_keep_above_8_to_1(calm_plans):
     # every sample within 1219.2 m of either pad at or above its surface (the NLP's row rounds the surface's
     # kinks above the exact one; the samples lie between its nodes: -0.07 m allows for that); the surface
-    # binds (the plan without it goes below): touched within its rounding's 2.6 m at 8:1 (15 m + 6.2 m of
+    # binds (the plan without it goes below): touched within its rounding's 2.7 m at 8:1 (15 m + 6.2 m of
     # rise at the FATO's edge, 30 m * (sqrt 2 - 1) / 2 at the extent)
     r = calm_plans["surfaces"]
     least = []
