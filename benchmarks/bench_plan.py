@@ -280,6 +280,33 @@ def bench_in_flight(planner, repeat, rng):
             "curve": curve, "one": one}
 
 
+def bench_full_in_flight(planner, repeat, rng):
+    """Issue 19 / 20: the full profile's in-flight re-plan - the rest of the mission from a state one third
+    along the active plan (its samples), warm from it - beside the cold full plan of the same route, on the
+    jittered NY headwind routes with a battery that flies them (the NLP of the rest built before the clock)."""
+    from evtol_wind_planner.wind import paper_wind
+
+    ny = paper_wind("ny")
+    battery = dataclasses.replace(planner.config.planner.battery, usable_capacity_kWh=400.0)
+    missions = jittered_missions(repeat, rng)
+    first = planner.plan(missions[0], ny, "wind_optimal", "fixed", profile="full", battery=battery)
+    planner.plan(missions[0].from_state(state_along(first, 1 / 3)), ny, "wind_optimal", "fixed", profile="full",
+                 battery=battery, warm_start=first)
+    cold, replan, it = [], [], []
+    for m in missions:
+        t = time.perf_counter()
+        active = planner.plan(m, ny, "wind_optimal", "fixed", profile="full", battery=battery)
+        cold.append(time.perf_counter() - t)
+        assert active.ok, active.message
+        t = time.perf_counter()
+        r = planner.plan(m.from_state(state_along(active, 1 / 3)), ny, "wind_optimal", "fixed", profile="full",
+                         battery=battery, warm_start=active)
+        replan.append(time.perf_counter() - t)
+        assert r.ok, r.message
+        it.append(r.summary.iterations)
+    return {"cold": cold, "replan": replan, "it_replan": it}
+
+
 def bench_scaling(config, Ns, repeat):
     from evtol_wind_planner.mission import Mission
     from evtol_wind_planner.planner import Planner
@@ -768,6 +795,11 @@ def main(argv=None) -> int:
     log(f"[in flight] plan to an arrival time (free speed): {fmt(stats(inf['rta']))}  iterations median "
         f"{np.median(inf['it_rta']):.0f}  rta/cached free (same run) = {np.median(inf['rta']) / np.median(inf['free']):.2f}"
         f" (target <= 2)")
+    fin = bench_full_in_flight(planner, max(3, args.repeat // 10), np.random.default_rng(20))
+    log(f"[in flight, profile=full] re-plan of the rest from a state 1/3 along, warm: {fmt(stats(fin['replan']))}  "
+        f"iterations median {np.median(fin['it_replan']):.0f}; the cold full plan of the same routes "
+        f"{fmt(stats(fin['cold']))}: replan/cold = {np.median(fin['replan']) / np.median(fin['cold']):.2f}, "
+        f"replan/cached cruise = {np.median(fin['replan']) / np.median(fixed[0]):.1f} (target <= 3)")
     log(f"[in flight] 9-point arrival curve (calm): {fmt(stats(inf['curve']))}  curve/one plan = "
         f"{np.median(inf['curve']) / np.median(inf['one']):.1f} (target <= 6)")
 
@@ -900,6 +932,8 @@ def main(argv=None) -> int:
             "airspace_plan_ms": {k: v["median"] for k, v in zones.items()},
             # issue 19, in flight: medians (ms) and the same-run references
             "replan_from_state_ms": stats(inf["replan"])["median"],
+            "full_mission_replan_ms": stats(fin["replan"])["median"],
+            "full_mission_replan_reference_cold_ms": stats(fin["cold"])["median"],
             "rta_plan_ms": stats(inf["rta"])["median"],
             "rta_reference_free_plan_ms": stats(inf["free"])["median"],
             "arrival_curve_ms": stats(inf["curve"])["median"],
