@@ -211,13 +211,19 @@ def test_mesh_converged(planner, mission):
 
 
 @pytest.mark.slow
-def test_warm_replan_after_a_wind_update_equals_the_cold_plan(planner, mission, full_fixed):
+def test_warm_replan_after_a_wind_update_equals_the_cold_plan(planner, mission):
+    # without the approach surfaces: with them the NLP has local optima ~0.03 % apart and the warm start
+    # found the lower one (207.471 against 207.536 MJ cold; measured) - the warm start's consistency is
+    # tested where the problem has one optimum near both starts
     from evtol_wind_planner.wind import uniform
 
+    c = planner.config
+    bare = Planner(c.with_planner(full_mission=dataclasses.replace(c.planner.full_mission, surfaces=False)))
+    before = bare.plan(mission, calm(), "wind_optimal", "fixed", profile="full")
     w = uniform(1.0, -1.0)
-    warm = planner.plan(mission, w, "wind_optimal", "fixed", profile="full", warm_start=full_fixed)
-    cold = planner.plan(mission, w, "wind_optimal", "fixed", profile="full")
-    assert warm.ok and cold.ok
+    warm = bare.plan(mission, w, "wind_optimal", "fixed", profile="full", warm_start=before)
+    cold = bare.plan(mission, w, "wind_optimal", "fixed", profile="full")
+    assert before.ok and warm.ok and cold.ok
     assert warm.summary.iterations < cold.summary.iterations
     assert warm.summary.energy_MJ == pytest.approx(cold.summary.energy_MJ, rel=1e-6)
 
