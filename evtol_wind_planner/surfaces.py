@@ -30,7 +30,7 @@ SURFACE_EXTENT_M = 30.0   # the kink at the extent rounded over ~this (m, horizo
 #   and the surface lifted by SURFACE_EXTENT_M (sqrt 2 - 1) / 2, so that it never lies below the exact one).
 #   Rounded over 1 m, the kinks took IPOPT 3-10x the iterations of the plan without surfaces (measured on the
 #   paper's full routes: 256-499 against 35-59); these 1.2-2.5x. At the pad's centre the rounded surface is
-#   (rounded max + lift) / slope above the pad: 1.1 m at 8:1, 8.5 m at the steepest slope allowed (2:1),
+#   (rounded max + lift) / slope above the pad: 2.1 m at 8:1, 8.5 m at the steepest slope allowed (2:1),
 #   below the top of the vertical climb where the transition starts
 
 
