@@ -158,8 +158,11 @@ def test_a_path_that_presses_on_the_window_edge_is_resolved_in_a_wider_window():
 def test_a_full_mission_that_presses_on_the_window_edge_is_resolved_in_a_wider_window():
     # NY's field on a 57 x 57 grid; in a window of 0.14 route lengths the full mission's optimum presses on
     # the edge (0.8 of the half width): re-solved once in a wider window, warm, it is the default window's
-    # plan (the window reproduces the linear field exactly: same optimum, measured 3e-10)
+    # plan (the window reproduces the linear field exactly: same optimum, measured 3e-10). Without the approach
+    # surfaces: with them this mission has two local optima 2e-6 apart (470.8118 / 470.8128 MJ) and the two
+    # windows' solves may take either
     cfg = load_config()
+    cfg = cfg.with_planner(full_mission=dataclasses.replace(cfg.planner.full_mission, surfaces=False))
     m = Mission.from_degrees(ORIGIN, DEST)
     g = square(paper_wind("ny"), 57)
     wide = Planner(cfg).plan(m, g, "wind_optimal", "fixed", profile="full")
