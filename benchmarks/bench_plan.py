@@ -31,10 +31,19 @@ from evtol_wind_planner.config import load_config
 from evtol_wind_planner.mission import Mission
 from evtol_wind_planner.planner import Planner
 from evtol_wind_planner.wind import paper_wind
-r = Planner(load_config()).plan(Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071)), paper_wind("ny"))
-assert r.ok, r.message
+r = Planner(load_config()).plan(Mission.from_degrees((40.703869, -74.176071), (40.203523, -74.176071)), paper_wind("ny"),
+                                PROFILE)
+assert r.summary is not None, r.message    # profile full: INSUFFICIENT_ENERGY with the default battery
 print(time.perf_counter() - t0)
 """
+
+
+def first_plan_s(profile: str) -> float:
+    """The first plan of the Table 5 headwind route in a fresh Python process (imports, NLP build, plan), s."""
+    snippet = FIRST_PLAN_SNIPPET.replace("PROFILE", f"profile={profile!r}")
+    out = subprocess.run([sys.executable, "-c", snippet], capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    return float(out.stdout.strip().splitlines()[-1])
 
 
 def stats(samples_s):
@@ -736,14 +745,13 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
-    firsts = []
-    for _ in range(0 if args.grid_only or args.altitude_only or args.ensemble_only else 3):
-        out = subprocess.run([sys.executable, "-c", FIRST_PLAN_SNIPPET], capture_output=True, text=True, check=True,
-                             env={**os.environ, "PYTHONWARNINGS": "ignore"})
-        firsts.append(float(out.stdout.strip().splitlines()[-1]))
+    runs = 0 if args.grid_only or args.altitude_only or args.ensemble_only else 3
+    firsts = [first_plan_s("cruise") for _ in range(runs)]
+    full_firsts = [first_plan_s("full") for _ in range(runs)]
     if firsts:
         log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(firsts):.3f} s  "
-            f"[{min(firsts):.3f} - {max(firsts):.3f}]")
+            f"[{min(firsts):.3f} - {max(firsts):.3f}]; profile full {np.median(full_firsts):.3f} s "
+            f"[{min(full_firsts):.3f} - {max(full_firsts):.3f}] (target <= 2 s)")
 
     from evtol_wind_planner.config import load_config
     from evtol_wind_planner.mission import Mission
@@ -895,6 +903,7 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps({
             "first_plan_s": float(np.median(firsts)),
+            "full_mission_first_plan_s": float(np.median(full_firsts)),
             "cached_plan_ms": stats(fixed[0])["median"],
             "full_mission_plan_ms": stats(full_t)["median"],
             # altitude: optimal (issue 20): in the same field as full_mission_plan_ms (no levels), and in the
