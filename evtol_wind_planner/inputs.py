@@ -394,10 +394,8 @@ class PlanInputs:
         """An ``aircraft_state`` (a measured :class:`~evtol_wind_planner.mission.StartState`, time = its stamp)
         arrived at ``received_s``: the latest state, a standing rejection cleared - unless it is older than
         ``max_age_s`` (> 0) already, then it is rejected (:meth:`reject_state`) and the reason returned."""
-        age = received_s - state.time_s
-        if max_age_s > 0 and age > max_age_s:
-            reason = (f"stale: header.stamp {state.time_s:.3f} s is {age:.2f} s old on arrival; at most "
-                      f"max_state_age_s {max_age_s:g} s")
+        reason = _stale(state.time_s, received_s, max_age_s)
+        if reason:
             self.reject_state(reason)
             return reason
         with self._lock:
@@ -418,10 +416,8 @@ class PlanInputs:
         """A ``battery_state`` (``soc`` 0-1, None: unknown - its NaN; ``time_s`` its stamp) arrived at
         ``received_s``; older than ``max_age_s`` (> 0) it is rejected (:meth:`reject_battery`), the reason
         returned."""
-        age = received_s - time_s
-        if max_age_s > 0 and age > max_age_s:
-            reason = (f"stale: header.stamp {time_s:.3f} s is {age:.2f} s old on arrival; at most max_state_age_s "
-                      f"{max_age_s:g} s")
+        reason = _stale(time_s, received_s, max_age_s)
+        if reason:
             self.reject_battery(reason)
             return reason
         with self._lock:
@@ -444,3 +440,13 @@ class PlanInputs:
         (what the worker gives the job it takes)."""
         with self._lock:
             return InputSnapshot(self._wind, self._airspace, self._aircraft)
+
+
+def _stale(stamp_s: float, received_s: float, max_age_s: float) -> str | None:
+    """Why an aircraft_state / battery_state stamped ``stamp_s`` is too old on arrival at ``received_s`` (older
+    than ``max_age_s`` > 0), or None."""
+    age = received_s - stamp_s
+    if max_age_s > 0 and age > max_age_s:
+        return (f"stale: header.stamp {stamp_s:.3f} s is {age:.2f} s old on arrival; at most max_state_age_s "
+                f"{max_age_s:g} s")
+    return None

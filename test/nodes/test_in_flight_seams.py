@@ -25,20 +25,10 @@ from msg_adapters.mission import mission_to_path
 from msg_adapters.path import geodetic_path_arrays
 from msg_adapters.report import status_values
 from msg_adapters.stamps import s_to_time
+from recorders import Kept
 
 AC = load_aircraft()
 KEWR, SOUTH = (40.703869, -74.176071), (40.203523, -74.176071)
-
-
-class Kept:
-    def __init__(self, pub, cv):
-        self.pub, self.cv, self.msgs = pub, cv, []
-
-    def publish(self, msg):
-        with self.cv:
-            self.msgs.append(msg)
-            self.cv.notify_all()
-        self.pub.publish(msg)
 
 
 class Live:

@@ -18,19 +18,9 @@ from evtol_wind_planner.nodes.planner_node import OUTPUTS, PlannerNode, core_pla
 from evtol_wind_planner.paper import routes
 from msg_adapters.mission import mission_to_path
 from msg_adapters.report import status_values
+from recorders import Kept
 
 ALT = load_aircraft().cruise_altitude_m
-
-
-class Kept:
-    def __init__(self, pub, cv):
-        self.pub, self.cv, self.msgs = pub, cv, []
-
-    def publish(self, msg):
-        with self.cv:
-            self.msgs.append(msg)
-            self.cv.notify_all()
-        self.pub.publish(msg)
 
 
 @pytest.mark.timeout(300)
