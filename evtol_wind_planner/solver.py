@@ -81,13 +81,29 @@ def ipopt_options(config: Config, max_wall_time_s: float | None = None, *, mu_st
     return cold, warm
 
 
+#: nlpsol's options for the derivatives it would otherwise generate, and the names it gives the ones it did
+DERIVATIVES = {"grad_f": "nlp_grad_f", "jac_g": "nlp_jac_g", "hess_lag": "nlp_hess_l"}
+
+
 class NlpSolver:
     """IPOPT on one NLP (``{"x", "p", "f", "g"}`` SX expressions), built once, cold and warm."""
 
     def __init__(self, name: str, nlp: dict, options: tuple[dict, dict]):
-        cold, warm = options
+        cold, self._warm_options = options
+        self._name, self._nlp = name, nlp
         self.nlpsol = ca.nlpsol(name, "ipopt", nlp, cold)
-        self.nlpsol_warm = ca.nlpsol(name + "_warm", "ipopt", nlp, warm)
+        self._nlpsol_warm = None
+
+    @property
+    def nlpsol_warm(self):
+        """The warm-start solver, built on its first use from the cold one's gradient, Jacobian and Hessian
+        (CasADi's options grad_f / jac_g / hess_lag): the same functions, without deriving them again.
+        Deriving them is most of an NLP's build: for the full mission 1.9-2.6 s of each solver's (measured),
+        0.27 s with them shared - a first plan (cold) builds one solver, not two."""
+        if self._nlpsol_warm is None:
+            derived = {key: self.nlpsol.get_function(f) for key, f in DERIVATIVES.items()}
+            self._nlpsol_warm = ca.nlpsol(self._name + "_warm", "ipopt", self._nlp, {**self._warm_options, **derived})
+        return self._nlpsol_warm
 
     def solve(self, p, w0, lbx, ubx, lbg, ubg, lam_x0=None, lam_g0=None) -> "RawSolution":
         """One solve: warm (primal and dual) when both multipliers are given, else cold from ``w0``."""
