@@ -103,6 +103,12 @@ full_mission:                       # profile: full (phases.py); the paper plans
                                     #   86-500 (NY tailwind: MAX_ITERATIONS), the same energies to 0.01 MJ.
                                     #   Cold starts only: a warm start uses ipopt.mu_strategy (adaptive: 5-6
                                     #   iterations from the last route's solution, monotone ~20)
+  mu_init: 1.0e-4                   # IPOPT's initial barrier parameter of a cold start (a warm one starts at 1e-6).
+                                    #   Over the refactoring pin's 30 full cases IPOPT's 0.1 took 2723 iterations
+                                    #   (median 3.1 s a cached plan), 1e-3 1495 (1.5 s), 1e-4 1478 (1.45 s, the
+                                    #   slowest 113 instead of 193), the same statuses, energies within +0.006 %
+                                    #   / -0.02 %. A better primal guess did not help: even the solution itself
+                                    #   as the guess took 99-158 iterations from 0.1 (22-37 from 1e-6)
   altitude: fixed                   # fixed (aircraft cruise_altitude_m, 1600 ft) | optimal (within the band below)
   min_cruise_altitude_m: 304.8      # 1000 ft MSL
   max_cruise_altitude_m: 914.4      # 3000 ft MSL

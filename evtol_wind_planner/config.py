@@ -254,6 +254,7 @@ class FullMissionConfig:
     warm_from_last_max_wind_change_mps: float = _spec(_nonnegative, ">= 0", default=2.0)
     monotone_altitude: bool = True
     mu_strategy: str = field(default="monotone", metadata={"choices": ("monotone", "adaptive")})
+    mu_init: float = _spec(lambda v: v > 0, "> 0", default=1.0e-4)
     altitude: str = field(default="fixed", metadata={"choices": ("fixed", "optimal")})
     min_cruise_altitude_m: float = _spec(default=304.8)
     max_cruise_altitude_m: float = _spec(default=914.4)

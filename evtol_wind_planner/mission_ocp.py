@@ -324,10 +324,13 @@ class MissionNlp:
         ip = config.planner.ipopt
         nlp = {"x": w, "p": p, "f": J, "g": ca.vertcat(*G)}
         # cold starts take full_mission.mu_strategy (monotone: 37-63 iterations on the paper's routes where
-        # adaptive took 86-500); a warm start (primal and dual, mu from 1e-6) the cruise's ipopt.mu_strategy
-        # (adaptive: 5-6 iterations from the last route's solution where monotone needs ~20)
+        # adaptive took 86-500) from the barrier full_mission.mu_init (1e-4: 1478 iterations over the pin's 30
+        # full cases where IPOPT's 0.1 took 2723; planner.yaml); a warm start (primal and dual, mu from 1e-6)
+        # the cruise's ipopt.mu_strategy (adaptive: 5-6 iterations from the last route's solution where
+        # monotone needs ~20)
         self.solver = NlpSolver("evtol_mission", nlp, ipopt_options(
-            config, max_wall_time_s, mu_strategy=fm.mu_strategy, max_iter=max(ip.max_iter, 500), extra=EXTRA_IPOPT))
+            config, max_wall_time_s, mu_strategy=fm.mu_strategy, max_iter=max(ip.max_iter, 500),
+            mu_init=fm.mu_init, extra=EXTRA_IPOPT))
         self.outputs = [ph.ocp.outputs.map(ph.scheme.sample_s().size) for ph in self.phases]
         self.energy = [ca.Function("f", [ph.tr.w, ph.tr.p], [ph.tr.f]) for ph in self.phases]
         self.build_time_s = time.perf_counter() - t_build

@@ -51,9 +51,11 @@ class RawSolution:
 
 
 def ipopt_options(config: Config, max_wall_time_s: float | None = None, *, mu_strategy: str | None = None,
-                  max_iter: int | None = None, extra: dict | None = None) -> tuple[dict, dict]:
+                  max_iter: int | None = None, mu_init: float | None = None,
+                  extra: dict | None = None) -> tuple[dict, dict]:
     """(cold, warm) ``nlpsol`` options from ``config.planner.ipopt``: ``mu_strategy`` and ``max_iter`` replace
-    the configured ones for a cold start, ``extra`` adds IPOPT options to both. A warm start (primal and
+    the configured ones for a cold start, ``mu_init`` IPOPT's initial barrier parameter of a cold start (None:
+    IPOPT's 0.1), ``extra`` adds IPOPT options to both. A warm start (primal and
     dual, from a solution of the same NLP) starts the barrier at 1e-6 and uses the configured
     ``ipopt.mu_strategy``; ``max_wall_time_s`` (a request's limit) reaches both."""
     ip = config.planner.ipopt
@@ -74,6 +76,8 @@ def ipopt_options(config: Config, max_wall_time_s: float | None = None, *, mu_st
             **(extra or {}),
         },
     }
+    if mu_init is not None:
+        cold["ipopt"]["mu_init"] = float(mu_init)
     if max_wall_time_s is not None:      # the request's solve-time limit (a timeout is reported, not hidden)
         cold["ipopt"]["max_wall_time"] = float(max_wall_time_s)
     warm = {**cold, "ipopt": {**cold["ipopt"], "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,

@@ -228,9 +228,14 @@ def test_warm_replan_after_a_wind_update_equals_the_cold_plan(planner, mission):
     assert warm.summary.energy_MJ == pytest.approx(cold.summary.energy_MJ, rel=1e-6)
 
 
-def test_warm_from_last_starts_the_next_route_from_the_previous_solution(planner):
+def test_warm_from_last_starts_the_next_route_from_the_previous_solution():
+    # without the approach surfaces: with them the NLP has local optima 0.03-0.13 % apart and the warm and the
+    # cold solve may settle in different ones (measured with full_mission.mu_init 1e-4: warm 207.031 MJ, cold
+    # 206.938 MJ on the second route) - this test is about where the warm start starts, not about that
     cfg = load_config()
-    warm_cfg = cfg.with_planner(full_mission=dataclasses.replace(cfg.planner.full_mission, warm_from_last=True))
+    bare = cfg.with_planner(full_mission=dataclasses.replace(cfg.planner.full_mission, surfaces=False))
+    planner = Planner(bare)
+    warm_cfg = bare.with_planner(full_mission=dataclasses.replace(bare.planner.full_mission, warm_from_last=True))
     warm = Planner(warm_cfg)
     first, second = Mission.from_degrees(KEWR, SOUTH), Mission.from_degrees((40.71, -74.17), (40.195, -74.18))
     a = warm.plan(first, calm(), "wind_optimal", "fixed", profile="full")

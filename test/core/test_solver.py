@@ -106,6 +106,9 @@ def test_ipopt_options_cold_and_warm(cfg):
     assert c["max_wall_time"] == w["max_wall_time"] == 7.5        # the request's limit reaches both
     assert c["bound_push"] == w["bound_push"] == 0.2              # ``extra`` reaches both
     assert "warm_start_init_point" not in c
+    assert "mu_init" not in c                                     # IPOPT's own 0.1 unless asked
+    seeded_cold, seeded_warm = ipopt_options(cfg, mu_init=1e-4)
+    assert seeded_cold["ipopt"]["mu_init"] == 1e-4 and seeded_warm["ipopt"]["mu_init"] == 1e-6   # cold only
     # the warm start: IPOPT's warm-start point, a small barrier, and the configured barrier strategy
     assert w["warm_start_init_point"] == "yes" and w["mu_init"] == 1e-6 and w["mu_strategy"] == ip.mu_strategy
     assert w["warm_start_bound_push"] <= 1e-6 and w["warm_start_mult_bound_push"] <= 1e-6

@@ -81,7 +81,9 @@ def test_a_warm_start_of_the_same_structure_is_used_and_a_broken_one_is_re_solve
     warm = warm_plan.solve()
     assert warm.ok and warm.start == "warm_start"
     assert warm_plan.assemble(warm).details["start"] == "warm_start"      # the report names how it started
-    assert warm.raw.iterations <= 3 < cold.raw.iterations           # measured 1 (cruise), 2 (full) against 7, 34
+    # measured 1 (cruise), 4 (full) against 7, 49: the full NLP's cold solve starts its barrier at
+    # full_mission.mu_init and the warm one at 1e-6 with another barrier strategy, so it re-converges in a few
+    assert warm.raw.iterations <= 5 < cold.raw.iterations
     assert warm.raw.objective == pytest.approx(cold.raw.objective, rel=1e-7)
     # the same structure with a NaN primal: the warm solve fails, the cold start decides, the report says both
     raw = first.details["raw"]
