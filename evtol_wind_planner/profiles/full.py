@@ -14,6 +14,8 @@ descent fly the field through every level between their pad and the cruise
 
 Warm starts: a request's ``warm_start`` (a plan of the same NLP) or, with ``full_mission.warm_from_last``, the
 last re-simulated solution of the same NLP if its mission's end points and route wind are near this one's;
+in flight from a state in the cruise, the request's ``warm_start`` (the active plan of the whole mission)
+mapped onto the rest's NLP (:mod:`~evtol_wind_planner.resume`: 5-9 iterations where a cold rest took 32-93);
 a warm solve that fails is re-solved cold.
 
 Gridded winds: the NLP sees the cruise's route window at each phase's height, the re-simulation flies the grid
@@ -36,7 +38,9 @@ from ..mission_ocp import FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp
 from ..result import PHASES
 from ..ocp import P, P_REF_W
 from ..result import PlanResult, Summary, Trajectory, track_length_m
+from ..resume import REST, rest_start
 from ..simulate import MissionResimulator, resim_verdict
+from ..solver import RawSolution
 from ..surfaces import pad_surfaces, surface_margin_exact_m, surface_parameters
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
@@ -68,6 +72,9 @@ class FullMissionProfile(Profile):
 
     def nlp_count(self) -> int:
         return len(self._nlps)
+
+    def cached_nlp(self, key: tuple) -> MissionNlp | None:
+        return self._nlps.get(key)
 
     def nlp(self, key: tuple, build) -> MissionNlp:
         nlp = self._nlps.get(key)
@@ -290,7 +297,11 @@ class _FullPlan(Plan):
         slots = route.slots if route is not None else (0, 0)
         mode, speed = request.mode, request.speed
         arrival = m.arrival_window_s is not None
-        self.key = ("full", mode, speed, template.structure_key(), config.planner, request.max_wall_time_s, knots, slots)
+        key = lambda k: ("full", mode, speed, template.structure_key(), config.planner, request.max_wall_time_s,  # noqa: E731
+                         k, slots)
+        self.key = key(knots)
+        # in flight: the key of this mission's whole NLP (the active plan's), its climb from the origin's pad
+        self.whole_key = key((len(blend_heights(levelled.levels_m, self.h_o, self.h_c)), knots[1]))
         if self.names != PHASES or arrival:     # (the whole mission without an arrival window keeps its key)
             self.key += (self.names, arrival)
         self.surfaces = config.planner.full_mission.surfaces
@@ -365,6 +376,9 @@ class _FullPlan(Plan):
         window), else the request's warm start or the last near solution (one cruise altitude, no zones)."""
         if warm is not None:
             return warm.raw, "warm (tightened zone margins or a wider wind window)"
+        if self.start is not None and self.route is None and self.single_band:
+            raw = self._rest_of_active()
+            return (None, "cold") if raw is None else (raw, "warm_start (the active plan's rest)")
         if self.route is not None or not self.single_band or self.start is not None:
             return None, "cold"
         raw = usable_warm_start(self.request.warm_start, self.key)
@@ -375,6 +389,17 @@ class _FullPlan(Plan):
             if raw is not None:
                 return raw, "warm_from_last"
         return None, "cold"
+
+    def _rest_of_active(self) -> RawSolution | None:
+        """In flight in the cruise, no arrival slot: the request's warm start (a valid plan of this mission's
+        whole-mission NLP, the active plan) mapped onto the rest's NLP (resume.rest_start), else None."""
+        if self.names != REST or self.request.mission.arrival_window_s is not None:
+            return None
+        raw = usable_warm_start(self.request.warm_start, self.whole_key)
+        active = self.profile.cached_nlp(self.whole_key)
+        if raw is None or active is None:
+            return None
+        return rest_start(active, raw, self.nlp, self.request.mission, self.V_ref)
 
     # -- the result --------------------------------------------------------------------------------------
     def assemble(self, attempt: Attempt) -> PlanResult:
