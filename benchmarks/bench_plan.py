@@ -221,12 +221,14 @@ def bench_full_mission_warm(config, repeat, rng):
 
 
 def state_along(result, fraction):
-    """A StartState on a plan's trajectory at ``fraction`` of its samples (its position, time, airspeed and
-    heading; the full mission: altitude, ground velocity and climb rate)."""
+    """A StartState on a plan's trajectory at its first sample ``fraction`` of its duration along (its position,
+    time, airspeed and heading; the full mission: altitude, ground velocity and climb rate). Of the duration,
+    not of the samples: the full mission's terminal phases hold most of its samples, so a third of them lies
+    in the climbing transition, 2 minutes into a 50-minute mission."""
     from evtol_wind_planner.mission import StartState
 
     tr = result.trajectory
-    k = int(fraction * (tr.t_s.size - 1))
+    k = min(int(np.searchsorted(tr.t_s, tr.t_s[0] + fraction * (tr.t_s[-1] - tr.t_s[0]))), tr.t_s.size - 1)
     if tr.altitude_m is None:
         return StartState(float(tr.lat_rad[k]), float(tr.lon_rad[k]), 487.68, float(tr.t_s[k]),
                           airspeed_mps=float(tr.airspeed_mps[k]), heading_rad=float(tr.heading_rad[k]))
@@ -722,6 +724,36 @@ def altitude_only(planner, args, rng, log) -> int:
     return 0
 
 
+def full_only(planner, config, args, rng, log, full_firsts) -> int:
+    """Issue 20's figures side by side in one run: the first full plan in a fresh process, the cached cruise
+    plan, the full mission cold, warm from the last route and in flight, and altitude: optimal."""
+    cached = stats(bench_cached_and_warm(planner, args.repeat, "fixed", rng)[0])["median"]
+    log(f"[speed=fixed] cached plan : {cached:8.2f} ms")
+    full_t, full_it = bench_full_mission(planner, max(5, args.repeat // 3), rng)
+    log(f"[profile=full] cached plan: {fmt(stats(full_t))}   iterations median {np.median(full_it):.0f}   "
+        f"full/cruise = {stats(full_t)['median'] / cached:.1f} (target <= 10)")
+    fw_t, fw_it, fw_diff = bench_full_mission_warm(config, max(5, args.repeat // 3), rng)
+    log(f"[profile=full] warm from the last route: {fmt(stats(fw_t))}   iterations median {np.median(fw_it):.0f}   "
+        f"full/cruise = {stats(fw_t)['median'] / cached:.1f} (target <= 3)   max |energy/cold - 1| = {fw_diff:.1e}")
+    fin = bench_full_in_flight(planner, max(3, args.repeat // 10), np.random.default_rng(20))
+    log(f"[in flight, profile=full] re-plan of the rest from a state 1/3 along: {fmt(stats(fin['replan']))}  "
+        f"iterations median {np.median(fin['it_replan']):.0f}; replan/cached cruise = "
+        f"{stats(fin['replan'])['median'] / cached:.1f} (target <= 3)")
+    alt = bench_full_mission_altitude(planner, max(3, args.repeat // 6), rng)
+    log_altitude(alt, log)
+    if args.json:
+        print(json.dumps({"cached_plan_ms": cached, "full_mission_first_plan_s": float(np.median(full_firsts)),
+                          "full_mission_plan_ms": stats(full_t)["median"],
+                          "full_mission_plan_iterations": float(np.median(full_it)),
+                          "full_mission_warm_ms": stats(fw_t)["median"],
+                          "full_mission_replan_ms": stats(fin["replan"])["median"],
+                          "full_mission_replan_reference_cold_ms": stats(fin["cold"])["median"],
+                          "full_mission_altitude_optimal_ms": stats(alt["no_levels"][0])["median"],
+                          "full_mission_altitude_optimal_levels_ms": stats(alt["levels"][0])["median"],
+                          "full_mission_levels_plan_ms": stats(alt["levels"][1])["median"]}))
+    return 0
+
+
 def bench_grid_node_latency(repeat):
     """(latencies ms, the planner's report figures) of requests in a 201 x 201 wind_field, or None."""
     try:
@@ -740,17 +772,21 @@ def main(argv=None) -> int:
     ap.add_argument("--grid-only", action="store_true", help="only the gridded-wind and cloud figures (issue 10)")
     ap.add_argument("--altitude-only", action="store_true",
                     help="only the full profile's fixed plan and altitude: optimal figures (issue 20)")
+    ap.add_argument("--full-only", action="store_true",
+                    help="only issue 20's figures: the full mission's first, cold, warm, in-flight and altitude plans "
+                         "beside the cached cruise plan")
     ap.add_argument("--ensemble-only", action="store_true",
                     help="only the ensemble figures (issue 21) and the cached plan they are measured against")
     args = ap.parse_args(argv)
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
 
     runs = 0 if args.grid_only or args.altitude_only or args.ensemble_only else 3
-    firsts = [first_plan_s("cruise") for _ in range(runs)]
+    firsts = [first_plan_s("cruise") for _ in range(0 if args.full_only else runs)]
     full_firsts = [first_plan_s("full") for _ in range(runs)]
-    if firsts:
-        log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(firsts):.3f} s  "
-            f"[{min(firsts):.3f} - {max(firsts):.3f}]; profile full {np.median(full_firsts):.3f} s "
+    if full_firsts:
+        cruise = firsts or [np.nan]      # --full-only: not measured
+        log(f"first plan in a fresh process (imports + NLP build + plan): {np.median(cruise):.3f} s  "
+            f"[{min(cruise):.3f} - {max(cruise):.3f}]; profile full {np.median(full_firsts):.3f} s "
             f"[{min(full_firsts):.3f} - {max(full_firsts):.3f}] (target <= 2 s)")
 
     from evtol_wind_planner.config import load_config
@@ -765,6 +801,8 @@ def main(argv=None) -> int:
         return grid_only(planner, args, rng, log)
     if args.altitude_only:
         return altitude_only(planner, args, rng, log)
+    if args.full_only:
+        return full_only(planner, config, args, rng, log, full_firsts)
     if args.ensemble_only:
         cached = stats(bench_cached_and_warm(planner, args.repeat, "fixed", rng)[0])["median"]
         ens = bench_ensemble(planner, max(5, args.repeat // 3))
