@@ -114,6 +114,11 @@ full_mission:                       # profile: full (phases.py); the paper plans
                                     #   surface, 8:1 from the FATO edge); beyond it, at or above its top
   fato_radius_m: 15.0               # radius of the final approach and take-off area about the pad (assumption);
                                     #   surface_slope at least 2 (config.MIN_SURFACE_SLOPE)
+  sector_half_width_rad: 0.5236     # 30 deg: a pad that publishes a bearing (PadSettings.bearing_rad) is left and
+                                    #   reached within this of it, out to surface_extent_m (assumption: a
+                                    #   planning corridor for a curved path; FAA AC 150/5390-2C describes
+                                    #   the approach/departure paths, ICAO Annex 14 Vol II's approach surface
+                                    #   diverges only 10-15 % per side, ~6-9 deg)
 battery:                            # battery.py; the paper gives no battery: ALL ASSUMPTIONS
   usable_capacity_kWh: 150.0        # usable energy at full charge (assumption for a 2940 kg quadrotor)
   initial_soc: 1.0                  # state of charge at departure (0-1)

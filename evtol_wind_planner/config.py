@@ -224,6 +224,9 @@ class ModelConfig:
 #: allow: steeper, the rounding would lift the surface over the pad above the top of the vertical climb
 #: (surfaces.SURFACE_CENTRE_M; ICAO Annex 14 Vol II's steepest slope category is 12.5 %, 8:1)
 MIN_SURFACE_SLOPE = 2.0
+#: a pad's approach/departure sector's half-width (rad): at least 1 deg (a narrower sector is a line the NLP's
+#: samples cannot follow), at most 80 deg (its sides' slope, tan(half-width), stays finite)
+MIN_SECTOR_HALF_WIDTH_RAD, MAX_SECTOR_HALF_WIDTH_RAD = math.radians(1.0), math.radians(80.0)
 
 
 @dataclass(frozen=True)
@@ -263,6 +266,8 @@ class FullMissionConfig:
                                   default=8.0)
     surface_extent_m: float = _spec(default=1219.2)
     fato_radius_m: float = _spec(_nonnegative, ">= 0", default=15.0)
+    sector_half_width_rad: float = _spec(lambda v: MIN_SECTOR_HALF_WIDTH_RAD <= v <= MAX_SECTOR_HALF_WIDTH_RAD,
+                                         "in [0.01745, 1.396] (1-80 deg)", default=0.5236)
 
     def validate(self, where: str) -> None:
         if self.hover_min_s > self.hover_max_s:

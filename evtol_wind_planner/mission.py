@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from . import geodesy
-from .config import MIN_SURFACE_SLOPE
+from .config import MAX_SECTOR_HALF_WIDTH_RAD, MIN_SECTOR_HALF_WIDTH_RAD, MIN_SURFACE_SLOPE
 
 OPTIMISATION_MODES = ("wind_optimal", "great_circle")   # the collocation's modes (the planner nodes serve them)
 MODES = (*OPTIMISATION_MODES, "baseline")                # baseline: the great circle flown by the wind triangle
@@ -27,13 +27,25 @@ class MissionError(ValueError):
 class PadSettings:
     """A vertiport's approach/departure surface (``profile: full``; None: ``full_mission``'s setting): the radius
     of its final approach and take-off area (m), the slope (horizontal per vertical) and extent (m) of the
-    surface rising from the FATO's edge."""
+    surface rising from the FATO's edge; optionally its published bearing: the true course (rad, clockwise from
+    north) the aircraft flies out of the pad (the origin) or into it (the destination: the final approach
+    course, the approach path lying on the reciprocal side) - within the extent the path then stays within
+    ``sector_half_width_rad`` of it (None: ``full_mission.sector_half_width_rad``; evtol_wind_planner.surfaces)."""
 
     fato_radius_m: float | None = None
     surface_slope: float | None = None
     surface_extent_m: float | None = None
+    bearing_rad: float | None = None
+    sector_half_width_rad: float | None = None
 
     def __post_init__(self):
+        for name, lo, hi in (("bearing_rad", -2 * math.pi, 2 * math.pi),
+                             ("sector_half_width_rad", MIN_SECTOR_HALF_WIDTH_RAD, MAX_SECTOR_HALF_WIDTH_RAD)):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                                  or not lo <= v <= hi):
+                raise MissionError(f"pad {name}: {v!r} must be a finite angle in [{lo:.4g}, {hi:.4g}] rad "
+                                   f"([{math.degrees(lo):g}, {math.degrees(hi):g}] deg)")
         for name in ("fato_radius_m", "surface_slope", "surface_extent_m"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)

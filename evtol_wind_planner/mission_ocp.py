@@ -57,7 +57,7 @@ from .power import (CASADI, NLP_FLIGHT_NEWTON_STEPS, force_power_W, heading_fram
                     hover_induced_velocity_mps, vrs_descent_margin_mps)
 from .result import PHASES
 from .solver import Z_BOUNDS, NlpSolver, RawSolution, ipopt_options
-from .surfaces import SURFACE_PADS, SURFACE_PARAMS, SURFACE_REF_M, surface_margin_m
+from .surfaces import SURFACE_PADS, pad_block_size, pad_row_count, pad_rows
 from .transcription import make_scheme
 from .wind import WindField
 
@@ -88,8 +88,8 @@ class PhaseOcp:
     nx, nu = NX, NU
 
     def __init__(self, name: str, mode: str, speed: str, wind: WindField, config: Config, knots: int = 0,
-                 zone_slots: tuple[int, int] = (0, 0), surfaces: bool = False):
-        self.name, self.speed = name, speed
+                 zone_slots: tuple[int, int] = (0, 0), surfaces: bool = False, sectors: bool = False):
+        self.name, self.speed, self.sectors = name, speed, sectors
         self.config = config
         self.wind_template = wind
         self.knots = knots if name in BLEND_PHASES else 0      # a HeightBlend's knots (climb and descent)
@@ -99,9 +99,9 @@ class PhaseOcp:
         self.zone_slots = tuple(zone_slots)
         self.n_zone = zone_slots[0] * CIRCLE_PARAMS + zone_slots[1] * PIECE_PARAMS
         self.zone_rows = self.n_zone > 0 and name in ZONE_PHASES
-        # the approach/departure surfaces' parameters (both pads) after the zones'; rows in the phase that leaves
-        # the origin's pad and the one that reaches the destination's
-        self.n_surface = 2 * SURFACE_PARAMS if surfaces else 0
+        # the approach/departure surfaces' (and sectors') parameters, both pads, after the zones'; rows in the
+        # phase that leaves the origin's pad and the one that reaches the destination's
+        self.n_surface = 2 * pad_block_size(sectors) if surfaces else 0
         self.surface_pad = SURFACE_PADS.get(name) if surfaces else None
         self.np = len(P) + self.n_wind + self.n_zone + self.n_surface
         self.great_circle = mode == "great_circle" and name not in PAD_PHASES
@@ -147,10 +147,10 @@ class PhaseOcp:
             lbg += [0.0] * n
             ubg += [np.inf] * n
             node += [False] * n
-        if self.surface_pad is not None:   # above the pad's approach/departure surface
-            lbg.append(0.0)
-            ubg.append(np.inf)
-            node.append(False)
+        if self.surface_pad is not None:   # above the pad's approach/departure surface (and within its sector)
+            lbg += [0.0] * pad_row_count(sectors)
+            ubg += [np.inf] * pad_row_count(sectors)
+            node += [False] * pad_row_count(sectors)
         self.path_lbg, self.path_ubg = np.array(lbg), np.array(ubg)
         self.path_node_only = np.array(node)
 
@@ -216,9 +216,9 @@ class PhaseOcp:
             g += zone_rows(earth_centred(lat, lon), p[len(P) + self.n_wind:], R_zone, R_zone * L,
                            self.config.planner.airspace.smoothing_m, *self.zone_slots)
         if self.surface_pad is not None:
-            base = len(P) + self.n_wind + self.n_zone + self.surface_pad * SURFACE_PARAMS
-            g.append(surface_margin_m(x[0], x[1], h, L * R, p[base:base + SURFACE_PARAMS],
-                                      ca.cos(lat) / ca.cos(lat_o)) / SURFACE_REF_M)
+            size = pad_block_size(self.sectors)
+            base = len(P) + self.n_wind + self.n_zone + self.surface_pad * size
+            g += pad_rows(x[0], x[1], h, L * R, p[base:base + size], ca.cos(lat) / ca.cos(lat_o), self.sectors)
         out = ca.vertcat(lat, lon, van, vae, h, vz, an, ae, az, wn, we, Fn, Fe, Fu,
                          terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), out
@@ -242,13 +242,13 @@ class MissionNlp:
 
     def __init__(self, mode: str, speed: str, wind: WindField, config: Config, max_wall_time_s: float | None = None,
                  knots: tuple[int, int] = (2, 2), zone_slots: tuple[int, int] = (0, 0), phases: tuple = PHASES,
-                 arrival_row: bool = False, surfaces: bool = False):
+                 arrival_row: bool = False, surfaces: bool = False, sectors: bool = False):
         """``knots``: of the climbing transition's and the descent's :class:`HeightBlend`; ``zone_slots``:
         keep-out zone slots (circles, polygon pieces) in the transitions and the cruise; ``phases``: the ones
         flown, in order - all of :data:`PHASES`, or in flight the rest of them from ``transition_climb`` (to
         the cruise altitude, climbing or descending) or from ``cruise``; ``arrival_row``: one more row, the
         mission's duration over the sum of the phases' t_ref, bounded by :meth:`g_bounds`' arrival window;
-        ``surfaces``: the rows that keep the departure and the arrival above their pads' surfaces."""
+        ``surfaces``: rows keeping departure and arrival above their pads' surfaces (``sectors``: in their sectors)."""
         if config.planner.transcription.scheme not in FULL_MISSION_SCHEMES:
             raise ConfigError(f"transcription.scheme: {config.planner.transcription.scheme!r} is not supported by "
                               f"profile: full (one of {list(FULL_MISSION_SCHEMES)}); {RADAU_NOTE}")
@@ -260,7 +260,7 @@ class MissionNlp:
         self.cruise = self.names.index("cruise")
         fm = config.planner.full_mission
         t_build = time.perf_counter()
-        self.phases = self._layout(wind, knots, zone_slots, surfaces)
+        self.phases = self._layout(wind, knots, zone_slots, surfaces, sectors)
         self.nw = sum(ph.nw for ph in self.phases)
         K = len(self.names)
         # global parameters: the mission head (ocp.P), each phase's t_ref, each phase's wind block (a climbing
@@ -332,7 +332,7 @@ class MissionNlp:
         self.energy = [ca.Function("f", [ph.tr.w, ph.tr.p], [ph.tr.f]) for ph in self.phases]
         self.build_time_s = time.perf_counter() - t_build
 
-    def _layout(self, wind: WindField, knots, zone_slots, surfaces: bool) -> list[PhaseLayout]:
+    def _layout(self, wind: WindField, knots, zone_slots, surfaces: bool, sectors: bool) -> list[PhaseLayout]:
         """Each phase's OCP transcribed on its mesh, laid out one after another in the decision vector."""
         fm, tc = self.config.planner.full_mission, self.config.planner.transcription
         segs = {"takeoff_hover": fm.hover_segments, "landing_hover": fm.hover_segments,
@@ -342,7 +342,7 @@ class MissionNlp:
         phases, off = [], 0
         for name in self.names:
             ocp = PhaseOcp(name, self.mode, self.speed, wind, self.config,
-                           knots[0] if name == "transition_climb" else knots[1], zone_slots, surfaces)
+                           knots[0] if name == "transition_climb" else knots[1], zone_slots, surfaces, sectors)
             # the cruise mesh of the cruise-only problem: clustered toward the ends for speed=free
             clus = tc.end_clustering if name == "cruise" and self.speed == "free" else 0.0
             scheme = make_scheme(tc.scheme, segs[name], tc.radau_degree, clus)

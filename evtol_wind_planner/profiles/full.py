@@ -37,7 +37,8 @@ from ..result import PHASES
 from ..ocp import P, P_REF_W
 from ..result import PlanResult, Summary, Trajectory, track_length_m
 from ..simulate import MissionResimulator, resim_verdict
-from ..surfaces import pad_surfaces, surface_margin_exact_m, surface_parameters
+from ..surfaces import has_sectors, surface_parameters
+from .pads import pad_report, pad_verdict
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
 from . import Attempt, Plan, Profile, Request, Route, inside, solve_started, usable_warm_start
@@ -173,20 +174,19 @@ class FullMissionProfile(Profile):
         return result
 
     def _surface_verdict(self, request: Request, result: PlanResult) -> PlanResult:
-        """A mission that failed with the surfaces is planned without them: if that plan flies, the surfaces
-        made the difference - OBSTACLE_SURFACE naming the pad whose surface it goes below and by how much."""
+        """A mission that failed with the surfaces (and sectors) is planned without them: if that plan flies,
+        they made the difference - OBSTACLE_SURFACE naming the pad whose surface it goes below, or whose
+        sector it leaves, and by how much (:func:`.pads.pad_verdict`)."""
         if self._bare is None:
             fm = dataclasses.replace(self.config.planner.full_mission, surfaces=False)
             self._bare = FullMissionProfile(self.config.with_planner(full_mission=fm), self.windows)
         bare = self._bare.plan(request)
-        margin, pad = bare.details.get("min_surface_margin_m"), bare.details.get("min_surface_pad")
-        if not bare.ok or margin is None or margin >= 0:
+        verdict = pad_verdict(bare.details, result.status) if bare.ok else None
+        if verdict is None:
             return result
-        return PlanResult.failure(
-            "OBSTACLE_SURFACE", f"no plan found that keeps above the {pad} pad's approach/departure surface "
-            f"({result.status} with the surfaces; without them the mission flies {-margin:.1f} m below it)",
-            request.mode, request.speed, self.field(request).describe(), request.mission.request_id,
-            min_surface_margin_m=margin, min_surface_pad=pad, with_surfaces=result.status)
+        return PlanResult.failure("OBSTACLE_SURFACE", verdict[1], request.mode, request.speed,
+                                  self.field(request).describe(), request.mission.request_id, **verdict[2],
+                                  with_surfaces=result.status)
 
     def prepare(self, request: Request, route: Route | None = None) -> "_FullPlan":
         return _FullPlan(self, request, self.bands(request)[0], self._yardstick(request), route=route,
@@ -294,9 +294,14 @@ class _FullPlan(Plan):
         if self.names != PHASES or arrival:     # (the whole mission without an arrival window keeps its key)
             self.key += (self.names, arrival)
         self.surfaces = config.planner.full_mission.surfaces
+        # the sector rows only when a pad the plan leaves or reaches publishes a bearing (the NLP without them
+        # is the one a mission without bearings always had)
+        sectors = self.surfaces and has_sectors(m, config, departure=self.start is None)
+        if sectors:
+            self.key += ("sectors",)
         self.nlp = profile.nlp(self.key, lambda: MissionNlp(mode, speed, template, config, request.max_wall_time_s,
-                                                            knots, slots, self.names, arrival, self.surfaces))
-        self.surface_p = surface_parameters(m, config, departure=self.start is None) if self.surfaces else None
+                                                            knots, slots, self.names, arrival, self.surfaces, sectors))
+        self.surface_p = surface_parameters(m, config, self.start is None, sectors) if self.surfaces else None
         self.path = None if route is None else (lambda f, c=route.candidate, fr=route.frame:
                                                 fr.sample_path(c, np.asarray(f, float)), route.candidate.length_m)
 
@@ -412,7 +417,7 @@ class _FullPlan(Plan):
                           max_power_kW=float(np.max(traj.power_W)) / 1e3, solver_status=status,
                           iterations=raw.iterations, solve_time_ms=raw.solve_time_s * 1e3, resim_miss_m=miss,
                           resim_energy_rel=e_rel)
-        surface = self._surface_margin(traj)
+        surface = pad_report(self.request.mission, self.config, traj, self.start is not None)
         mission_summary = {"profile": "full", "mission_energy_MJ": energy / 1e6, "cruise_altitude_m": h_cruise,
                            "cruise_energy_MJ": float(outs[cruise]["energy_J"]) / 1e6, "phases": phases, **surface}
         details = {"raw": raw, "structure": self.key, "mission_summary": mission_summary, "phase_outputs": outs,
@@ -424,26 +429,6 @@ class _FullPlan(Plan):
         return PlanResult(status=status, message=message, mode=mode, speed=speed, wind_source=self.field.describe(),
                           summary=summary, trajectory=traj, request_id=m.request_id,
                           ground_track_distance_m=track_length_m(traj.lat_rad, traj.lon_rad, h_cruise), details=details)
-
-    def _surface_margin(self, traj: Trajectory) -> dict:
-        """``min_surface_margin_m``: the least height (m; negative: below) of the plan's samples over a pad's
-        surface (beyond the FATO's edge - on the FATO the aircraft stands on the pad, margin 0 - and within the
-        extent) above it, exact (the NLP's rows round the surface's kinks above it), and ``min_surface_pad``
-        (origin | destination) - reported whether the surfaces are constraints or not; in flight the origin's
-        pad, left behind, does not count (none near: {})."""
-        best, where = float("inf"), ""
-        for name, (lat, lon, elev, fato, slope, extent) in zip(("origin", "destination"),
-                                                                 pad_surfaces(self.request.mission, self.config)):
-            if name == "origin" and self.start is not None:
-                continue
-            d = geodesy.distance_m(traj.lat_rad, traj.lon_rad, lat, lon, elev)
-            near = (d > fato) & (d <= extent)
-            if not near.any():
-                continue
-            margin = float(np.min(surface_margin_exact_m(d[near], traj.altitude_m[near] - elev, fato, slope, extent)))
-            if margin < best:
-                best, where = margin, name
-        return {"min_surface_margin_m": best, "min_surface_pad": where} if where else {}
 
     def _resimulate(self, outs, traj: Trajectory, energy_J: float) -> tuple[float, float]:
         """(3-D miss at the destination pad m, relative energy difference) of the independent re-simulation:
