@@ -136,6 +136,15 @@ def _add_mission(p) -> None:
                    help="profile full: both vertiports' FATO radius (m; default planner.yaml full_mission.fato_radius_m)")
     p.add_argument("--surface-slope", type=float, default=None, metavar="X",
                    help="profile full: their approach/departure surfaces' slope, horizontal per vertical (default 8)")
+    p.add_argument("--origin-bearing", type=float, default=None, metavar="DEG",
+                   help="profile full: the origin pad's published departure bearing (deg true, the course flown out "
+                        "of it): within its surface extent the path leaves within --sector-half-width of it")
+    p.add_argument("--destination-bearing", type=float, default=None, metavar="DEG",
+                   help="profile full: the destination pad's published approach bearing (deg true, the course flown "
+                        "into it - the aircraft comes from the reciprocal side)")
+    p.add_argument("--sector-half-width", type=float, default=None, metavar="DEG",
+                   help="profile full: the bearings' sector half-width (deg; default planner.yaml "
+                        "full_mission.sector_half_width_rad, 30 deg)")
     p.add_argument("--origin-elevation", type=float, default=None, metavar="M", help="origin vertiport, m MSL")
     p.add_argument("--destination-elevation", type=float, default=None, metavar="M",
                    help="destination vertiport, m MSL")
@@ -215,9 +224,7 @@ def mission_inputs(args, config):
     mission = Mission.from_degrees(args.origin, args.destination, departure_time_s=departure or 0.0,
                                    origin_elevation_m=args.origin_elevation,
                                    destination_elevation_m=args.destination_elevation)
-    if args.fato_radius is not None or args.surface_slope is not None:
-        pad = PadSettings(fato_radius_m=args.fato_radius, surface_slope=args.surface_slope)
-        mission = dataclasses.replace(mission, origin_pad=pad, destination_pad=pad)
+    mission = dataclasses.replace(mission, **_pads(args))
     airspace = Airspace.load(args.airspace) if args.airspace else None
     battery = None
     if args.battery_kWh is not None:
@@ -225,6 +232,31 @@ def mission_inputs(args, config):
             raise MissionError(f"--battery-kWh: {args.battery_kWh!r} must be a positive number")
         battery = dataclasses.replace(config.planner.battery, usable_capacity_kWh=args.battery_kWh)
     return _in_flight(args, mission, config), wind, airspace, battery, ensemble
+
+
+def _pads(args) -> dict:
+    """The pads' PadSettings from --fato-radius / --surface-slope (both pads), --origin-bearing /
+    --destination-bearing and --sector-half-width (degrees here, radians inside); a bad value a MissionError
+    naming its flag."""
+    out = {}
+    for end in ("origin", "destination"):
+        bearing = getattr(args, f"{end}_bearing", None)
+        half = getattr(args, "sector_half_width", None) if bearing is not None else None
+        if args.fato_radius is None and args.surface_slope is None and bearing is None:
+            continue
+        for flag, v in ((f"--{end}-bearing", bearing), ("--sector-half-width", half)):
+            if v is not None and not math.isfinite(v):
+                raise MissionError(f"{flag}: {v!r} deg is not a finite number")
+        try:
+            out[f"{end}_pad"] = PadSettings(fato_radius_m=args.fato_radius, surface_slope=args.surface_slope,
+                                            bearing_rad=None if bearing is None else math.radians(bearing),
+                                            sector_half_width_rad=None if half is None else math.radians(half))
+        except MissionError as e:
+            if "_rad" not in str(e):
+                raise
+            flag = f"--{end}-bearing" if "bearing_rad" in str(e) else "--sector-half-width"
+            raise MissionError(f"{flag}: {e}") from e
+    return out
 
 
 def _in_flight(args, mission: Mission, config) -> Mission:

@@ -14,10 +14,20 @@ z depends on the planner's ``profile`` (the node parameter): ``cruise`` (the def
 ``aircraft.cruise_altitude_m``); ``full`` (vertiport to vertiport) - z of the first and last poses are the
 origin and destination vertiports' elevations (m MSL, the pads' surface; Mission.origin_elevation_m /
 destination_elevation_m, validated there: [-610, 11000] m).
+
+Pad bearings (profile ``full`` only; README "Full mission"): the first and last poses' orientation is the
+aircraft's heading as it leaves the origin's pad and as it reaches the destination's, i.e. the pad's published
+departure / approach bearing (``PadSettings.bearing_rad``, the course flown). The frame is ``wgs84``'s axes,
+x east (longitude) and y north (latitude), z up (REP 103's ENU): a yaw psi (counter-clockwise from east) is the
+true bearing 90 deg - psi. The message's default orientation, exactly (0, 0, 0, 1), or an all-zero quaternion
+means "no bearing published"; a bearing due east (yaw 0) is sent as (0, 0, 0, -1), the same rotation. Any other
+orientation must be a unit quaternion (within :data:`QUATERNION_NORM_TOLERANCE`) tilting z by at most
+:data:`MAX_TILT_RAD`. ``mission_to_path`` writes a mission's bearings back the same way.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import NamedTuple
 
@@ -26,7 +36,7 @@ from nav_msgs.msg import Path
 from std_msgs.msg import Header
 
 from evtol_wind_planner import geodesy
-from evtol_wind_planner.mission import PROFILES, Mission, MissionError
+from evtol_wind_planner.mission import PROFILES, Mission, MissionError, PadSettings
 
 from .aircraft_state import AIRCRAFT_FRAME
 from .errors import GEODETIC_FRAME, AdapterError
@@ -34,6 +44,41 @@ from .stamps import request_id, s_to_time, stamp_from_request_id, time_to_s
 
 #: end points closer than this (m, on the sphere at z of the origin) are "identical"
 MIN_SEPARATION_M = 1.0
+#: a pose orientation that publishes a bearing: |q| within this of 1, and its z axis at most MAX_TILT_RAD from up
+QUATERNION_NORM_TOLERANCE = 1e-3
+MAX_TILT_RAD = math.radians(1.0)
+
+
+def bearing_from_orientation(q, label: str) -> float | None:
+    """A pad's bearing (rad true, [0, 2 pi)) from a pose's orientation ``q`` (x, y, z, w: module docstring);
+    None for the default (0, 0, 0, 1) or an all-zero quaternion; AdapterError naming ``label`` when it is not
+    finite, not a unit quaternion or tilted."""
+    x, y, z, w = (float(v) for v in (q.x, q.y, q.z, q.w))
+    if (x, y, z, w) in ((0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 0.0)):
+        return None
+    where = f"{label}.pose.orientation ({x!r}, {y!r}, {z!r}, {w!r})"
+    if not all(math.isfinite(v) for v in (x, y, z, w)):
+        raise AdapterError(f"{where}: not finite")
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise AdapterError(f"{where}: norm {norm:.6g} is not 1 (a bearing is a unit quaternion; (0, 0, 0, 1) = none)")
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    up_z = 1.0 - 2.0 * (x * x + y * y)              # the body z axis' up component: cos(tilt)
+    if up_z < math.cos(MAX_TILT_RAD):
+        raise AdapterError(f"{where}: tilted {math.degrees(math.acos(max(-1.0, up_z))):.2f} deg from level (at most "
+                           f"{math.degrees(MAX_TILT_RAD):g} deg: a bearing is a yaw about z up)")
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))   # counter-clockwise from east
+    bearing = (math.pi / 2 - yaw) % (2 * math.pi)
+    return 0.0 if bearing >= 2 * math.pi else bearing     # -1e-17 % 2 pi rounds to 2 pi itself
+
+
+def orientation_from_bearing(bearing_rad: float | None) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a pose publishing ``bearing_rad`` (None: the default, no bearing); yaw 0 as (0, 0, 0, -1)."""
+    if bearing_rad is None:
+        return 0.0, 0.0, 0.0, 1.0
+    yaw = math.pi / 2 - bearing_rad
+    z, w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return (0.0, 0.0, z, w) if (z, w) != (0.0, 1.0) else (0.0, 0.0, 0.0, -1.0)
 
 
 def _pose(lat_deg: float, lon_deg: float, alt_m: float, t_s: float) -> PoseStamped:
@@ -58,6 +103,10 @@ def mission_to_path(mission: Mission, altitude_m: float, profile: str = "cruise"
         z1, z2 = mission.origin_elevation_m or 0.0, mission.destination_elevation_m or 0.0
     rta = 0.0 if mission.arrival_window_s is None else 0.5 * sum(mission.arrival_window_s)
     msg.poses = [_pose(la1, lo1, z1, mission.departure_time_s), _pose(la2, lo2, z2, rta)]
+    if profile == "full":
+        for pose, pad in zip(msg.poses, (mission.origin_pad, mission.destination_pad)):
+            o = pose.pose.orientation
+            o.x, o.y, o.z, o.w = orientation_from_bearing(None if pad is None else pad.bearing_rad)
     if from_state:
         msg.poses[0].header.frame_id = AIRCRAFT_FRAME
     return msg
@@ -92,9 +141,11 @@ def endpoints_to_mission(start: PoseStamped, goal: PoseStamped, rid: str, now_s:
         raise AdapterError(f"{labels[0]} and {labels[1]}: identical end points ({la1!r}, {lo1!r}) deg and "
                            f"({la2!r}, {lo2!r}) deg ({d:.3g} m apart); origin and destination must differ")
     t = time_to_s(start.header.stamp)
+    pads = _pads(((start, labels[0], "origin_pad"), (goal, labels[1], "destination_pad"))) if profile == "full" else {}
     try:
-        return Mission.from_degrees((la1, lo1), (la2, lo2), departure_time_s=t if t > 0 else float(now_s),
-                                    request_id=rid, **elevations)
+        m = Mission.from_degrees((la1, lo1), (la2, lo2), departure_time_s=t if t > 0 else float(now_s),
+                                 request_id=rid, **elevations)
+        return dataclasses.replace(m, **pads)
     except MissionError as e:
         names = {"origin_elevation_m": f"{labels[0]}.pose.position.z", "destination_elevation_m":
                  f"{labels[1]}.pose.position.z"}
@@ -102,6 +153,17 @@ def endpoints_to_mission(start: PoseStamped, goal: PoseStamped, rid: str, now_s:
         for field_name, where in names.items():
             text = text.replace(field_name, f"{where} ({field_name}, profile full)")
         raise AdapterError(text) from e
+
+
+def _pads(ends) -> dict:
+    """``origin_pad`` / ``destination_pad`` PadSettings with the bearing of each (pose, label, key) that
+    publishes one (module docstring)."""
+    out = {}
+    for pose, label, key in ends:
+        bearing = bearing_from_orientation(pose.pose.orientation, label)
+        if bearing is not None:
+            out[key] = PadSettings(bearing_rad=bearing)
+    return out
 
 
 class MissionRequest(NamedTuple):
@@ -138,6 +200,7 @@ def path_to_request(msg: Path, now_s: float, profile: str = "cruise", arrival_wi
     try:
         m = Mission.from_degrees((la, lo), (la, lo), request_id=rid,
                                  **({"destination_elevation_m": z} if profile == "full" else {}))
+        m = dataclasses.replace(m, **(_pads(((goal, "poses[-1]", "destination_pad"),)) if profile == "full" else {}))
     except MissionError as e:
         where = "poses[-1].pose.position.z (destination_elevation_m, profile full)"
         raise AdapterError(str(e).replace("destination_elevation_m", where)) from e

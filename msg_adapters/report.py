@@ -41,9 +41,12 @@ AIRSPACE_KEYS = ("zones_considered", "min_zone_clearance_m", "closest_zone", "ai
 AIRSPACE_REJECTED_KEY = "airspace_rejected"
 # profile: full only (empty for the cruise; profiles/full.py / battery.py): the whole mission's energy, the cruise
 # altitude flown (m MSL), the battery energy used and the reserve (kWh), the state of charge at landing, the least
-# height above a pad's approach/departure surface (m; negative: below) and which pad (origin | destination)
+# height above a pad's approach/departure surface (m; negative: below) and which pad (origin | destination), the
+# courses flown out of the origin's pad and into the destination's at the surface's extent (deg true), the least
+# distance inside a published sector (m; negative: outside; empty when no pad publishes a bearing) and its pad
 MISSION_KEYS = ("mission_energy_MJ", "cruise_altitude_m", "battery_used_kWh", "reserve_kWh", "soc_at_landing",
-                "min_surface_margin_m", "min_surface_pad")
+                "min_surface_margin_m", "min_surface_pad", "departure_bearing_deg", "arrival_bearing_deg",
+                "min_sector_margin_m", "min_sector_pad")
 # profile: full, altitude: optimal only (empty otherwise): every cruise altitude tried, as JSON [{altitude_m,
 # band_m, status, energy_MJ (null: not converged), iterations, start}] (profiles/full.py)
 ALTITUDE_KEY = "altitude_candidates"
@@ -62,7 +65,7 @@ REPORT_KEYS = ("request_id", "status", "mode", "speed", "energy_MJ", "duration_s
 FORECAST_KEYS = ("wind_epochs_used_s", "wind_levels_used_m")
 _TEXT_KEYS = ("request_id", "status", "mode", "speed", "solver_status", "wind_source", "wind_rejected",
               "closest_zone", "airspace_candidates", AIRSPACE_REJECTED_KEY, *FORECAST_KEYS, ALTITUDE_KEY,
-              "min_surface_pad", "ensemble_nominal", "ensemble_risk", "ensemble_plan", "ensemble_candidates")
+              "min_surface_pad", "min_sector_pad", "ensemble_nominal", "ensemble_risk", "ensemble_plan", "ensemble_candidates")
 _WARN = ("SUPERSEDED",)
 # in flight (issue 19; service.py, inputs.py, replan.py, planner.py): why a re-plan was made (empty for a request),
 # the planned arrival and, for RTA_INFEASIBLE, the feasible window (UNIX s), the age of the aircraft_state the

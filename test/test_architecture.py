@@ -23,7 +23,7 @@ LAYERS = [
     ("profile interface", {"profiles", "profiles.windowing"}),
     ("profiles", {"profiles.routing", "profiles.cruise", "profiles.full"}),
     ("planner", {"planner", "arrival"}),
-    ("inputs and data", {"weather", "inputs", "replan", "service"}),
+    ("inputs and data", {"weather", "inputs", "replan", "service", "vertiports"}),
     ("studies and CLI", {"studies", "cli"}),
     ("adapters", {"msg_adapters"}),
     ("ROS shell", {"nodes"}),

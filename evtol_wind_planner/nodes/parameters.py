@@ -19,6 +19,8 @@ from typing import Callable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
 from evtol_wind_planner.airspace import Airspace, AirspaceError
+from evtol_wind_planner.mission import MissionError
+from evtol_wind_planner.vertiports import load_pads
 from evtol_wind_planner.config import ConfigError, EnsembleConfig, load_aircraft, load_planner
 from evtol_wind_planner.mission import OPTIMISATION_MODES, PROFILES, SPEEDS
 from evtol_wind_planner.odds import ENSEMBLE_PLANS, RISKS
@@ -147,6 +149,10 @@ PARAMS: tuple[Param, ...] = (
                                "Read at configure and on every set (a file that does not load is refused with "
                                "the reason, the zones in force stay); planned with the airspace topic's zones "
                                "(the union)", _config_file("airspace_file", Airspace.load, AirspaceError)),
+    Param("pads_file", "", "profile full: known vertiports' pads (FATO radius, surface, published bearing) as YAML "
+                           "(evtol_wind_planner/vertiports.py, README 'Full mission'); \"\" = none. Read at "
+                           "configure; a request's pose orientation (its bearing) wins over the file",
+          _config_file("pads_file", load_pads, MissionError)),
     Param("ensemble_nominal", "mean", "an ensemble wind_field (a cloud with a member field): the field planned in - "
                                       "mean (the member mean) | control | a member index, e.g. \"3\" (issue 21)",
           _nominal),

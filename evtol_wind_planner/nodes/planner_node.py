@@ -42,10 +42,11 @@ from visualization_msgs.msg import MarkerArray
 
 from evtol_wind_planner.airspace import AirspaceError
 from evtol_wind_planner.config import Config, ConfigError, load_config
-from evtol_wind_planner.mission import Mission
+from evtol_wind_planner.mission import Mission, MissionError
 from evtol_wind_planner.paper import routes
 from evtol_wind_planner.result import PlanResult
 from evtol_wind_planner.service import Job, PlanFn, PlanService
+from evtol_wind_planner.vertiports import PadTable, load_pads
 from msg_adapters import GEODETIC_FRAME, AdapterError
 from msg_adapters.aircraft_state import battery_to_soc, odometry_to_state
 from msg_adapters.airspace import string_to_airspace
@@ -87,6 +88,7 @@ class PlannerNode(LifecycleNode):
         rclpy's Node (``context``, ``parameter_overrides``, ...)."""
         super().__init__(node_name, **kwargs)
         self._config = None
+        self._pads = PadTable()      # pads_file's, read at configure
         self._planner = planner
         self._pub_lock = threading.Lock()
         self.paths_published = 0             # plans put out on ~/path (diagnostics and tests)
@@ -132,7 +134,8 @@ class PlannerNode(LifecycleNode):
             config = self._config = load_config(params["aircraft_config"] or None, params["planner_config"] or None)
             self.service.inputs.load_airspace_file(params["airspace_file"])
             self.service.inputs.set_configured_soc(config.planner.battery.initial_soc)   # a NaN battery_state's
-        except (ConfigError, AirspaceError) as e:
+            self._pads = load_pads(params["pads_file"])
+        except (ConfigError, AirspaceError, MissionError) as e:
             self.config_error = str(e)
             if not self.quiet_config_errors:
                 self.get_logger().error(f"configure: {e}")
@@ -252,6 +255,7 @@ class PlannerNode(LifecycleNode):
         prm = self.service.params
         try:
             req = path_to_request(msg, self._now_s(), prm.get("profile", "cruise"), prm["arrival_window_s"])
+            req = req._replace(mission=self._pads.apply(req.mission))
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed Path provokes
             self.service.report(self.service.failure(None, "INVALID_MISSION", f"mission_request: {_reason(e)}",
                                                      request_id(msg.header.stamp)))
@@ -264,8 +268,8 @@ class PlannerNode(LifecycleNode):
         reported on ``~/plan_report``; never published on the plan topics."""
         response.plan = Path(header=Header(frame_id=GEODETIC_FRAME))
         try:
-            mission = get_plan_to_mission(request.start, request.goal, self._now_s(),
-                                          self.service.params.get("profile", "cruise"))
+            mission = self._pads.apply(get_plan_to_mission(request.start, request.goal, self._now_s(),
+                                                           self.service.params.get("profile", "cruise")))
         except Exception as e:  # noqa: BLE001 - AdapterError, or anything else a malformed request provokes
             self.service.report(self.service.failure(None, "INVALID_MISSION", f"get_plan: {_reason(e)}",
                                                      request_id(request.goal.header.stamp)))
