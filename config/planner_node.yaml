@@ -24,6 +24,7 @@ wind_optimal_planner:
     planner_config: ""          # the core's planner.yaml ("" = installed config/ or $EVTOL_WIND_PLANNER_CONFIG_DIR)
     aircraft_config: ""         # the core's aircraft.yaml (same default)
     airspace_file: ""           # standing keep-out zones, GeoJSON ("" = none); with the airspace topic's: the union
+    pads_file: ""               # profile full: known pads' FATO / surface / bearing, YAML (vertiports.py; "" = none)
     ensemble_nominal: mean      # an ensemble wind_field: the field planned in: mean | control | a member index ("3")
     ensemble_risk: p95          # ... the battery verdict on the members' mean | p95 | worst energy
     ensemble_plan: nominal      # ... nominal (plan in ensemble_nominal) | robust (plan in the mean and every member)
@@ -50,6 +51,7 @@ great_circle_planner:
     planner_config: ""
     aircraft_config: ""
     airspace_file: ""
+    pads_file: ""
     ensemble_nominal: mean
     ensemble_risk: p95
     ensemble_plan: nominal

@@ -14,6 +14,7 @@ import pytest
 from independent_flight import EARTH_RADIUS_M
 
 from evtol_wind_planner.mission import Mission, MissionError, PadSettings
+from evtol_wind_planner.profiles.pads import pad_verdict
 from evtol_wind_planner.wind import calm
 
 KEWR, SOUTH = (40.703869, -74.176071), (40.203523, -74.176071)     # 30 nm due south: the course is 180 deg
@@ -108,3 +109,17 @@ def test_a_bearing_along_the_course_changes_nothing(planner, battery, plans):
 def test_a_bad_bearing_or_half_width_is_named(field, value):
     with pytest.raises(MissionError, match=f"pad {field}: {value!r}"):
         PadSettings(**{field: value})
+
+
+def test_the_verdict_names_the_surface_before_the_sector():
+    # the one OBSTACLE_SURFACE decision (profiles/pads.py) on the report of the plan made without the pads'
+    # constraints: below a surface first, else outside a sector, else the constraints made no difference
+    out = {"min_surface_margin_m": 3.0, "min_surface_pad": "origin", "min_sector_margin_m": -42.25,
+           "min_sector_pad": "destination"}
+    pad, message, fields = pad_verdict(out, "INFEASIBLE")
+    assert pad == "destination" and fields == {"min_sector_margin_m": -42.25, "min_sector_pad": "destination"}
+    assert message == ("no plan found that keeps within the destination pad's approach/departure sector (INFEASIBLE "
+                       "with the surfaces and sectors; without them the mission flies 42.2 m outside it)")
+    pad, message, _ = pad_verdict({**out, "min_surface_margin_m": -7.0}, "MAX_ITERATIONS")
+    assert pad == "origin" and "7.0 m below it" in message
+    assert pad_verdict({**out, "min_sector_margin_m": 0.5}, "INFEASIBLE") is None
