@@ -88,7 +88,7 @@ def test_without_the_bearings_the_path_flies_straight_out_and_in(plans):
     assert sector_margins_m(r, KEWR, 90.0).min() < -500.0
     assert sector_margins_m(r, SOUTH, 90.0).min() < -500.0
     assert "min_sector_margin_m" not in r.details      # no pad publishes a bearing
-    # the turns cost energy, but not much: a few km of flight at the pads (measured +1-2 %)
+    # the turns cost energy, but not much: a few km of flight at the pads (measured +2.2 %)
     e0, e1 = r.summary.energy_MJ, plans["off"].summary.energy_MJ
     assert e0 < e1 < 1.05 * e0
 
