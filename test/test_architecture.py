@@ -19,7 +19,7 @@ LAYERS = [
     ("models", {"wind", "power", "airspace"}),
     ("fields and flights", {"height_blend", "wind_window", "baseline", "battery", "ensemble", "reflight", "odds", "track"}),
     ("problems", {"ocp", "transcription", "detours", "checks", "surfaces"}),
-    ("solvers", {"solver", "mission_ocp", "resume", "simulate"}),
+    ("solvers", {"solver", "mission_ocp", "mission_guess", "resume", "simulate"}),
     ("profile interface", {"profiles", "profiles.windowing"}),
     ("profiles", {"profiles.routing", "profiles.cruise", "profiles.full"}),
     ("planner", {"planner", "arrival"}),

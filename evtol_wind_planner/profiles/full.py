@@ -1,6 +1,6 @@
 """``profile: full`` - vertiport to vertiport: the seven phases of :mod:`evtol_wind_planner.mission_ocp` as one NLP.
 
-The plan: a kinematic guess (:meth:`~evtol_wind_planner.mission_ocp.MissionNlp.guess`), one solve of the
+The plan: a kinematic guess (:func:`~evtol_wind_planner.mission_guess.mission_guess`), one solve of the
 multiphase NLP per cruise-altitude candidate, the independent 3-D re-simulation
 (:class:`~evtol_wind_planner.simulate.MissionResimulator`) and the assembly; the battery's verdict follows in
 the planner (every full plan is checked against ``battery``).
@@ -34,6 +34,7 @@ from .. import geodesy
 from ..baseline import fly_great_circle
 from ..config import Config
 from ..height_blend import HeightBlend, blend_heights
+from ..mission_guess import mission_guess
 from ..mission_ocp import FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp
 from ..result import PHASES
 from ..ocp import P, P_REF_W
@@ -297,8 +298,9 @@ class _FullPlan(Plan):
         slots = route.slots if route is not None else (0, 0)
         mode, speed = request.mode, request.speed
         arrival = m.arrival_window_s is not None
-        key = lambda k: ("full", mode, speed, template.structure_key(), config.planner, request.max_wall_time_s,  # noqa: E731
-                         k, slots)
+        def key(knots_):
+            return ("full", mode, speed, template.structure_key(), config.planner, request.max_wall_time_s, knots_,
+                    slots)
         self.key = key(knots)
         # in flight: the key of this mission's whole NLP (the active plan's), its climb from the origin's pad
         self.whole_key = key((len(blend_heights(levelled.levels_m, self.h_o, self.h_c)), knots[1]))
@@ -337,13 +339,13 @@ class _FullPlan(Plan):
 
     # -- solves ------------------------------------------------------------------------------------------
     def initial_guess(self) -> np.ndarray:
-        return self.nlp.guess(self.request.mission, self.h_first, self.h_d, self.h_c, self.V_ref, self.fields,
-                              self.path, self.start)[0]
+        return mission_guess(self.nlp, self.request.mission, self.h_first, self.h_d, self.h_c, self.V_ref,
+                             self.fields, self.path, self.start)[0]
 
     def solve(self, window=None, warm: Attempt | None = None, zone_p=None, guess=None) -> Attempt:
         nlp, m, V_ref, band = self.nlp, self.request.mission, self.V_ref, self.band
         winds, cruise_window = self.nlp_winds(window)
-        w0, t_refs0 = nlp.guess(m, self.h_first, self.h_d, self.h_c, V_ref, self.fields, self.path, self.start)
+        w0, t_refs0 = mission_guess(nlp, m, self.h_first, self.h_d, self.h_c, V_ref, self.fields, self.path, self.start)
         start_raw, start = self._start(warm)
         if guess is not None:          # cold from the caller's decision vector (the guess's time scales)
             w0, start_raw, start = np.asarray(guess, float), None, "cold (given guess)"
