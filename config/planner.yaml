@@ -86,6 +86,9 @@ full_mission:                       # profile: full (phases.py); the paper plans
   hover_segments: 2                 # mesh intervals per phase (Hermite-Simpson)
   vertical_segments: 6
   transition_segments: 24
+  induced_velocity: explicit         # eq. 10 in the NLP: explicit (closed-form start + unrolled Newton steps,
+                                    #   power.NLP_FLIGHT_NEWTON_STEPS) | implicit (v_i / v_h a variable at every
+                                    #   sample, the quartic's residual an equality row; mission_ocp.py)
   warm_from_last: false             # true: start a plan from the last solution of the same NLP if it is near:
                                     #   5-20 instead of ~50 iterations, but the result then depends on the history
                                     #   (measured up to 2e-5 of the energy either way: other local optima)

@@ -108,6 +108,8 @@ def mission_guess(nlp: MissionNlp, mission, h_o, h_d, h_cruise, V_ref, winds: li
         lw[ph.tr.x_index] = X
         lw[ph.tr.u_index] = np.linalg.lstsq(ph.tr.u_samples, U, rcond=None)[0]
         lw[ph.tr.z_index] = 1.0
+        if ph.tr.a_index is not None:     # eq. 10's root at the guess (full_mission.induced_velocity: implicit)
+            lw[ph.tr.a_index[:, 0]] = ph.ocp.induced_ratio_guess(X, ph.tr.u_samples @ lw[ph.tr.u_index], V_ref)
         w0[ph.offset:ph.offset + ph.nw] = lw
         t_refs.append(dur)
     return w0, np.asarray(t_refs)

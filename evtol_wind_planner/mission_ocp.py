@@ -53,7 +53,7 @@ from .config import Config, ConfigError
 from .airspace import CIRCLE_PARAMS, PIECE_PARAMS
 from .height_blend import phase_wind, wind_block_size, wind_rate_mps2
 from .ocp import ACCEL_REF_MPS2, P, P_REF_W, earth_centred, great_circle_rows, mission_parameters, zone_rows
-from .power import (CASADI, NLP_FLIGHT_NEWTON_STEPS, force_power_W, heading_frame_trim,
+from .power import (CASADI, FLIGHT_NEWTON_STEPS, NLP_FLIGHT_NEWTON_STEPS, NUMPY, force_power_W, heading_frame_trim,
                     hover_induced_velocity_mps, vrs_descent_margin_mps)
 from .result import PHASES
 from .solver import Z_BOUNDS, NlpSolver, RawSolution, ipopt_options
@@ -78,6 +78,14 @@ NX, NU = 6, 3
 SPEED_ROW = 3      # the path row of |v_h|^2 (PhaseOcp: P/Pmax, tilt, VRS, speed, acceleration, ...)
 DURATION_PULL = 1e-7    # objective units per t_ref of a transition phase (see MissionNlp)
 HOVER_HEADING_MPS = 0.1   # below this horizontal airspeed the reported heading is held (see _heading_and_trim)
+# full_mission.induced_velocity: implicit - the bounds of the variable w = v_i / v_h at every sample. The root of eq. 10
+# on the momentum-theory branch is in (0, 1] for sin(alpha) >= 0 (w ~ v_h / V at speed: ~0.1 at 95 m/s) and above 1 in
+# descent, where it is the largest of up to three positive roots; the VRS rows keep the descent below 0.25 v_h at low
+# speed (w <= 1.14 there; the branch ends at the windmill-brake state, a descent of 2 v_h). The bounds keep IPOPT's
+# iterates off w = 0 (a double root of the residual's w^2 factor) and far from the windmill branch; the guess
+# (the explicit form on the guess) starts on the branch.
+INDUCED_RATIO_MIN = 0.02
+INDUCED_RATIO_MAX = 2.0
 OUTPUT_NAMES = ("lat", "lon", "van", "vae", "h", "vz", "an", "ae", "az", "wn", "we", "Fn", "Fe", "Fu",
                 "p_induced", "p_parasite", "p_profile", "t")
 
@@ -107,12 +115,18 @@ class PhaseOcp:
         self.great_circle = mode == "great_circle" and name not in PAD_PHASES
         self.along_track = mode == "great_circle" and name == "cruise"
         lim = config.planner.limits
+        # full_mission.induced_velocity: implicit - v_i / v_h is an algebraic variable of every sample (the
+        # transcription's na) and eq. 10's residual the last path row
+        self.implicit = config.planner.full_mission.induced_velocity == "implicit"
+        self.na = 1 if self.implicit else 0
         x, u, z, s = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("z"), ca.SX.sym("s")
+        a = ca.SX.sym("a", self.na)
         p = ca.SX.sym("p", self.np)
-        dx, dJ, g, out = self._point(x, u, z, p, s)
+        dx, dJ, g, out = self._point(x, u, z, p, s, a[0] if self.implicit else None)
         self.ng = g.shape[0]
-        self.point = ca.Function("point", [x, u, z, p, s], [dx, dJ, g])
-        self.outputs = ca.Function("outputs", [x, u, z, p, s], [out])
+        args = [x, u, z, p, s] + ([a] if self.implicit else [])
+        self.point = ca.Function("point", args, [dx, dJ, g])
+        self.outputs = ca.Function("outputs", args, [out])
         # 0 <= P / P_max <= 1 (eq. 19; no regeneration: the rotors do not charge the battery in a descent),
         # |tan phi| / tan phi_max <= 1, VRS margin >= 0, then the horizontal airspeed and acceleration rows
         lbg, ubg = [0.0, -1.0 if name == "cruise" else -np.inf, 0.0], [1.0, 1.0, np.inf]
@@ -151,10 +165,26 @@ class PhaseOcp:
             lbg += [0.0] * pad_row_count(sectors)
             ubg += [np.inf] * pad_row_count(sectors)
             node += [False] * pad_row_count(sectors)
+        if self.implicit:                  # eq. 10 at the sample's v_i / v_h (every sample has its own)
+            lbg.append(0.0)
+            ubg.append(0.0)
+            node.append(False)
         self.path_lbg, self.path_ubg = np.array(lbg), np.array(ubg)
         self.path_node_only = np.array(node)
 
-    def _point(self, x, u, z, p, s):
+    def induced_ratio_guess(self, X: np.ndarray, U: np.ndarray, V_ref: float) -> np.ndarray:
+        """v_i / v_h of eq. 10 by the explicit form (:func:`~evtol_wind_planner.power.force_power_W`) at the
+        samples' scaled states X (n, 6) and controls U (n, 3): the implicit form's guess (no wind-rate terms)."""
+        ac, fm = self.config.aircraft, self.config.planner.full_mission
+        h = H_REF_M * X[:, 4]
+        rho = density_expression(h)
+        terms, (fn, fe, fu) = force_power_W(V_ref * X[:, 2], V_ref * X[:, 3], VZ_REF_MPS * X[:, 5],
+                                            *(ACCEL_REF_MPS2 * U.T), rho, ac, NUMPY,
+                                            airspeed_floor_mps=fm.airspeed_floor_mps, steps=FLIGHT_NEWTON_STEPS)
+        vh = hover_induced_velocity_mps(np.sqrt(fn ** 2 + fe ** 2 + fu ** 2), rho, ac, NUMPY)
+        return np.clip(terms.induced_velocity_mps / vh, INDUCED_RATIO_MIN, INDUCED_RATIO_MAX)
+
+    def _point(self, x, u, z, p, s, induced_ratio=None):
         ac, lim, fm = self.config.aircraft, self.config.planner.limits, self.config.planner.full_mission
         lat_o, lon_o, L, t_ref, V_ref = p[P["lat_o"]], p[P["lon_o"]], p[P["L"]], p[P["t_ref"]], p[P["V_ref"]]
         lat = lat_o + L * x[0]
@@ -176,7 +206,8 @@ class PhaseOcp:
         if self.config.planner.model.include_wind_rate_terms:
             dwn, dwe = wind_rate_mps2(wind, lat_dot, lon_dot, dw_dh, vz)
         terms, (Fn, Fe, Fu) = force_power_W(van, vae, vz, an + dwn, ae + dwe, az, rho, ac, CASADI,
-                                             airspeed_floor_mps=floor, steps=NLP_FLIGHT_NEWTON_STEPS)
+                                             airspeed_floor_mps=floor, steps=NLP_FLIGHT_NEWTON_STEPS,
+                                             induced_ratio=induced_ratio)
         power_W = terms.total_W
         dx = ca.vertcat(tf * lat_dot / L, tf * lon_dot * ca.cos(lat_o) / L, tf * an / V_ref, tf * ae / V_ref,
                         tf * vz / H_REF_M, tf * az / VZ_REF_MPS)
@@ -219,6 +250,8 @@ class PhaseOcp:
             size = pad_block_size(self.sectors)
             base = len(P) + self.n_wind + self.n_zone + self.surface_pad * size
             g += pad_rows(x[0], x[1], h, L * R, p[base:base + size], ca.cos(lat) / ca.cos(lat_o), self.sectors)
+        if induced_ratio is not None:
+            g.append(terms.eq10_residual)
         out = ca.vertcat(lat, lon, van, vae, h, vz, an, ae, az, wn, we, Fn, Fe, Fu,
                          terms.induced_W, terms.parasite_W, terms.profile_W, t)
         return dx, dJ, ca.vertcat(*g), out
@@ -453,6 +486,8 @@ class MissionNlp:
                 van, vae, h0, vz0 = start
                 for i, v in enumerate((0.0, 0.0, van / V_ref, vae / V_ref, h0 / H_REF_M, vz0 / VZ_REF_MPS)):
                     pin(first[i], v)
+            if ph.tr.a_index is not None:     # v_i / v_h (full_mission.induced_velocity: implicit)
+                box(0, INDUCED_RATIO_MIN, INDUCED_RATIO_MAX, ph.idx(ph.tr.a_index))
             # durations
             zi = ph.offset + ph.tr.z_index
             if name in ("takeoff_hover", "landing_hover"):
@@ -493,7 +528,8 @@ class MissionNlp:
             hk[P["t0"]], hk[P["t_ref"]] = t0, t_refs[k]
             pk = np.concatenate([hk, p[self.wind_slices[k]], p[self.zone_slice], p[self.surface_slice]])
             X, U, z = lw[ph.tr.x_index], ph.tr.u_samples @ lw[ph.tr.u_index], float(lw[ph.tr.z_index])
-            o = np.asarray(self.outputs[k](X.T, U.T, z, pk, ph.scheme.sample_s()[None, :]))
+            alg = () if ph.tr.a_index is None else (lw[ph.tr.a_index].T,)
+            o = np.asarray(self.outputs[k](X.T, U.T, z, pk, ph.scheme.sample_s()[None, :], *alg))
             d = {name: o[i] for i, name in enumerate(OUTPUT_NAMES)}
             d.update(_heading_and_trim(d))
             f = float(self.energy[k](lw, pk)) - head[P["w_time"]] * z    # the quadrature of the power alone

@@ -88,6 +88,15 @@ def induced_velocity(airspeed_mps, sin_alpha, vh_mps, be=NUMPY, steps: int = NEW
     return w * vh_mps
 
 
+def induced_velocity_residual(airspeed_mps, sin_alpha, vh_mps, induced_ratio):
+    """Eq. 10 in units of v_h at w = v_i / v_h: w^4 + 2 mu s w^3 + mu^2 w^2 - 1 (mu = V / v_h, s = sin(alpha));
+    zero on the root. The implicit form of :func:`induced_velocity`: an NLP with w as a variable holds this
+    residual at 0 (``full_mission.induced_velocity: implicit``) instead of unrolling Newton steps."""
+    mu = airspeed_mps / vh_mps
+    w = induced_ratio
+    return w ** 4 + 2 * mu * sin_alpha * w ** 3 + mu ** 2 * w ** 2 - 1.0
+
+
 def induced_velocity_exact(airspeed_mps: float, sin_alpha: float, vh_mps: float) -> float:
     """The root of the quartic (eq. 10) on the momentum-theory branch, via ``numpy.roots``.
 
@@ -118,12 +127,14 @@ def profile_power_W(rho_kgpm3: float, ac: AircraftConfig) -> float:
 
 @dataclass(frozen=True)
 class PowerTerms:
-    """The three terms of eq. 12 (W) and the induced velocity (m/s)."""
+    """The three terms of eq. 12 (W) and the induced velocity (m/s); with a given v_i / v_h (the implicit form)
+    also eq. 10's residual there (:func:`induced_velocity_residual`; None otherwise)."""
 
     induced_W: object
     parasite_W: object
     profile_W: object
     induced_velocity_mps: object
+    eq10_residual: object = None
 
     @property
     def total_W(self):
@@ -131,7 +142,7 @@ class PowerTerms:
 
 
 def power_terms(airspeed_mps, thrust_N, sin_alpha, rho_kgpm3: float, ac: AircraftConfig, be=NUMPY,
-                steps: int = NEWTON_STEPS) -> PowerTerms:
+                steps: int = NEWTON_STEPS, induced_ratio=None) -> PowerTerms:
     """Power required (eq. 16) for net thrust T, rotor angle of attack sin(alpha) and airspeed V.
 
     ``sin_alpha``: the free stream's component along the thrust axis over V, positive when the disk is
@@ -140,13 +151,21 @@ def power_terms(airspeed_mps, thrust_N, sin_alpha, rho_kgpm3: float, ac: Aircraf
     induced  = kappa T v_i              (eqs. 11, 13)
     parasite = T V sin(alpha)           (eq. 14)
     profile  = eq. 15 (a constant at fixed altitude)
+
+    ``induced_ratio``: v_i / v_h given (an NLP variable, the implicit form of eq. 10) instead of solved for;
+    the terms then carry eq. 10's residual at it.
     """
     vh = hover_induced_velocity_mps(thrust_N, rho_kgpm3, ac, be)
-    vi = induced_velocity(airspeed_mps, sin_alpha, vh, be, steps)
+    residual = None
+    if induced_ratio is None:
+        vi = induced_velocity(airspeed_mps, sin_alpha, vh, be, steps)
+    else:
+        vi = induced_ratio * vh
+        residual = induced_velocity_residual(airspeed_mps, sin_alpha, vh, induced_ratio)
     induced = ac.induced_power_factor * thrust_N * vi
     parasite = thrust_N * airspeed_mps * sin_alpha
     profile = profile_power_W(rho_kgpm3, ac) + 0 * airspeed_mps  # broadcast to the shape of V
-    return PowerTerms(induced, parasite, profile, vi)
+    return PowerTerms(induced, parasite, profile, vi, residual)
 
 
 @dataclass(frozen=True)
@@ -208,7 +227,7 @@ NLP_FLIGHT_NEWTON_STEPS = 4
 
 
 def force_power_W(v_n_mps, v_e_mps, v_z_mps, a_n_mps2, a_e_mps2, a_z_mps2, rho_kgpm3, ac: AircraftConfig, be=NUMPY,
-                  airspeed_floor_mps=0.0, steps: int = FLIGHT_NEWTON_STEPS):
+                  airspeed_floor_mps=0.0, steps: int = FLIGHT_NEWTON_STEPS, induced_ratio=None):
     """(PowerTerms, (F_n, F_e, F_up)) for an air-relative velocity v and acceleration a in any horizontal frame.
 
     The point mass (drag D = f q against the air-relative velocity, q = rho |v|^2 / 2; the air mass has no
@@ -219,7 +238,8 @@ def force_power_W(v_n_mps, v_e_mps, v_z_mps, a_n_mps2, a_e_mps2, a_z_mps2, rho_k
     D |v| + m g V_z, i.e. "D V + m g V_z". Hover (v = 0) is the limit: v_i = v_h, P = kappa T v_h + profile.
 
     ``airspeed_floor_mps`` (> 0 in an NLP) smooths |v| = sqrt(|v|^2 + floor^2) so the expression stays
-    differentiable in hover; the product V sin(alpha) = F . v / T stays exact.
+    differentiable in hover; the product V sin(alpha) = F . v / T stays exact. ``induced_ratio``: v_i / v_h
+    given (:func:`power_terms`).
     """
     m, g = ac.mass_kg, STANDARD_GRAVITY_MPS2
     V = be.sqrt(v_n_mps ** 2 + v_e_mps ** 2 + v_z_mps ** 2 + airspeed_floor_mps ** 2)
@@ -229,7 +249,7 @@ def force_power_W(v_n_mps, v_e_mps, v_z_mps, a_n_mps2, a_e_mps2, a_z_mps2, rho_k
     fu = d_over_v * v_z_mps + m * (g + a_z_mps2)
     T = be.sqrt(fn ** 2 + fe ** 2 + fu ** 2)
     sin_alpha = (fn * v_n_mps + fe * v_e_mps + fu * v_z_mps) / (T * be.fmax(V, 1e-300))   # F.v / (T V); 0 in hover
-    return power_terms(V, T, sin_alpha, rho_kgpm3, ac, be, steps), (fn, fe, fu)
+    return power_terms(V, T, sin_alpha, rho_kgpm3, ac, be, steps, induced_ratio), (fn, fe, fu)
 
 
 def flight_power_W(airspeed_mps, climb_rate_mps, turn_rate_radps, rho_kgpm3, ac: AircraftConfig, be=NUMPY,

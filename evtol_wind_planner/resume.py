@@ -87,6 +87,7 @@ def rest_start(active: MissionNlp, raw: RawSolution, rest: MissionNlp, mission, 
         pa, o = active.phases[ka], outs[ka]
         la = raw.w[pa.offset:pa.offset + pa.nw]
         xa, ua = la[pa.tr.x_index], la[pa.tr.u_index]            # (samples, NX), (nodes, NU)
+        aa = None if pa.tr.a_index is None else la[pa.tr.a_index]  # (samples, na): implicit eq. 10's v_i / v_h
         lat, lon = o["lat"], o["lon"]
         s = ph.scheme.sample_s()
         if k == 0:     # the cruise from the state on
@@ -96,12 +97,15 @@ def rest_start(active: MissionNlp, raw: RawSolution, rest: MissionNlp, mission, 
             e = pa.scheme.edges
             ua = np.column_stack([np.interp(s0 + (1.0 - s0) * e, e, ua[:, j]) for j in range(ua.shape[1])])
             lat, lon = at(lat), at(lon)
+            aa = None if aa is None else np.column_stack([at(aa[:, j]) for j in range(aa.shape[1])])
         xr = xa.copy()
         xr[:, 2:4] *= V_a / V_ref_mps
         xr[:, POSITION] = np.column_stack(mission.scale_position(lat, lon))
         lw = np.zeros(ph.nw)
         lw[ph.tr.x_index], lw[ph.tr.u_index] = xr, ua
         lw[ph.tr.z_index] = 1.0 if k == 0 else la[pa.tr.z_index]
+        if aa is not None:
+            lw[ph.tr.a_index] = aa
         w[ph.offset:ph.offset + ph.nw] = lw
         # the duals
         ga, gr = rows_a[ka][0], rows_r[k][0]
@@ -151,6 +155,8 @@ def _cut(ph, mult: np.ndarray, bounds: np.ndarray, s0: float) -> tuple[np.ndarra
     nearest = np.abs(s[None, :] - (s0 + (1.0 - s0) * s)[:, None]).argmin(axis=1)
     b = np.zeros_like(bounds)
     b[ph.tr.x_index] = bounds[ph.tr.x_index[nearest]] * (1.0 - s0)
+    if ph.tr.a_index is not None:
+        b[ph.tr.a_index] = bounds[ph.tr.a_index[nearest]] * (1.0 - s0)
     nodes = nearest[::2] // 2
     b[ph.tr.u_index] = bounds[ph.tr.u_index[np.clip(nodes, 0, N)]] * (1.0 - s0)
     return out, b

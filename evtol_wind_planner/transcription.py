@@ -2,8 +2,11 @@
 
 A scheme knows nothing of aircraft: it sees a problem with ``nx`` states, ``nu`` controls, one scaled
 final-time variable ``z``, a parameter vector, and a CasADi function ``point(x, u, z, p, s) -> (dx/ds,
-dJ/ds, g)`` on normalised time s in [0, 1]. It returns the decision-variable layout, the constraints and
-the objective; :mod:`evtol_wind_planner.solver` hands the result to IPOPT.
+dJ/ds, g)`` on normalised time s in [0, 1]. A problem with ``na`` > 0 (an attribute; 0 when absent) has that
+many algebraic variables at every sample (Hermite-Simpson only), a sixth argument of ``point``: values its
+own path rows pin (an implicit model equation), not interpolated and with no dynamics. It returns the
+decision-variable layout, the constraints and the objective; :mod:`evtol_wind_planner.solver` hands the result
+to IPOPT.
 
 Two schemes, swappable through ``config.planner.transcription.scheme``:
 
@@ -42,6 +45,7 @@ class Transcribed:
     first_x: np.ndarray       # indices of the initial state
     last_x: np.ndarray        # indices of the final state
     defect_rows: np.ndarray   # rows of g that are dynamics defects
+    a_index: np.ndarray | None = None   # (n_samples, na) indices into w of the algebraic variables (None: na = 0)
 
 
 class HermiteSimpson:
@@ -76,16 +80,19 @@ class HermiteSimpson:
         return np.concatenate([rows.ravel(), [self.N * block + r]]), np.arange(2 * self.N + 1)
 
     def transcribe(self, ocp) -> Transcribed:
-        N, nx, nu = self.N, ocp.nx, ocp.nu
+        N, nx, nu, na = self.N, ocp.nx, ocp.nu, getattr(ocp, "na", 0)
         n_pts = 2 * N + 1
-        # layout: [x0 u0 xm0 x1 u1 xm1 ... x_N u_N z]: samples in time order, banded Jacobian
-        per = 2 * nx + nu
-        nw = N * per + nx + nu + 1
+        # layout: [x0 u0 a0 xm0 am0 x1 u1 a1 xm1 am1 ... x_N u_N a_N z]: samples in time order, banded
+        # Jacobian (a: the algebraic variables of the sample, none when na = 0)
+        per = 2 * nx + nu + 2 * na
+        nw = N * per + nx + nu + na + 1
         w = ca.SX.sym("w", nw)
         p = ca.SX.sym("p", ocp.np)
         node = lambda k: k * per + np.arange(nx)                  # noqa: E731
         ctrl = lambda k: k * per + nx + np.arange(nu)             # noqa: E731
-        mid = lambda k: k * per + nx + nu + np.arange(nx)         # noqa: E731
+        alg = lambda k: k * per + nx + nu + np.arange(na)         # noqa: E731
+        mid = lambda k: k * per + nx + nu + na + np.arange(nx)    # noqa: E731
+        alg_mid = lambda k: k * per + 2 * nx + nu + na + np.arange(na)    # noqa: E731
         x_index = np.vstack([node(k // 2) if k % 2 == 0 else mid(k // 2) for k in range(n_pts)])
         u_nodes = np.vstack([ctrl(k) for k in range(N + 1)])
         Xs = ca.horzcat(*[w[list(i)] for i in x_index])
@@ -95,7 +102,12 @@ class HermiteSimpson:
         z = w[-1]
         s = self.sample_s()
         F = ocp.point.map(n_pts)
-        dx, dJ, g = F(Xs, Us, z, p, ca.DM(s).T)
+        a_index = None
+        if na:
+            a_index = np.vstack([alg(k // 2) if k % 2 == 0 else alg_mid(k // 2) for k in range(n_pts)])
+            dx, dJ, g = F(Xs, Us, z, p, ca.DM(s).T, ca.horzcat(*[w[list(i)] for i in a_index]))
+        else:
+            dx, dJ, g = F(Xs, Us, z, p, ca.DM(s).T)
         h = ca.DM(np.diff(self.edges)).T  # interval lengths (1, N)
         k, m, k1 = np.arange(0, n_pts - 1, 2), np.arange(1, n_pts, 2), np.arange(2, n_pts, 2)
         hx = ca.repmat(h, nx, 1)
@@ -128,7 +140,7 @@ class HermiteSimpson:
                 M[j, j // 2] = M[j, j // 2 + 1] = 0.5
         return Transcribed(w=w, p=p, f=J, g=G, lbg=lbg, ubg=ubg, sample_s=s, x_index=x_index,
                            u_index=u_nodes, u_samples=M, z_index=nw - 1, first_x=x_index[0],
-                           last_x=x_index[-1], defect_rows=defect_rows)
+                           last_x=x_index[-1], defect_rows=defect_rows, a_index=a_index)
 
 
 class RadauCollocation:
@@ -174,6 +186,8 @@ class RadauCollocation:
 
     def transcribe(self, ocp) -> Transcribed:
         N, d, nx, nu = self.N, self.d, ocp.nx, ocp.nu
+        if getattr(ocp, "na", 0):
+            raise ValueError("algebraic variables (na > 0) are transcribed by hermite_simpson only")
         hs = np.diff(self.edges)
         n_col = N * d
         # layout: [x0, (x_ij, u_ij for j=1..d) for each interval, z]; x at an interval end is its last

@@ -170,3 +170,18 @@ def test_resimulation_power_in_a_steady_turn_follows_momentum_theory(config, ac,
                   calm(), 0.7, -1.29, 1.0)
     assert out.final_airspeed_mps == pytest.approx(V, abs=1e-9)
     assert out.energy_J == pytest.approx(ref["total_W"] * duration_s, rel=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [-0.3, 0.0, 0.0616, 0.5])
+def test_induced_velocity_residual_vanishes_on_the_root_and_power_terms_take_a_given_ratio(ac, rho, alpha):
+    """full_mission.induced_velocity: implicit - eq. 10's residual in units of v_h is zero on the explicit root,
+    and power_terms with that v_i / v_h given is the explicit power_terms."""
+    s, T = math.sin(alpha), 3.0e4
+    vh = float(power.hover_induced_velocity_mps(T, rho, ac))
+    for V in (0.5, 10.0, 50.0, 90.0):
+        vi = power.induced_velocity_exact(V, s, vh)
+        assert abs(power.induced_velocity_residual(V, s, vh, vi / vh)) < 1e-12
+        assert power.induced_velocity_residual(V, s, vh, 1.01 * vi / vh) > 0      # increasing through the root
+        given = power.power_terms(V, T, s, rho, ac, induced_ratio=vi / vh)
+        assert given.total_W == pytest.approx(power.power_terms(V, T, s, rho, ac, steps=8).total_W, rel=1e-12)
+        assert abs(given.eq10_residual) < 1e-12

@@ -234,3 +234,33 @@ def test_make_scheme_by_name_and_an_unknown_name_is_refused():
     assert isinstance(r, RadauCollocation) and (r.N, r.d) == (5, 2)
     with pytest.raises(ValueError, match="'trapezoid'.*hermite_simpson, radau"):
         make_scheme("trapezoid", 4)
+
+
+class TinyAlgebraicOcp(TinyOcp):
+    """The double integrator with its cost on an algebraic variable a (na = 1): L = a^2, the path row a - u = 0
+    at every sample - the minimum-energy problem again."""
+
+    def __init__(self):
+        self.nx, self.nu, self.na, self.np = 2, 1, 1, 1
+        x, u, z, p, s, a = (ca.SX.sym(n, k) for n, k in (("x", 2), ("u", 1), ("z", 1), ("p", 1), ("s", 1), ("a", 1)))
+        T = p[0] * z
+        self.ng = 1
+        self.point = ca.Function("point", [x, u, z, p, s, a], [T * ca.vertcat(x[1], u[0]), T * a[0] ** 2, a[0] - u[0]])
+        self.path_lbg, self.path_ubg, self.path_node_only = np.zeros(1), np.zeros(1), np.zeros(1, bool)
+
+
+def test_hermite_simpson_algebraic_variables_have_their_own_value_at_every_sample():
+    """An OCP with ``na`` > 0 (full_mission.induced_velocity: implicit): one variable per sample, nodes and
+    midpoints, in ``a_index``; the double integrator's optimum is unchanged; Radau refuses it."""
+    T, d = 2.0, 3.0
+    ocp = TinyAlgebraicOcp()
+    tr, w, J = _solve(HermiteSimpson(4), ocp, T, [0.0, 0.0], [d, 0.0])
+    assert J == pytest.approx(12 * d ** 2 / T ** 3, rel=1e-12)
+    assert tr.a_index.shape == (tr.sample_s.size, 1)
+    every = set(tr.a_index.ravel()) | set(tr.x_index.ravel()) | set(tr.u_index.ravel()) | {tr.z_index}
+    assert len(every) == tr.w.shape[0]      # each variable in exactly one role
+    U = (tr.u_samples @ w[tr.u_index])[:, 0]
+    np.testing.assert_allclose(w[tr.a_index[:, 0]], U, rtol=0, atol=1e-12)    # midpoints: the controls' mean
+    assert HermiteSimpson(4).transcribe(DOUBLE_INTEGRATOR).a_index is None
+    with pytest.raises(ValueError, match="hermite_simpson only"):
+        RadauCollocation(2, 3).transcribe(ocp)
