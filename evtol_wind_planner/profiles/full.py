@@ -43,7 +43,7 @@ from ..resume import REST, rest_start
 from ..simulate import MissionResimulator, resim_verdict
 from ..solver import RawSolution
 from ..surfaces import has_sectors, surface_parameters
-from .pads import pad_report, pad_verdict
+from .pads import below_surface, pad_report, pad_verdict
 from ..wind import GridWind, WindField
 from ..wind_window import RouteWindow, grid_crop
 from . import Attempt, Plan, Profile, Request, Route, inside, solve_started, usable_warm_start
@@ -165,7 +165,7 @@ class FullMissionProfile(Profile):
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
             m = request.mission
             self._last[best.context["key"]] = (best.raw, _ends(m), _route_wind(m, best.context["cruise_field"]))
-        if not result.ok and self.config.planner.full_mission.surfaces:
+        if self.config.planner.full_mission.surfaces:
             result = self._surface_verdict(request, result)
         return self._altitude_report(request, result, tried)
 
@@ -184,7 +184,15 @@ class FullMissionProfile(Profile):
     def _surface_verdict(self, request: Request, result: PlanResult) -> PlanResult:
         """A mission that failed with the surfaces (and sectors) is planned without them: if that plan flies,
         they made the difference - OBSTACLE_SURFACE naming the pad whose surface it goes below, or whose
-        sector it leaves, and by how much (:func:`.pads.pad_verdict`)."""
+        sector it leaves, and by how much (:func:`.pads.pad_verdict`). A converged plan whose cruise flies
+        below a surface (its top above the cruise altitude) is OBSTACLE_SURFACE too (:func:`.pads.below_surface`)."""
+        if result.ok:
+            verdict = below_surface(result.details)
+            if verdict is None:
+                return result
+            return PlanResult.failure("OBSTACLE_SURFACE", verdict[1], request.mode, request.speed,
+                                      self.field(request).describe(), request.mission.request_id, **verdict[2],
+                                      with_surfaces=result.status)
         if self._bare is None:
             fm = dataclasses.replace(self.config.planner.full_mission, surfaces=False)
             self._bare = FullMissionProfile(self.config.with_planner(full_mission=fm), self.windows)

@@ -16,9 +16,12 @@ from .. import geodesy
 from ..result import PHASES
 from ..surfaces import SURFACE_PADS, pad_sectors, pad_surfaces, sector_margin_exact_m, surface_margin_exact_m
 
-__all__ = ["pad_report", "pad_verdict"]
+__all__ = ["pad_report", "pad_verdict", "below_surface"]
 
 PAD_NAMES = ("origin", "destination")
+#: a converged plan's samples below a surface by more than this (m) fly where the NLP has no surface rows
+#: (the rows lie above the exact surface: where they hold, the margin is >= 0 to IPOPT's tolerance, ~1e-6 m)
+SURFACE_TOLERANCE_M = 0.01
 
 
 def pad_report(mission, config, traj, in_flight: bool) -> dict:
@@ -89,3 +92,16 @@ def pad_verdict(bare_details: dict, status: str) -> tuple[str, str, dict] | None
                      f"the surfaces and sectors; without them the mission flies {-margin:.1f} m outside it)"), {
             "min_sector_margin_m": margin, "min_sector_pad": pad}
     return None
+
+
+def below_surface(details: dict) -> tuple[str, str, dict] | None:
+    """(pad, OBSTACLE_SURFACE's message, the report's fields) when a converged plan's samples fly below a pad's
+    surface (:data:`SURFACE_TOLERANCE_M`): the surface rows sit in the phases that leave and reach the pads, so
+    a surface whose top lies above the cruise altitude can still be entered by the cruise within its extent.
+    None when the plan keeps above every surface."""
+    margin, pad = details.get("min_surface_margin_m"), details.get("min_surface_pad")
+    if margin is None or margin >= -SURFACE_TOLERANCE_M:
+        return None
+    return pad, (f"the plan flies {-margin:.1f} m below the {pad} pad's approach/departure surface in its cruise "
+                 f"(the surface's rows hold in the climb and the descent; its top lies above the cruise "
+                 f"altitude)"), {"min_surface_margin_m": margin, "min_surface_pad": pad}

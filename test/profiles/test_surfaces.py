@@ -15,6 +15,7 @@ from independent_flight import EARTH_RADIUS_M
 from evtol_wind_planner.config import ConfigError, load_planner
 from evtol_wind_planner.mission import Mission, MissionError, PadSettings
 from evtol_wind_planner.planner import Planner
+from evtol_wind_planner.profiles.pads import below_surface
 from evtol_wind_planner.wind import calm
 
 KEWR, SOUTH = (40.703869, -74.176071), (40.203523, -74.176071)     # 30 nm due south
@@ -96,17 +97,33 @@ def test_the_surfaces_cost_little_energy(calm_plans):
 
 
 def test_an_unflyable_surface_is_named(planner, battery):
-    # a 2:1 surface (27 deg) out to 3 km (its top 1,492 m above the pad, above the cruise): the descent would
-    # have to start within 990 m of the pad and dive at 27 deg. The plan without it flies (OK) far below that surface, so the
-    # verdict is OBSTACLE_SURFACE naming the destination, with the margin measured here on that plan's path
+    # a 2:1 surface (27 deg) out to 3 km (its top 1,492 m above the pad, above the 488 m cruise): from 990 m out
+    # to the extent it lies above the cruise altitude, so any cruise that comes within 3 km of the pad flies
+    # under it (the surface rows hold in the descent only). Either the surfaced NLP fails and the plan without
+    # the surfaces flies ~1300 m below (488 m - (3000 - 15) / 2 at the extent), or it converges with a descent
+    # from ~990 m out and its cruise flies below the surface farther out (measured 644 m with eq. 10 implicit):
+    # OBSTACLE_SURFACE naming the destination either way, never OK
     m = dataclasses.replace(Mission.from_degrees(KEWR, SOUTH),
                             destination_pad=PadSettings(surface_slope=2.0, surface_extent_m=3000.0))
     r = planner.plan(m, calm(), "wind_optimal", "fixed", profile="full", battery=battery)
     assert r.status == "OBSTACLE_SURFACE", r.message
     assert "destination" in r.message
     assert r.details["min_surface_pad"] == "destination"
-    assert r.details["min_surface_margin_m"] < -900.0     # ~ 488 m - (3000 - 15) / 2 at the extent
-    assert r.details["with_surfaces"] not in ("OK", "OBSTACLE_SURFACE")
+    assert r.details["min_surface_margin_m"] < -600.0
+    assert r.details["with_surfaces"] != "OBSTACLE_SURFACE"
+
+
+@pytest.mark.parametrize("margin, verdict", [(-0.5, True), (-0.02, True), (-0.005, False), (3.0, False)])
+def test_a_converged_plan_below_a_surface_is_obstacle_surface(margin, verdict):
+    # the report's margin decides: below by more than 1 cm (the rows hold to IPOPT's ~1e-6 m where they exist)
+    got = below_surface({"min_surface_margin_m": margin, "min_surface_pad": "origin"})
+    if not verdict:
+        assert got is None
+        return
+    pad, message, fields = got
+    assert pad == "origin" and f"{-margin:.1f} m below the origin pad" in message
+    assert fields == {"min_surface_margin_m": margin, "min_surface_pad": "origin"}
+    assert below_surface({}) is None                      # a report without the margin (no surfaces)
 
 
 @pytest.mark.parametrize("field, value", [("surface_slope", 1.5), ("fato_radius_m", -1.0),
