@@ -86,9 +86,12 @@ full_mission:                       # profile: full (phases.py); the paper plans
   hover_segments: 2                 # mesh intervals per phase (Hermite-Simpson)
   vertical_segments: 6
   transition_segments: 24
-  induced_velocity: explicit         # eq. 10 in the NLP: explicit (closed-form start + unrolled Newton steps,
-                                    #   power.NLP_FLIGHT_NEWTON_STEPS) | implicit (v_i / v_h a variable at every
-                                    #   sample, the quartic's residual an equality row; mission_ocp.py)
+  induced_velocity: implicit        # eq. 10 in the NLP: implicit (v_i / v_h a variable at every sample, the
+                                    #   quartic's residual an equality row; mission_ocp.py) | explicit (closed-form
+                                    #   start + unrolled Newton steps, power.NLP_FLIGHT_NEWTON_STEPS). Measured on
+                                    #   the NY headwind route: the Hessian 0.41 M SX instructions against 1.35 M,
+                                    #   an iteration 11.6 against 20.7 ms, the NLP built in 2.0 against 4.1 s, the
+                                    #   same energy to 2e-15
   warm_from_last: false             # true: start a plan from the last solution of the same NLP if it is near:
                                     #   5-20 instead of ~50 iterations, but the result then depends on the history
                                     #   (measured up to 2e-5 of the energy either way: other local optima)

@@ -252,7 +252,7 @@ class FullMissionConfig:
     hover_segments: int = _spec(lambda v: 1 <= v <= 100, "an integer in [1, 100]", default=2)
     vertical_segments: int = _spec(lambda v: 1 <= v <= 200, "an integer in [1, 200]", default=6)
     transition_segments: int = _spec(lambda v: 2 <= v <= 400, "an integer in [2, 400]", default=24)
-    induced_velocity: str = field(default="explicit", metadata={"choices": ("explicit", "implicit")})
+    induced_velocity: str = field(default="implicit", metadata={"choices": ("implicit", "explicit")})
     warm_from_last: bool = False
     warm_from_last_max_shift_m: float = _spec(_nonnegative, ">= 0", default=5000.0)
     warm_from_last_max_wind_change_mps: float = _spec(_nonnegative, ">= 0", default=2.0)
