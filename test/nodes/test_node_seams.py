@@ -3,7 +3,6 @@ peer: ``outputs`` stands between the node and every one of its publishers, ``pla
 plans with, and the public callbacks are what the subscriptions, the service and the timer call."""
 
 import os
-import threading
 import time
 
 import pytest
@@ -18,18 +17,15 @@ from evtol_wind_planner.nodes.planner_node import OUTPUTS, PlannerNode, core_pla
 from evtol_wind_planner.paper import routes
 from msg_adapters.mission import mission_to_path
 from msg_adapters.report import status_values
-from recorders import Kept
+from recorders import recording_outputs
 
 ALT = load_aircraft().cruise_altitude_m
 
 
 @pytest.mark.timeout(300)
 def test_outputs_see_every_topic_and_the_planner_is_what_the_worker_calls():
-    cv, kept, asked = threading.Condition(), {}, []
-
-    def record(topic, pub):
-        kept[topic] = Kept(pub, cv)
-        return kept[topic]
+    cv, kept, record = recording_outputs()
+    asked = []
 
     def planner(config):
         real = core_planner(config)

@@ -5,7 +5,6 @@ serving."""
 
 import math
 import os
-import threading
 
 import pytest
 import rclpy
@@ -17,7 +16,7 @@ from evtol_wind_planner.nodes.planner_node import PlannerNode, core_planner
 from evtol_wind_planner.result import PlanResult
 from msg_adapters.mission import mission_to_path
 from msg_adapters.report import status_values
-from recorders import Kept
+from recorders import recording_outputs
 
 KEWR, SOUTH = (40.703869, -74.176071), (40.203523, -74.176071)
 
@@ -27,11 +26,8 @@ def test_orientation_and_pads_file_reach_the_planned_mission(tmp_path):
     pads = tmp_path / "pads.yaml"
     pads.write_text(f"pads:\n  - {{name: south, lat_deg: {SOUTH[0]}, lon_deg: {SOUTH[1]}, fato_radius_m: 22.0, "
                     f"bearing_deg: 200.0}}\n")
-    cv, kept, asked = threading.Condition(), {}, []
-
-    def record(topic, pub):
-        kept[topic] = Kept(pub, cv)
-        return kept[topic]
+    cv, kept, record = recording_outputs()
+    asked = []
 
     def planner(config):
         real = core_planner(config)
