@@ -1,23 +1,26 @@
 """The rest of a mission, warm from the active plan (``profile: full`` in flight; issue 20's in-flight re-plan).
 
-A re-plan from a state in the cruise flies the cruise's rest, the descent, the vertical descent and the landing
-hover: the active plan's last four phases on the same meshes, but in another NLP - the state is the origin of
-its route frame, the cruise is cut at the state, the objective is normalised by other phase time scales. A
-cold solve of it took 38-42 IPOPT iterations on the NY headwind route (even from the optimum as the primal
-guess the barrier's start costs 22-37: the duals are what a warm start brings). :func:`rest_start` maps the
-active solution, primal and dual, onto the rest's NLP:
+A re-plan from a state in the climbing transition or the cruise flies that phase's rest and every phase after
+it: the active plan's last five or four phases on the same meshes, but in another NLP - the state is the origin
+of its route frame, the phase it is in is cut at the state, the objective is normalised by other phase time
+scales. A cold solve of it took 30-81 IPOPT iterations on the NY headwind and calm 30 nm routes (even from the
+optimum as the primal guess the barrier's start costs 22-37: the duals are what a warm start brings).
+:func:`rest_start` maps the active solution, primal and dual, onto that NLP:
 
-* primal: the cruise's samples from the state on (s_old = s0 + (1 - s0) s), linear in the phase's normalised
-  time, the cruise's time scale (1 - s0) of its duration; the later phases as they were; every position
+* primal: the cut phase's samples from the state on (s_old = s0 + (1 - s0) s), linear in the phase's
+  normalised time, its time scale (1 - s0) of its duration; the later phases as they were; every position
   re-expressed in the new route frame from the sample's latitude and longitude;
 * dual: the Lagrangian is J / sum(t_ref), so every multiplier is scaled by the ratio of the two sums; a row
   in route-frame units (the position defects and continuity rows) by the ratio of the two frames' central
-  angles; the cruise's path rows and bounds, one per sample, by (1 - s0), the ratio of its interval lengths
-  in time (the quadrature weight each sample's multiplier stands for); the cruise's rows from the active
-  interval nearest in time.
+  angles; the cut phase's path rows and bounds, one per sample, by (1 - s0), the ratio of its interval lengths
+  in time (the quadrature weight each sample's multiplier stands for); its rows from the active interval
+  nearest in time.
 
-What it returns is a start point, not a solution: IPOPT's warm start (mu from 1e-6) re-converges from it, and a
-warm solve that fails is re-solved cold by the caller (profiles.solve_started).
+What it returns is a start point, not a solution: IPOPT's warm start (mu from 1e-6) re-converges from it - to
+the active plan's rest where that is the best rest, else possibly to a local optimum near it (measured: 5-19
+iterations, energies within 5e-9 of the cold rest's on the NY routes; from the calm route's climb 0.06-0.09 %
+above a cheaper rest the cold solve found) -, and a warm solve that fails is re-solved cold by the caller
+(profiles.solve_started).
 """
 
 from __future__ import annotations
@@ -28,10 +31,10 @@ from .mission_ocp import NX, PHASES, MissionNlp
 from .ocp import P
 from .solver import RawSolution
 
-__all__ = ["rest_start"]
+__all__ = ["RESTS", "rest_start"]
 
-#: the rest of the mission that :func:`rest_start` maps onto: from the cruise on
-REST = PHASES[PHASES.index("cruise"):]
+#: the rests of the mission that :func:`rest_start` maps onto: from the climbing transition or the cruise on
+RESTS = (PHASES[PHASES.index("transition_climb"):], PHASES[PHASES.index("cruise"):])
 #: the position states (xi_n, xi_e) in a phase's state vector, and a defect block's rows of them (Simpson's
 #: then the midpoint's, NX each)
 POSITION = np.array([0, 1])
@@ -51,7 +54,7 @@ def _row_starts(nlp: MissionNlp) -> list[tuple[int, int | None]]:
 
 
 def _same_phases(active: MissionNlp, rest: MissionNlp) -> bool:
-    if tuple(rest.names) != REST or tuple(active.names) != PHASES:
+    if tuple(rest.names) not in RESTS or tuple(active.names) != PHASES:
         return False
     for ph in rest.phases:
         pa = active.phases[active.names.index(ph.name)]
@@ -62,16 +65,16 @@ def _same_phases(active: MissionNlp, rest: MissionNlp) -> bool:
 
 
 def rest_start(active: MissionNlp, raw: RawSolution, rest: MissionNlp, mission, V_ref_mps: float) -> RawSolution | None:
-    """A warm start of ``rest`` (the NLP of the mission's rest from a state in the cruise; ``mission`` flown
-    from the state: its origin and departure time the state's) from ``raw``, a solution of ``active`` (the
-    whole mission's NLP of the same structure), or None when the state is not inside the active cruise or the
-    phases differ. Only the returned ``p``'s phase time scales are meaningful (what the caller solves with)."""
+    """A warm start of ``rest`` (the NLP of the mission's rest from a state in the climbing transition or the
+    cruise, :data:`RESTS`; ``mission`` flown from the state: its origin and departure time the state's) from
+    ``raw``, a solution of ``active`` (the whole mission's NLP of the same structure), or None when the state
+    is not inside the active plan's phase of that name or the phases differ. Only the returned ``p``'s phase time scales are meaningful (what the caller solves with)."""
     if not _same_phases(active, rest):
         return None
     Ka, Kr = len(active.names), len(rest.names)
     t_refs_a = raw.p[len(P):len(P) + Ka]
     durations = np.array([t_refs_a[k] * raw.w[ph.offset + ph.tr.z_index] for k, ph in enumerate(active.phases)])
-    c = active.cruise
+    c = active.names.index(rest.names[0])      # the phase the state is in, cut there
     s0 = (mission.departure_time_s - raw.p[P["t0"]] - durations[:c].sum()) / durations[c]
     if not 0.0 <= s0 < 1.0:
         return None
@@ -90,7 +93,7 @@ def rest_start(active: MissionNlp, raw: RawSolution, rest: MissionNlp, mission, 
         aa = None if pa.tr.a_index is None else la[pa.tr.a_index]  # (samples, na): implicit eq. 10's v_i / v_h
         lat, lon = o["lat"], o["lon"]
         s = ph.scheme.sample_s()
-        if k == 0:     # the cruise from the state on
+        if k == 0:     # the phase the state is in, from the state on
             s_a, s_r = pa.scheme.sample_s(), s0 + (1.0 - s0) * s
             at = lambda v, grid=s_a, q=s_r: np.interp(q, grid, v)  # noqa: E731
             xa = np.column_stack([at(xa[:, j]) for j in range(NX)])
@@ -136,7 +139,7 @@ def _defect_rows(ph, components: np.ndarray) -> np.ndarray:
 
 
 def _cut(ph, mult: np.ndarray, bounds: np.ndarray, s0: float) -> tuple[np.ndarray, np.ndarray]:
-    """The cruise's multipliers (already scaled) on the mesh of its rest: each interval's rows from the active
+    """The cut phase's multipliers (already scaled) on the mesh of its rest: each interval's rows from the active
     interval nearest in time, the path rows and the bounds scaled by (1 - s0)."""
     e, N = ph.scheme.edges, ph.scheme.N
     n_g = mult.size

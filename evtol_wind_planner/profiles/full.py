@@ -14,8 +14,9 @@ descent fly the field through every level between their pad and the cruise
 
 Warm starts: a request's ``warm_start`` (a plan of the same NLP) or, with ``full_mission.warm_from_last``, the
 last re-simulated solution of the same NLP if its mission's end points and route wind are near this one's;
-in flight from a state in the cruise, the request's ``warm_start`` (the active plan of the whole mission)
-mapped onto the rest's NLP (:mod:`~evtol_wind_planner.resume`: 5-9 iterations where a cold rest took 32-93);
+in flight from a state in the climbing transition or the cruise, the request's ``warm_start`` (the active plan
+of the whole mission) mapped onto the rest's NLP (:mod:`~evtol_wind_planner.resume`: 5-19 iterations where a
+cold rest took 30-81);
 a warm solve that fails is re-solved cold.
 
 Gridded winds: the NLP sees the cruise's route window at each phase's height, the re-simulation flies the grid
@@ -39,7 +40,7 @@ from ..mission_ocp import FULL_MISSION_SCHEMES, RADAU_NOTE, MissionNlp
 from ..result import PHASES
 from ..ocp import P, P_REF_W
 from ..result import PlanResult, Summary, Trajectory, track_length_m
-from ..resume import REST, rest_start
+from ..resume import RESTS, rest_start
 from ..simulate import MissionResimulator, resim_verdict
 from ..solver import RawSolution
 from ..surfaces import has_sectors, surface_parameters
@@ -408,9 +409,10 @@ class _FullPlan(Plan):
         return None, "cold"
 
     def _rest_of_active(self) -> RawSolution | None:
-        """In flight in the cruise, no arrival slot: the request's warm start (a valid plan of this mission's
-        whole-mission NLP, the active plan) mapped onto the rest's NLP (resume.rest_start), else None."""
-        if self.names != REST or self.request.mission.arrival_window_s is not None:
+        """In flight in the climbing transition or the cruise, no arrival slot: the request's warm start (a
+        valid plan of this mission's whole-mission NLP, the active plan) mapped onto the rest's NLP
+        (resume.rest_start), else None."""
+        if self.names not in RESTS or self.request.mission.arrival_window_s is not None:
             return None
         raw = usable_warm_start(self.request.warm_start, self.whole_key)
         active = self.profile.cached_nlp(self.whole_key)

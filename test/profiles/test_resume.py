@@ -1,4 +1,4 @@
-"""The full mission's in-flight re-plan from a state in the cruise starts warm from the active plan (resume.py):
+"""The full mission's in-flight re-plan from a state in the climbing transition or the cruise starts warm from the active plan (resume.py):
 its solution mapped onto the rest's NLP - checked against what the mapping must give by construction (the state
 is the new route frame's origin, the pad its destination, the time left the active plan's) and against the cold
 re-plan of the same rest."""
@@ -58,9 +58,16 @@ def test_the_rest_from_the_cruise_starts_warm_from_the_active_plan_and_lands_whe
     # the same optimum (measured 2.4e-9 apart on three NY routes; IPOPT's tol is 1e-9 of the scaled objective)
     assert warm.summary.energy_MJ == pytest.approx(cold.summary.energy_MJ, rel=3e-8)
     assert warm.details["arrival_time_s"] == pytest.approx(cold.details["arrival_time_s"], abs=0.1)
-    # a state in the climbing transition: another rest (its NLP has the transition's rest), not mapped - cold
+    # a state in the climbing transition: the transition is cut there (measured 10-11 iterations against 36-38,
+    # 4.5e-9 apart; from the calm route's climb the warm rest was 0.06-0.09 % above a cheaper cold one)
     climb = m.from_state(_state_at(base, "transition_climb", 0.5))
-    r = planner.plan(climb, ny, "wind_optimal", "fixed", profile="full", battery=big, warm_start=base)
+    warm = planner.plan(climb, ny, "wind_optimal", "fixed", profile="full", battery=big, warm_start=base)
+    cold = planner.plan(climb, ny, "wind_optimal", "fixed", profile="full", battery=big)
+    assert warm.ok and warm.details["start"] == "warm_start (the active plan's rest)"
+    assert warm.summary.iterations <= cold.summary.iterations / 2
+    assert warm.summary.energy_MJ == pytest.approx(cold.summary.energy_MJ, rel=5e-8)
+    # the active plan of another speed policy is a solution of another NLP: not mapped - cold
+    r = planner.plan(climb, ny, "wind_optimal", "free", profile="full", battery=big, warm_start=base)
     assert r.ok and r.details["start"] == "cold"
 
 
