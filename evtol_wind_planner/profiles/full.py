@@ -50,7 +50,7 @@ from ..wind_window import RouteWindow, grid_crop
 from . import Attempt, Plan, Profile, Request, Route, inside, solve_started, usable_warm_start
 from .windowing import WindowPolicy
 
-__all__ = ["FullMissionProfile", "heights_flown_m"]
+__all__ = ["FullMissionProfile", "candidate_rank", "heights_flown_m"]
 
 ALTITUDES = ("fixed", "optimal")
 #: altitude: optimal in a field of one level (a forecast read at one height, an analytic field)
@@ -147,7 +147,8 @@ class FullMissionProfile(Profile):
     # -- the zone-free plan ------------------------------------------------------------------------------
     def plan(self, request: Request) -> PlanResult:
         """Every cruise-altitude candidate solved (window fitted) and assembled; the one whose solve converged
-        cheapest wins, and seeds ``warm_from_last`` if it re-simulated. ``altitude: optimal`` reports every
+        cheapest wins - one that keeps above every pad's surface before one that does not
+        (:func:`candidate_rank`) -, and seeds ``warm_from_last`` if it re-simulated. ``altitude: optimal`` reports every
         candidate (``details["altitude_candidates"]``) and warns when the field has fewer than two levels (the
         altitude then decided by density alone). Each candidate starts cold: warm from the neighbouring level's
         solution took 5 % fewer iterations in a gently sheared field and more in a turning one (measured)."""
@@ -160,7 +161,7 @@ class FullMissionProfile(Profile):
             attempt, report = self.windows.fit(plan.solve(), plan.solve)
             r = self.windows.apply_report(plan.assemble(attempt), report)
             tried.append(_candidate(band, attempt, r))
-            if best is None or (attempt.ok and (not best.ok or attempt.context["energy_J"] < best.context["energy_J"])):
+            if best is None or candidate_rank(attempt, r) > candidate_rank(best, result):
                 best, result = attempt, r
         if best.ok and result.status != "RESIM_MISS":
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
@@ -497,13 +498,27 @@ def _duration_s(nlp: MissionNlp, raw) -> float:
     return float(sum(t_refs[k] * raw.w[ph.offset + ph.tr.z_index] for k, ph in enumerate(nlp.phases)))
 
 
+def candidate_rank(attempt: Attempt, result: PlanResult) -> tuple:
+    """The order of cruise-altitude candidates (the largest wins): a converged solve before one that did not,
+    then one whose plan keeps above every pad's surface before one whose cruise flies under a surface's top
+    (:func:`.pads.below_surface`: it is no plan), then the cheaper. Candidates that did not converge rank
+    alike (the first stays)."""
+    if not attempt.ok:
+        return (False, False, 0.0)
+    clears = result.summary is None or below_surface(result.details) is None
+    return (True, clears, -float(attempt.context["energy_J"]))
+
+
 def _candidate(band: tuple[float, float], attempt: Attempt, result: PlanResult) -> dict:
     """One cruise-altitude candidate of ``altitude: optimal``: the altitude flown (m MSL; a band's solved
     altitude), the band it was free in, its status before the battery's verdict, the mission energy (MJ; NaN
     when the solve did not converge), IPOPT's iterations and how the solve was started."""
     ms = result.details.get("mission_summary") or {}
+    status = result.status
+    if attempt.ok and result.summary is not None and below_surface(result.details) is not None:
+        status = "OBSTACLE_SURFACE"          # its cruise flies under a pad's surface (the plan's verdict)
     return {"altitude_m": float(ms.get("cruise_altitude_m", band[0] if band[0] == band[1] else math.nan)),
-            "band_m": [float(band[0]), float(band[1])], "status": result.status,
+            "band_m": [float(band[0]), float(band[1])], "status": status,
             "energy_MJ": float(result.summary.energy_MJ) if attempt.ok and result.summary else math.nan,
             "iterations": int(attempt.raw.iterations), "start": attempt.start}
 

@@ -141,3 +141,25 @@ def test_a_bad_surface_in_the_config_is_named(tmp_path):
     p.write_text("full_mission: {fato_radius_m: -2}\n")
     with pytest.raises(ConfigError, match=r"full_mission.fato_radius_m: value -2"):
         load_planner(p)
+
+
+def test_an_altitude_candidate_under_a_surface_ranks_below_a_dearer_one_above_it():
+    # altitude: optimal's order of candidates: converged first, then above every surface, then cheaper
+    from types import SimpleNamespace
+
+    from evtol_wind_planner.profiles import Attempt
+    from evtol_wind_planner.profiles.full import candidate_rank
+    from evtol_wind_planner.solver import RawSolution
+
+    def candidate(status, energy_J, margin_m):
+        raw = RawSolution(w=np.zeros(1), lam_x=np.zeros(1), lam_g=np.zeros(1), objective=1.0, status=status,
+                          ipopt_status="x", iterations=1, solve_time_s=0.0, p=np.zeros(1))
+        result = SimpleNamespace(summary=object(), details={"min_surface_margin_m": margin_m,
+                                                            "min_surface_pad": "destination"})
+        return candidate_rank(Attempt(raw, None, lambda: None, context={"energy_J": energy_J}), result)
+
+    under, above, dearer_above = candidate("OK", 2.0e8, -326.0), candidate("OK", 2.4e8, 3.0), candidate("OK", 2.5e8, 9.0)
+    failed = candidate("MAX_ITERATIONS", 1.0e8, 5.0)
+    assert max([under, above, dearer_above, failed]) == above
+    assert above > dearer_above > under > failed
+    assert candidate("OK", 2.0e8, -0.005) > above          # 5 mm below: within the rows' tolerance, cheaper wins
