@@ -11,8 +11,8 @@ optimum as the primal guess the barrier's start costs 22-37: the duals are what 
   normalised time, its time scale (1 - s0) of its duration; the later phases as they were; every position
   re-expressed in the new route frame from the sample's latitude and longitude;
 * dual: the Lagrangian is J / sum(t_ref), so every multiplier is scaled by the ratio of the two sums; a row
-  in route-frame units (the position defects and continuity rows) by the ratio of the two frames' central
-  angles; the cut phase's path rows and bounds, one per sample, by (1 - s0), the ratio of its interval lengths
+  or bound in route-frame units (the position defects, continuity rows and bounds) by the ratio of the two
+  frames' central angles (not by cos(lat_o)'s change, ~0.3 % east, nor by the airspeed scale's); the cut phase's path rows and bounds, one per sample, by (1 - s0), the ratio of its interval lengths
   in time (the quadrature weight each sample's multiplier stands for); its rows from the active interval
   nearest in time.
 
@@ -39,6 +39,9 @@ RESTS = (PHASES[PHASES.index("transition_climb"):], PHASES[PHASES.index("cruise"
 #: then the midpoint's, NX each)
 POSITION = np.array([0, 1])
 POSITION_DEFECTS = np.concatenate([POSITION, NX + POSITION])
+#: a state this far (in units of the phase's duration) before the phase's start is at its start: UNIX times
+#: (~1.7e9 s) carry ~2e-7 s of rounding
+S0_SLACK = 1e-6
 
 
 def _row_starts(nlp: MissionNlp) -> list[tuple[int, int | None]]:
@@ -76,6 +79,8 @@ def rest_start(active: MissionNlp, raw: RawSolution, rest: MissionNlp, mission, 
     durations = np.array([t_refs_a[k] * raw.w[ph.offset + ph.tr.z_index] for k, ph in enumerate(active.phases)])
     c = active.names.index(rest.names[0])      # the phase the state is in, cut there
     s0 = (mission.departure_time_s - raw.p[P["t0"]] - durations[:c].sum()) / durations[c]
+    if -S0_SLACK <= s0 < 0.0:      # a state on the phase's first sample, to the UNIX time's rounding
+        s0 = 0.0
     if not 0.0 <= s0 < 1.0:
         return None
     outs = active.phase_outputs(raw.w, raw.p)
@@ -115,6 +120,7 @@ def rest_start(active: MissionNlp, raw: RawSolution, rest: MissionNlp, mission, 
         n_g = ph.tr.g.shape[0]
         mult = raw.lam_g[ga:ga + n_g] * scale
         bounds = raw.lam_x[pa.offset:pa.offset + pa.nw] * scale
+        bounds[pa.tr.x_index[:, POSITION]] *= frame      # the position bounds (the pads' holds) carry costates
         if k == 0:
             mult, bounds = _cut(ph, mult, bounds, s0)
         mult[_defect_rows(ph, POSITION_DEFECTS)] *= frame

@@ -154,14 +154,15 @@ class FullMissionProfile(Profile):
         solution took 5 % fewer iterations in a gently sheared field and more in a turning one (measured)."""
         bands = self.bands(request)
         yardstick = self._yardstick(request)
+        surfaces = self.config.planner.full_mission.surfaces
         best = result = None
         tried = []
         for band in bands:
             plan = _FullPlan(self, request, band, yardstick, single_band=len(bands) == 1)
             attempt, report = self.windows.fit(plan.solve(), plan.solve)
             r = self.windows.apply_report(plan.assemble(attempt), report)
-            tried.append(_candidate(band, attempt, r))
-            if best is None or candidate_rank(attempt, r) > candidate_rank(best, result):
+            tried.append(_candidate(band, attempt, r, surfaces))
+            if best is None or candidate_rank(attempt, r, surfaces) > candidate_rank(best, result, surfaces):
                 best, result = attempt, r
         if best.ok and result.status != "RESIM_MISS":
             # a solution that re-simulated (the battery's verdict is separate) seeds full_mission.warm_from_last
@@ -498,24 +499,27 @@ def _duration_s(nlp: MissionNlp, raw) -> float:
     return float(sum(t_refs[k] * raw.w[ph.offset + ph.tr.z_index] for k, ph in enumerate(nlp.phases)))
 
 
-def candidate_rank(attempt: Attempt, result: PlanResult) -> tuple:
+def candidate_rank(attempt: Attempt, result: PlanResult, surfaces: bool = True) -> tuple:
     """The order of cruise-altitude candidates (the largest wins): a converged solve before one that did not,
-    then one whose plan keeps above every pad's surface before one whose cruise flies under a surface's top
-    (:func:`.pads.below_surface`: it is no plan), then the cheaper. Candidates that did not converge rank
-    alike (the first stays)."""
+    then - with the surfaces on (``full_mission.surfaces``) - one whose plan keeps above every pad's surface
+    before one whose cruise flies under a surface's top (:func:`.pads.below_surface`: it is no plan), then the
+    cheaper. Candidates that did not converge rank alike (the first stays)."""
     if not attempt.ok:
         return (False, False, 0.0)
-    clears = result.summary is None or below_surface(result.details) is None
-    return (True, clears, -float(attempt.context["energy_J"]))
+    return (True, not (surfaces and _under_surface(attempt, result)), -float(attempt.context["energy_J"]))
 
 
-def _candidate(band: tuple[float, float], attempt: Attempt, result: PlanResult) -> dict:
+def _under_surface(attempt: Attempt, result: PlanResult) -> bool:
+    return attempt.ok and result.summary is not None and below_surface(result.details) is not None
+
+
+def _candidate(band: tuple[float, float], attempt: Attempt, result: PlanResult, surfaces: bool) -> dict:
     """One cruise-altitude candidate of ``altitude: optimal``: the altitude flown (m MSL; a band's solved
     altitude), the band it was free in, its status before the battery's verdict, the mission energy (MJ; NaN
     when the solve did not converge), IPOPT's iterations and how the solve was started."""
     ms = result.details.get("mission_summary") or {}
     status = result.status
-    if attempt.ok and result.summary is not None and below_surface(result.details) is not None:
+    if surfaces and _under_surface(attempt, result):
         status = "OBSTACLE_SURFACE"          # its cruise flies under a pad's surface (the plan's verdict)
     return {"altitude_m": float(ms.get("cruise_altitude_m", band[0] if band[0] == band[1] else math.nan)),
             "band_m": [float(band[0]), float(band[1])], "status": status,

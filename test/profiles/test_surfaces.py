@@ -109,7 +109,7 @@ def test_an_unflyable_surface_is_named(planner, battery):
     assert r.status == "OBSTACLE_SURFACE", r.message
     assert "destination" in r.message
     assert r.details["min_surface_pad"] == "destination"
-    assert r.details["min_surface_margin_m"] < -600.0
+    assert r.details["min_surface_margin_m"] < -100.0     # far below, not a rounding (the rows hold to ~1e-6 m)
     assert r.details["with_surfaces"] != "OBSTACLE_SURFACE"
 
 
@@ -163,3 +163,10 @@ def test_an_altitude_candidate_under_a_surface_ranks_below_a_dearer_one_above_it
     assert max([under, above, dearer_above, failed]) == above
     assert above > dearer_above > under > failed
     assert candidate("OK", 2.0e8, -0.005) > above          # 5 mm below: within the rows' tolerance, cheaper wins
+    # with the surfaces off (full_mission.surfaces: false) the margin is reported, not ranked on: cheaper wins
+    raw = RawSolution(w=np.zeros(1), lam_x=np.zeros(1), lam_g=np.zeros(1), objective=1.0, status="OK",
+                      ipopt_status="x", iterations=1, solve_time_s=0.0, p=np.zeros(1))
+    below = SimpleNamespace(summary=object(), details={"min_surface_margin_m": -326.0, "min_surface_pad": "origin"})
+    off = [candidate_rank(Attempt(raw, None, lambda: None, context={"energy_J": e}), below, surfaces=False)
+           for e in (2.0e8, 2.4e8)]
+    assert off[0] > off[1]
