@@ -291,13 +291,14 @@ def bench_in_flight(planner, repeat, rng):
             "curve": curve, "one": one}
 
 
-def bench_full_in_flight(planner, repeat, rng):
+def bench_full_in_flight(planner, repeat, rng, wind=None):
     """Issue 19 / 20: the full profile's in-flight re-plan - the rest of the mission from a state one third
-    along the active plan (its samples), warm from it - beside the cold full plan of the same route, on the
-    jittered NY headwind routes with a battery that flies them (the NLP of the rest built before the clock)."""
+    along the active plan (of its duration), warm from it - beside the cold full plan of the same route, on the
+    jittered NY headwind routes with a battery that flies them (the NLP of the rest built before the clock);
+    ``wind`` another field than the analytic NY one (a gridded forecast)."""
     from evtol_wind_planner.wind import paper_wind
 
-    ny = paper_wind("ny")
+    ny = paper_wind("ny") if wind is None else wind
     battery = dataclasses.replace(planner.config.planner.battery, usable_capacity_kWh=400.0)
     missions = jittered_missions(repeat, rng)
     first = planner.plan(missions[0], ny, "wind_optimal", "fixed", profile="full", battery=battery)
@@ -741,8 +742,24 @@ def full_only(planner, config, args, rng, log, full_firsts) -> int:
         f"{stats(fin['replan'])['median'] / cached:.1f} (target <= 3)")
     alt = bench_full_mission_altitude(planner, max(3, args.repeat // 6), rng)
     log_altitude(alt, log)
+    # what users send, beside the analytic field: a 201 x 201 forecast grid, one zone on the route
+    fg_t, fa_t, fg_it = bench_full_mission_grid(planner, max(3, args.repeat // 6), rng)
+    log(f"[profile=full] 201x201 grid, cold: {fmt(stats(fg_t))}   iterations median {np.median(fg_it):.0f}   "
+        f"grid/cruise = {stats(fg_t)['median'] / cached:.1f}, grid/analytic (same routes) = "
+        f"{np.median(fg_t) / np.median(fa_t):.2f}")
+    gin = bench_full_in_flight(planner, max(3, args.repeat // 10), np.random.default_rng(21), ny_square_grid(201))
+    log(f"[in flight, profile=full] 201x201 grid, the rest from 1/3 along: {fmt(stats(gin['replan']))}  "
+        f"iterations median {np.median(gin['it_replan']):.0f}; replan/cached cruise = "
+        f"{stats(gin['replan'])['median'] / cached:.1f}; its cold plan {fmt(stats(gin['cold']))}")
+    fz_t, fzf_t, fz_c = bench_full_mission_zones(planner, max(3, args.repeat // 10), rng)
+    log(f"[profile=full] one zone on the route: {fmt(stats(fz_t))}   {fz_c} candidates solved   "
+        f"zones/cruise = {stats(fz_t)['median'] / cached:.1f}, zones/no zones (same routes) = "
+        f"{np.median(fz_t) / np.median(fzf_t):.2f}")
     if args.json:
         print(json.dumps({"cached_plan_ms": cached, "full_mission_first_plan_s": float(np.median(full_firsts)),
+                          "full_mission_grid201_plan_ms": stats(fg_t)["median"],
+                          "full_mission_grid201_replan_ms": stats(gin["replan"])["median"],
+                          "full_mission_zones_1_plan_ms": stats(fz_t)["median"],
                           "full_mission_plan_ms": stats(full_t)["median"],
                           "full_mission_plan_iterations": float(np.median(full_it)),
                           "full_mission_warm_ms": stats(fw_t)["median"],

@@ -71,7 +71,8 @@ def rest_start(active: MissionNlp, raw: RawSolution, rest: MissionNlp, mission, 
     """A warm start of ``rest`` (the NLP of the mission's rest from a state in the climbing transition or the
     cruise, :data:`RESTS`; ``mission`` flown from the state: its origin and departure time the state's) from
     ``raw``, a solution of ``active`` (the whole mission's NLP of the same structure), or None when the state
-    is not inside the active plan's phase of that name or the phases differ. Only the returned ``p``'s phase time scales are meaningful (what the caller solves with)."""
+    is not inside the active plan's phase of that name or the phases differ. Only the returned ``p``'s phase
+    time scales are meaningful (what the caller solves with)."""
     if not _same_phases(active, rest):
         return None
     Ka, Kr = len(active.names), len(rest.names)

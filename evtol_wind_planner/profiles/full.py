@@ -191,16 +191,12 @@ class FullMissionProfile(Profile):
         below a surface (its top above the cruise altitude) is OBSTACLE_SURFACE too (:func:`.pads.below_surface`)."""
         if result.ok:
             verdict = below_surface(result.details)
-            if verdict is None:
-                return result
-            return PlanResult.failure("OBSTACLE_SURFACE", verdict[1], request.mode, request.speed,
-                                      self.field(request).describe(), request.mission.request_id, **verdict[2],
-                                      with_surfaces=result.status)
-        if self._bare is None:
-            fm = dataclasses.replace(self.config.planner.full_mission, surfaces=False)
-            self._bare = FullMissionProfile(self.config.with_planner(full_mission=fm), self.windows)
-        bare = self._bare.plan(request)
-        verdict = pad_verdict(bare.details, result.status) if bare.ok else None
+        else:
+            if self._bare is None:
+                fm = dataclasses.replace(self.config.planner.full_mission, surfaces=False)
+                self._bare = FullMissionProfile(self.config.with_planner(full_mission=fm), self.windows)
+            bare = self._bare.plan(request)
+            verdict = pad_verdict(bare.details, result.status) if bare.ok else None
         if verdict is None:
             return result
         return PlanResult.failure("OBSTACLE_SURFACE", verdict[1], request.mode, request.speed,
